@@ -1,0 +1,55 @@
+# make demo : set up and run the main job     make test : set up and pass the tests
+# make bench: the long measurements (not part of make test)
+PYTHON ?= python3.11
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+export MUJOCO_GL ?= egl
+
+.PHONY: all setup sysdeps demo test lint typecheck pytest bench clean
+
+all: test
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install -q --upgrade pip
+
+$(STAMP): pyproject.toml | $(BIN)/python
+	$(BIN)/pip install -q -e '.[test]'
+	touch $(STAMP)
+
+setup: sysdeps $(STAMP)
+
+# Offscreen GL: EGL (Mesa, on the CPU) by default, OSMesa when asked. Installed where we can (root + apt);
+# without them the simulator still runs, only video is unavailable.
+sysdeps:
+	@if command -v apt-get >/dev/null 2>&1 && [ "$$(id -u)" = 0 ]; then \
+	  missing=""; \
+	  for p in libegl1 libgl1-mesa-dri libosmesa6; do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	  if [ -n "$$missing" ]; then \
+	    echo "installing system libraries:$$missing"; \
+	    (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing >/dev/null) \
+	      || echo "warning: could not install$$missing (video may be unavailable)"; \
+	  fi; \
+	fi
+
+demo: setup
+	$(BIN)/iaco-dwa demo
+
+lint: $(STAMP)
+	$(BIN)/ruff check --output-format concise iaco_dwa sim experiments tests
+	$(BIN)/ruff format --check iaco_dwa sim experiments tests
+
+typecheck: $(STAMP)
+	$(BIN)/mypy
+
+pytest: $(STAMP)
+	$(BIN)/pytest -n 2 -q
+
+test: setup lint typecheck pytest
+
+bench: setup
+	$(BIN)/python -m experiments.bench
+
+clean:
+	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis

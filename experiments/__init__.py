@@ -1,0 +1,1 @@
+"""Experiments, benchmarks, figures and the ``iaco-dwa`` command line."""
