@@ -11,7 +11,7 @@ Conventions (``docs/DESIGN.md``):
   as a wall) wherever a clearance is measured, unless ``edges=False`` is passed.
 
 Loaders read the MovingAI ``.map`` format (``type octile`` header; ``.``, ``G``, ``S`` free; ``@``, ``O``,
-``T``, ``W`` blocked) and plain 0/1 text matrices (1 = occupied; digits separated by spaces, commas or
+``T``, ``W`` blocked), the same characters without the header, and plain 0/1 text matrices (1 = occupied; digits separated by spaces, commas or
 nothing). Malformed input raises :class:`~iaco_dwa.errors.MapError` naming the file, the line or the cell.
 """
 
@@ -379,8 +379,11 @@ def parse_map_text(
     content = [(n, ln) for n, ln in numbered if ln.strip()]
     if not content:
         raise MapError(f"{source}: the map file is empty")
-    if content[0][1].strip().lower().startswith("type"):
+    first = content[0][1].strip()
+    if first.lower().startswith("type"):
         occ = _parse_movingai(numbered, source)
+    elif set(first) <= _FREE_CHARS | _BLOCKED_CHARS:
+        occ = _parse_chars(content, source)
     else:
         occ = _parse_matrix(content, source)
     return GridMap(occ, resolution=resolution, origin=origin, name=source)
@@ -422,6 +425,24 @@ def _parse_movingai(numbered: list[tuple[int, str]], source: str) -> np.ndarray:
         if len(ln) != w:
             raise MapError(f"{source}: line {n}: expected {w} characters (the header's width), got {len(ln)}")
         for c, ch in enumerate(ln):
+            if ch in _BLOCKED_CHARS:
+                occ[r, c] = True
+            elif ch not in _FREE_CHARS:
+                raise MapError(f"{source}: line {n}, column {c + 1}: unknown map character {ch!r}")
+    return occ
+
+
+def _parse_chars(content: list[tuple[int, str]], source: str) -> np.ndarray:
+    """A headerless map of MovingAI characters, one row per line."""
+    width = len(content[0][1].strip())
+    occ = np.zeros((len(content), width), dtype=bool)
+    for r, (n, ln) in enumerate(content):
+        s = ln.strip()
+        if len(s) != width:
+            raise MapError(
+                f"{source}: line {n}: ragged row of {len(s)} characters (line {content[0][0]} has {width})"
+            )
+        for c, ch in enumerate(s):
             if ch in _BLOCKED_CHARS:
                 occ[r, c] = True
             elif ch not in _FREE_CHARS:

@@ -41,6 +41,8 @@ def test_classic_map_matches_shared_file(benchmarks) -> None:
         ("", "empty"),
         ("   \n\n", "empty"),
         ("0 1 0\n0 1\n", "line 2: ragged row"),
+        ("..@\n.@\n", "line 2: ragged row of 2 characters"),
+        ("..@\n.x@\n", "line 2, column 2: unknown map character 'x'"),
         ("0 1 0\n0 2 0\n", "line 2, entry 2: expected 0 or 1"),
         ("type octile\nheight 2\nwidth 3\nmap\n...\n.x.\n", "line 6, column 2: unknown map character 'x'"),
         ("type octile\nheight 2\nwidth 3\nmap\n...\n..\n", "line 6: expected 3 characters"),

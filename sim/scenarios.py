@@ -1,0 +1,325 @@
+"""Scenarios: a world (grid), a start pose, a goal, a planner and its parameters, registered by name.
+
+Registered scenarios are small factories (``@scenario("name")``), so tests and the CLI can loop over them. A
+scenario can also be read from a TOML file::
+
+    name = "my_room"                  # optional (default: the file's stem)
+    description = "two boxes"
+    map = "room.map"                  # MovingAI .map or 0/1 matrix, relative to this file
+    resolution = 0.05                 # [m] per cell
+    origin = [0.0, 0.0]               # world (x, y) of the map's south-west corner [m]
+    start = [0.3, 0.3, 0.0]           # x [m], y [m], yaw [rad]   (or start_cell = [row, col], start_yaw)
+    goal = [3.5, 2.5]                 # x, y [m]                   (or goal_cell = [row, col])
+    goal_tolerance = 0.2              # [m]
+    time_limit = 60.0                 # [s] simulated
+    planner = "iaco-dwa"              # iaco-dwa | astar-dwa | iaco-pid | dwa
+    seed = 0
+    walls = true                      # a wall around the map
+    ground_truth = false              # local planner sees true obstacles instead of the range scan
+    mapping = false                   # the paper's mapping steps: scan, image, OpenCV, then plan
+
+    [params]                          # overrides, "group.field" = value
+    "aco.n_ants" = 30
+    "dwa.v_max" = 0.4
+
+Unknown keys, missing files and bad values raise :class:`~iaco_dwa.errors.ScenarioError` naming the key and
+the file.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from iaco_dwa.benchmarks import classic_20x20
+from iaco_dwa.errors import IacoDwaError, ScenarioError
+from iaco_dwa.grid import GridMap, load_map
+
+__all__ = [
+    "PLANNER_NAMES",
+    "SCENARIOS",
+    "Scenario",
+    "get_scenario",
+    "load_scenario_toml",
+    "scenario",
+    "scenario_names",
+]
+
+PLANNER_NAMES: tuple[str, ...] = ("iaco-dwa", "astar-dwa", "iaco-pid", "dwa")
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """One navigation problem.
+
+    Attributes:
+        name: Registry name or file stem.
+        description: One line for ``iaco-dwa scenarios``.
+        grid: The world as an occupancy grid; the MuJoCo scene is built from it.
+        start: Start pose ``(x [m], y [m], yaw [rad])``, world frame.
+        goal: Goal ``(x, y)`` [m], world frame.
+        goal_tolerance: Distance [m] to the goal that counts as reached.
+        time_limit: Simulated seconds before the episode ends as a timeout.
+        planner: One of :data:`PLANNER_NAMES`.
+        seed: Seed of the episode's random generator (planner, sensor noise).
+        params: Overrides ``{"group.field": value}`` applied to the parameter dataclasses.
+        walls: Put a wall around the map in the scene.
+        obstacle_height: Height of the obstacle boxes [m].
+        ground_truth: The local planner sees the true obstacles (grid) instead of the range scan.
+        mapping: Plan on a grid made from a range scan of the scene (the paper's steps 1-2).
+        source: Where the scenario came from (``registry`` or a file path).
+    """
+
+    name: str
+    description: str
+    grid: GridMap
+    start: tuple[float, float, float]
+    goal: tuple[float, float]
+    goal_tolerance: float = 0.2
+    time_limit: float = 120.0
+    planner: str = "iaco-dwa"
+    seed: int = 0
+    params: Mapping[str, Any] = field(default_factory=dict)
+    walls: bool = True
+    obstacle_height: float = 1.0
+    ground_truth: bool = False
+    mapping: bool = False
+    source: str = "registry"
+
+    def __post_init__(self) -> None:
+        where = f"scenario {self.name!r}" if self.source == "registry" else self.source
+        if self.planner not in PLANNER_NAMES:
+            raise ScenarioError(
+                f"{where}: unknown planner {self.planner!r} (known: {', '.join(PLANNER_NAMES)})"
+            )
+        for label, value in (("goal_tolerance", self.goal_tolerance), ("time_limit", self.time_limit)):
+            if not (math.isfinite(value) and value > 0):
+                raise ScenarioError(f"{where}: {label} must be a positive number, got {value!r}")
+        if len(self.start) != 3 or not all(math.isfinite(v) for v in self.start):
+            raise ScenarioError(f"{where}: start must be (x, y, yaw), got {self.start!r}")
+        if len(self.goal) != 2 or not all(math.isfinite(v) for v in self.goal):
+            raise ScenarioError(f"{where}: goal must be (x, y), got {self.goal!r}")
+        try:
+            self.grid.check_point(self.start[:2], "start")
+            self.grid.check_point(self.goal, "goal")
+        except IacoDwaError as e:
+            raise ScenarioError(f"{where}: {e}") from None
+        object.__setattr__(self, "params", MappingProxyType(dict(self.params)))
+
+    def with_(self, **changes: Any) -> Scenario:
+        """A copy with some fields changed (re-validated)."""
+        from dataclasses import replace
+
+        return replace(self, **changes)
+
+
+ScenarioFactory = Callable[[], Scenario]
+SCENARIOS: dict[str, tuple[str, ScenarioFactory]] = {}
+
+
+def scenario(name: str, description: str) -> Callable[[ScenarioFactory], ScenarioFactory]:
+    """Decorator: register a scenario factory under ``name``."""
+
+    def deco(fn: ScenarioFactory) -> ScenarioFactory:
+        SCENARIOS[name] = (description, fn)
+        return fn
+
+    return deco
+
+
+def scenario_names() -> list[str]:
+    """Registered names, sorted."""
+    return sorted(SCENARIOS)
+
+
+def get_scenario(name_or_path: str | Path) -> Scenario:
+    """A registered scenario by name, or one read from a ``.toml`` file.
+
+    Raises:
+        ScenarioError: for an unknown name (listing the known ones) or a bad file.
+    """
+    s = str(name_or_path)
+    if s in SCENARIOS:
+        return SCENARIOS[s][1]()
+    if s.endswith(".toml") or Path(s).is_file():
+        return load_scenario_toml(s)
+    raise ScenarioError(
+        f"unknown scenario {s!r} (known: {', '.join(scenario_names())}; or give a .toml file)"
+    )
+
+
+# ---------------------------------------------------------------------- TOML
+_TOML_KEYS = frozenset(
+    {
+        "name", "description", "map", "resolution", "origin", "start", "start_cell", "start_yaw", "goal",
+        "goal_cell", "goal_tolerance", "time_limit", "planner", "seed", "walls", "obstacle_height",
+        "ground_truth", "mapping", "params",
+    }
+)  # fmt: skip
+
+
+def _floats(value: Any, n: int, key: str, where: str) -> tuple[float, ...]:
+    if not isinstance(value, list) or len(value) != n or not all(isinstance(v, int | float) for v in value):
+        raise ScenarioError(f"{where}: '{key}' must be a list of {n} numbers, got {value!r}")
+    return tuple(float(v) for v in value)
+
+
+def load_scenario_toml(path: str | Path) -> Scenario:
+    """Read a scenario file (format in the module docstring)."""
+    p = Path(path)
+    try:
+        raw = p.read_bytes()
+    except FileNotFoundError:
+        raise ScenarioError(f"{p}: no such scenario file") from None
+    except OSError as e:
+        raise ScenarioError(f"{p}: cannot read the scenario file ({e.strerror or e})") from None
+    try:
+        doc = tomllib.loads(raw.decode("utf-8"))
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as e:
+        raise ScenarioError(f"{p}: not a valid TOML file ({e})") from None
+    where = str(p)
+    unknown = sorted(set(doc) - _TOML_KEYS)
+    if unknown:
+        raise ScenarioError(f"{where}: unknown key(s) {', '.join(repr(k) for k in unknown)}")
+    if "map" not in doc:
+        raise ScenarioError(f"{where}: missing key 'map' (the map file)")
+    if not isinstance(doc["map"], str):
+        raise ScenarioError(f"{where}: 'map' must be a file name")
+    res = doc.get("resolution", 1.0)
+    if isinstance(res, bool) or not isinstance(res, int | float):
+        raise ScenarioError(f"{where}: 'resolution' must be a number")
+    origin = _floats(doc.get("origin", [0.0, 0.0]), 2, "origin", where)
+    try:
+        grid = load_map(p.parent / doc["map"], resolution=float(res), origin=(origin[0], origin[1]))
+    except IacoDwaError as e:
+        raise ScenarioError(f"{where}: {e}") from None
+
+    def pose(key: str, cell_key: str, with_yaw: bool) -> tuple[float, ...]:
+        if key in doc and cell_key in doc:
+            raise ScenarioError(f"{where}: give '{key}' or '{cell_key}', not both")
+        if key in doc:
+            return _floats(doc[key], 3 if with_yaw else 2, key, where)
+        if cell_key in doc:
+            rc = _floats(doc[cell_key], 2, cell_key, where)
+            if not all(v.is_integer() for v in rc):
+                raise ScenarioError(f"{where}: '{cell_key}' must be whole numbers")
+            try:
+                grid.check_cell((int(rc[0]), int(rc[1])), cell_key)
+            except IacoDwaError as e:
+                raise ScenarioError(f"{where}: {e}") from None
+            xy = grid.cell_to_world((int(rc[0]), int(rc[1])))
+            if with_yaw:
+                yaw = doc.get("start_yaw", 0.0)
+                if isinstance(yaw, bool) or not isinstance(yaw, int | float):
+                    raise ScenarioError(f"{where}: 'start_yaw' must be a number")
+                return (float(xy[0]), float(xy[1]), float(yaw))
+            return (float(xy[0]), float(xy[1]))
+        raise ScenarioError(f"{where}: missing key '{key}' (or '{cell_key}')")
+
+    start = pose("start", "start_cell", True)
+    goal = pose("goal", "goal_cell", False)
+    params = doc.get("params", {})
+    if not isinstance(params, dict):
+        raise ScenarioError(f'{where}: [params] must be a table of "group.field" = value')
+    kw: dict[str, Any] = {}
+    types = {
+        "goal_tolerance": (int, float),
+        "time_limit": (int, float),
+        "obstacle_height": (int, float),
+        "planner": (str,),
+        "seed": (int,),
+        "walls": (bool,),
+        "ground_truth": (bool,),
+        "mapping": (bool,),
+        "description": (str,),
+    }
+    for key, allowed in types.items():
+        if key in doc:
+            v = doc[key]
+            if not isinstance(v, allowed) or (bool not in allowed and isinstance(v, bool)):
+                raise ScenarioError(f"{where}: '{key}' has the wrong type ({type(v).__name__})")
+            kw[key] = float(v) if float in allowed and int in allowed else v
+    name = doc.get("name", p.stem)
+    if not isinstance(name, str):
+        raise ScenarioError(f"{where}: 'name' must be a string")
+    return Scenario(
+        name=name,
+        description=kw.pop("description", f"from {p.name}"),
+        grid=grid,
+        start=(start[0], start[1], start[2]),
+        goal=(goal[0], goal[1]),
+        params=params,
+        source=str(p),
+        **kw,
+    )
+
+
+# ---------------------------------------------------------------------- registered scenarios
+@scenario("classic20", "the classic 20x20 ACO map of Table 1, 1 m cells, top-left to bottom-right")
+def _classic20() -> Scenario:
+    g = classic_20x20()
+    sx, sy = g.cell_to_world((0, 0))
+    gx, gy = g.cell_to_world((19, 19))
+    return Scenario(
+        name="classic20",
+        description=SCENARIOS["classic20"][0],
+        grid=g,
+        start=(float(sx), float(sy), -math.pi / 2),
+        goal=(float(gx), float(gy)),
+        goal_tolerance=0.3,
+        time_limit=240.0,
+    )
+
+
+@scenario("table5", "the 20x20 map of Table 5: start (0.5, 0.5), goal (19.5, 16.5)")
+def _table5() -> Scenario:
+    return Scenario(
+        name="table5",
+        description=SCENARIOS["table5"][0],
+        grid=classic_20x20(),
+        start=(0.5, 0.5, math.pi / 2),
+        goal=(19.5, 16.5),
+        goal_tolerance=0.3,
+        time_limit=240.0,
+    )
+
+
+def u_trap_grid(resolution: float = 0.1) -> GridMap:
+    """An 8 m x 6 m room with a U-shaped obstacle opening towards the start (west).
+
+    The U's back wall stands at x = 5.0-5.2 m for y in [1.6, 4.4] m; its arms run from x = 3.4 m to the back
+    wall at y = 1.6-1.8 and 4.2-4.4 m. A robot driving straight from (1, 3) to (7, 3) ends inside the U.
+    """
+    w, h = round(8.0 / resolution), round(6.0 / resolution)
+    occ = np.zeros((h, w), dtype=bool)
+    g = GridMap(occ, resolution=resolution, origin=(0.0, 0.0), name="u_trap")
+
+    def box(x0: float, x1: float, y0: float, y1: float) -> None:
+        c0, c1 = round(x0 / resolution), round(x1 / resolution)
+        r0, r1 = h - round(y1 / resolution), h - round(y0 / resolution)
+        occ[r0:r1, c0:c1] = True
+
+    box(5.0, 5.2, 1.6, 4.4)
+    box(3.4, 5.2, 1.6, 1.8)
+    box(3.4, 5.2, 4.2, 4.4)
+    return g.with_occupancy(occ)
+
+
+@scenario("u_trap", "a U-shaped trap between start and goal: DWA alone stalls, IACO-DWA goes round")
+def _u_trap() -> Scenario:
+    return Scenario(
+        name="u_trap",
+        description=SCENARIOS["u_trap"][0],
+        grid=u_trap_grid(),
+        start=(1.0, 3.0, 0.0),
+        goal=(7.0, 3.0),
+        goal_tolerance=0.2,
+        time_limit=60.0,
+    )

@@ -1,0 +1,51 @@
+"""Sub-goal switching of the hybrid (section 3.3)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from iaco_dwa.errors import ParameterError
+from iaco_dwa.hybrid import SubgoalParams, SubgoalTracker
+
+PATH = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [4.0, 2.0]])
+
+
+def test_switches_inside_the_radius_and_reaches_with_goal_tolerance() -> None:
+    tr = SubgoalTracker(PATH, SubgoalParams(switch_radius=0.3, goal_tolerance=0.1, pass_by=False))
+    u = tr.update((0.0, 0.0))
+    assert (u.index, u.subgoal, u.switched, u.is_final, u.reached) == (0, (2.0, 0.0), False, False, False)
+    u = tr.update((1.75, 0.0))  # 0.25 m from (2, 0): switch
+    assert (u.index, u.subgoal, u.switched) == (1, (2.0, 2.0), True)
+    u = tr.update((2.0, 1.8))
+    assert (u.index, u.is_final, u.reached) == (2, True, False)
+    assert not tr.update((3.85, 2.0)).reached  # 0.15 m: inside the switching radius, outside the tolerance
+    assert tr.update((3.95, 2.0)).reached
+
+
+def test_several_subgoals_can_pass_in_one_update() -> None:
+    tr = SubgoalTracker(
+        np.array([[0, 0], [1, 0], [1.1, 0], [1.2, 0], [5, 0]], float), SubgoalParams(0.5, 0.1)
+    )
+    u = tr.update((1.0, 0.0))
+    assert u.index == 3 and u.switched
+
+
+def test_pass_by_switches_a_skirted_subgoal() -> None:
+    tr = SubgoalTracker(PATH, SubgoalParams(switch_radius=0.3, goal_tolerance=0.1, pass_by=True))
+    # beside (2, 0) at 0.45 m, beyond it along the next segment: passed
+    assert tr.update((2.3, 0.33)).index == 1
+    strict = SubgoalTracker(PATH, SubgoalParams(switch_radius=0.3, goal_tolerance=0.1, pass_by=False))
+    assert strict.update((2.3, 0.33)).index == 0
+    # far from it, pass_by does not fire even if "beyond"
+    far = SubgoalTracker(PATH, SubgoalParams(switch_radius=0.3, goal_tolerance=0.1, pass_by=True))
+    assert far.update((3.0, 1.0)).index == 0
+
+
+def test_bad_parameters() -> None:
+    with pytest.raises(ParameterError, match="switch_radius"):
+        SubgoalParams(switch_radius=-1.0)
+    with pytest.raises(ParameterError, match="goal_tolerance"):
+        SubgoalParams(goal_tolerance=float("nan"))
+    with pytest.raises(ParameterError, match="waypoint"):
+        SubgoalTracker(np.zeros((0, 2)))
