@@ -1,0 +1,217 @@
+"""Key-node path optimisation (paper section 3.1.3) and the exact visibility test it relies on.
+
+A grid path joins cell centres; the optimisation keeps a subset of its cells ("key nodes") and joins them by
+straight segments that keep a disc of radius ``clearance`` (the robot radius, default 0.175 m = the QBot 2e's
+0.35 m diameter / 2) clear of every occupied square and of the map edge. Visibility is exact: the
+segment-to-square distance of :meth:`GridMap.segment_clearance`, evaluated for many segments at once, and
+every segment of a returned path is confirmed with :meth:`GridMap.line_of_sight`.
+
+Methods (``method=``):
+
+* ``"paper"``: Steps 1-3 as written. From the anchor (first the start ``S``), connect the path points in
+  turn; when the segment from the anchor to the current point is blocked, the previous point and the current
+  point become key nodes and the current point the new anchor. Key nodes plus ``S`` and ``T`` are joined.
+* ``"greedy"``: the paper's key nodes, then a "furthest visible" pass over them: from each kept node jump to
+  the furthest later key node in sight. (A departure from the paper: it drops redundant key nodes, e.g. the
+  pair ``B, C`` of the paper's Figure 3 when ``B`` sees past ``C``.)
+* ``"shortest"`` (default): the shortest polyline whose vertices are a subsequence of the grid path's cells
+  (dynamic programming over the visibility among the path's cells). Never longer than ``"paper"`` or
+  ``"greedy"``, since those are subsequences too. (A departure from the paper, which stops at Step 3.)
+
+Every method returns a subsequence of the grid path's cells, so by the triangle inequality it is never longer
+than the grid path. A grid segment that itself fails the clearance (possible when cells are smaller than the
+robot and the grid was not inflated, or with corner cutting) is kept as it is: the optimisation never makes a
+path less clear, but it cannot clear a path that was not. Plan on ``grid.inflate(radius)`` for such maps.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from iaco_dwa.grid import GridMap
+
+__all__ = ["METHODS", "key_node_indices", "optimise_path", "segments_clearance", "segments_visible"]
+
+METHODS: tuple[str, ...] = ("paper", "greedy", "shortest")
+
+
+def _boxes(grid: GridMap) -> tuple[np.ndarray, np.ndarray]:
+    rr, cc = np.nonzero(grid.occupancy)
+    centres = grid.cell_to_world(np.stack([rr, cc], axis=1)) if rr.size else np.zeros((0, 2))
+    h = grid.resolution / 2.0
+    return centres - h, centres + h
+
+
+def segments_clearance(
+    grid: GridMap, p: np.ndarray, q: np.ndarray, limit: float = math.inf, chunk: int = 256
+) -> np.ndarray:
+    """Exact clearance [m] of many world segments ``p[i]``-``q[i]`` (``(S, 2)`` each), map edges as walls.
+
+    The same quantity as :meth:`GridMap.segment_clearance` (distance to the nearest occupied square, 0 on
+    contact), for all segments at once, capped at ``limit``.
+    """
+    p = np.asarray(p, dtype=float).reshape(-1, 2)
+    q = np.asarray(q, dtype=float).reshape(-1, 2)
+    x0, x1, y0, y1 = grid.extent
+    out = np.full(p.shape[0], float(limit))
+    for pt in (p, q):
+        edge = np.minimum(np.minimum(pt[:, 0] - x0, x1 - pt[:, 0]), np.minimum(pt[:, 1] - y0, y1 - pt[:, 1]))
+        out = np.minimum(out, np.maximum(edge, 0.0))
+    lo, hi = _boxes(grid)
+    if lo.shape[0] == 0 or p.shape[0] == 0:
+        return out
+    corners = np.stack([lo, hi, np.stack([lo[:, 0], hi[:, 1]], 1), np.stack([hi[:, 0], lo[:, 1]], 1)], 1)
+    for s0 in range(0, p.shape[0], chunk):
+        a = p[s0 : s0 + chunk, None, :]  # (S, 1, 2)
+        b = q[s0 : s0 + chunk, None, :]
+        d = b - a
+        # slab test: does the segment meet the box?
+        with np.errstate(divide="ignore", invalid="ignore"):
+            small = np.abs(d) <= 1e-15
+            inv = np.where(small, np.inf, 1.0 / np.where(small, 1.0, d))
+            t1 = (lo[None] - a) * inv
+            t2 = (hi[None] - a) * inv
+        tmin = np.minimum(t1, t2)
+        tmax = np.maximum(t1, t2)
+        inside = (a >= lo[None]) & (a <= hi[None])
+        tmin = np.where(small, np.where(inside, -np.inf, np.inf), tmin)
+        tmax = np.where(small, np.where(inside, np.inf, -np.inf), tmax)
+        enter = np.maximum(np.maximum(tmin[..., 0], tmin[..., 1]), 0.0)
+        leave = np.minimum(np.minimum(tmax[..., 0], tmax[..., 1]), 1.0)
+        hit = enter <= leave  # (S, K)
+
+        def point_box(pt: np.ndarray) -> np.ndarray:
+            gap = np.maximum(np.maximum(lo[None] - pt, pt - hi[None]), 0.0)
+            return np.hypot(gap[..., 0], gap[..., 1])
+
+        ends = np.minimum(point_box(a), point_box(b))  # (S, K)
+        dd = np.einsum("sij,sij->s", d, d)[:, None, None]  # (S, 1, 1)
+        rel = corners[None] - a[:, :, None, :]  # (S, K, 4, 2)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.clip(np.einsum("skcj,sij->skc", rel, d) / dd, 0.0, 1.0)
+        t = np.where(dd > 0, t, 0.0)
+        foot = t[..., None] * d[:, :, None, :]
+        cd = np.hypot(rel[..., 0] - foot[..., 0], rel[..., 1] - foot[..., 1]).min(axis=2)
+        dist = np.minimum(ends, cd)
+        dist[hit] = 0.0
+        out[s0 : s0 + chunk] = np.minimum(out[s0 : s0 + chunk], dist.min(axis=1))
+    return out
+
+
+def segments_visible(
+    grid: GridMap, p: np.ndarray, q: np.ndarray, clearance: float, slack: float = 0.0
+) -> np.ndarray:
+    """``(S,)`` bool: segments along which a disc of radius ``clearance`` [m] touches nothing.
+
+    The rule of :meth:`GridMap.line_of_sight`: clearance ``> 0`` if ``clearance == 0``, else ``>= clearance``.
+    ``slack`` [m] loosens the test (used by the any-angle search so it is never stricter than the exact one).
+    """
+    m = max(float(clearance), 0.0)
+    d = segments_clearance(grid, p, q, limit=m + 1e-6)
+    return d > 0.0 - slack if m == 0.0 else d >= m - slack
+
+
+def _visible_fn(grid: GridMap, pts: np.ndarray, clearance: float) -> Callable[[int, int], bool]:
+    def vis(i: int, j: int) -> bool:
+        return bool(grid.line_of_sight(pts[i], pts[j], clearance=clearance))
+
+    return vis
+
+
+def key_node_indices(grid: GridMap, points: np.ndarray, clearance: float) -> list[int]:
+    """Steps 2-3 of section 3.1.3: indices into ``points`` ``(N, 2)`` [m] of ``S``, the key nodes and ``T``."""
+    n = points.shape[0]
+    if n <= 2:
+        return list(range(n))
+    vis = _visible_fn(grid, points, clearance)
+    keys = [0]
+    anchor = 0
+    for j in range(2, n):
+        if not vis(anchor, j):
+            for k in (j - 1, j):
+                if keys[-1] != k:
+                    keys.append(k)
+            anchor = j
+    if keys[-1] != n - 1:
+        keys.append(n - 1)
+    return keys
+
+
+def _greedy(grid: GridMap, points: np.ndarray, idx: list[int], clearance: float) -> list[int]:
+    vis = _visible_fn(grid, points, clearance)
+    out = [idx[0]]
+    i = 0
+    while i < len(idx) - 1:
+        nxt = i + 1
+        for j in range(len(idx) - 1, i + 1, -1):
+            if vis(idx[i], idx[j]):
+                nxt = j
+                break
+        out.append(idx[nxt])
+        i = nxt
+    return out
+
+
+def _shortest(grid: GridMap, points: np.ndarray, clearance: float) -> list[int]:
+    n = points.shape[0]
+    ii, jj = np.triu_indices(n, k=1)
+    ok = segments_visible(grid, points[ii], points[jj], clearance)
+    adj = np.zeros((n, n), dtype=bool)
+    adj[ii[ok], jj[ok]] = True
+    adj[np.arange(n - 1), np.arange(1, n)] = True  # grid steps are always allowed (kept as they are)
+    seg = np.hypot(*(points[None, :, :] - points[:, None, :]).transpose(2, 0, 1))
+    cost = np.full(n, math.inf)
+    prev = np.full(n, -1, dtype=np.int64)
+    cost[0] = 0.0
+    for j in range(1, n):
+        cand = np.where(adj[:j, j], cost[:j] + seg[:j, j], math.inf)
+        k = int(np.argmin(cand))
+        cost[j] = cand[k]
+        prev[j] = k
+    out = [n - 1]
+    while out[-1] != 0:
+        out.append(int(prev[out[-1]]))
+    out.reverse()
+    # confirm every shortcut with the exact per-segment test; fall back to the grid steps where it disagrees
+    fixed = [out[0]]
+    for a, b in itertools.pairwise(out):
+        if b - a > 1 and not grid.line_of_sight(points[a], points[b], clearance=clearance):
+            fixed.extend(range(a + 1, b + 1))
+        else:
+            fixed.append(b)
+    return fixed
+
+
+def optimise_path(
+    grid: GridMap,
+    cells: np.ndarray | Sequence[Sequence[int]],
+    clearance: float = 0.175,
+    method: str = "shortest",
+) -> np.ndarray:
+    """Optimise a grid path into world waypoints.
+
+    Args:
+        grid: The map the clearance is measured against.
+        cells: ``(N, 2)`` grid path ``(row, col)``, start first.
+        clearance: Radius [m] of the disc that must pass every segment (the robot radius).
+        method: ``"paper"``, ``"greedy"`` or ``"shortest"`` (see the module docstring).
+
+    Returns:
+        ``(M, 2)`` world waypoints [m], the centres of a subsequence of ``cells`` (first and last kept).
+    """
+    if method not in METHODS:
+        raise ValueError(f"unknown smoothing method {method!r} (known: {', '.join(METHODS)})")
+    c = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+    if c.shape[0] <= 2:
+        return grid.cell_to_world(c)
+    pts = grid.cell_to_world(c)  # Step 1: U = every point of the grid path
+    if method == "shortest":
+        return pts[_shortest(grid, pts, clearance)]
+    idx = key_node_indices(grid, pts, clearance)
+    if method == "greedy":
+        idx = _greedy(grid, pts, idx, clearance)
+    return pts[idx]
