@@ -633,6 +633,22 @@ def plan(
     gen = _generator(rng)
     graph = GridGraph.build(grid, p.corner_cutting)
     si, gi = graph.node(s), graph.node(g)
+    if si == gi:  # nothing to search: the one-cell path
+        cells = graph.cells[[si]]
+        return PlanResult(
+            name,
+            True,
+            "",
+            cells,
+            grid.cell_to_world(cells),
+            0.0,
+            0.0,
+            0,
+            0,
+            np.zeros(p.n_iterations),
+            0,
+            time.perf_counter() - t0,
+        )
     if not graph.reachable(si)[gi]:
         return _fail(name, "goal unreachable from start", p.n_iterations, 0, t0)
     run = run_colony(graph, si, gi, p, gen)

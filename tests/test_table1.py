@@ -1,0 +1,28 @@
+"""The table1 experiment: files written, earlier results never overwritten without --force."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+from experiments.cli import main
+
+
+def test_table1_writes_files_and_refuses_to_overwrite(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    out = tmp_path / "t1"
+    assert main(["experiment", "table1", "--runs", "2", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "IACO" in printed and "any-angle optimum" in printed
+    for ext in ("md", "csv", "png"):
+        assert (out / f"table1.{ext}").stat().st_size > 0
+    rows = list(csv.DictReader((out / "table1.csv").open()))
+    assert [r["algorithm"] for r in rows] == ["ACO", "Simulation 1", "IACO", "A*", "any-angle optimum"]
+    assert rows[3]["len_best"].startswith("37.8994949")
+    assert all(r["runs"] == "2" for r in rows[:3])
+    md = (out / "table1.md").read_text()
+    assert "28.1854" in md and "not this one" in md  # the paper's values beside ours, with the caveat
+    before = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
+    assert main(["experiment", "table1", "--runs", "2", "--out", str(out)]) == 2
+    assert "exists already" in capsys.readouterr().err
+    assert {p.name: p.stat().st_mtime_ns for p in out.iterdir()} == before
+    assert main(["experiment", "table1", "--runs", "0", "--out", str(tmp_path / "x")]) == 2
