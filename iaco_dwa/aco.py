@@ -22,8 +22,11 @@ Readings of the paper (``docs/DESIGN.md``), each a parameter:
   ``d`` in cells, as in the classic MATLAB demo; the goal itself gets ``eta = 1 / 0.5`` (as if half a cell
   away), more than any other cell. (The paper's text calls eta "the Euclidean distance"; taken literally that
   would push ants away from the goal.)
-* Eq (1), mu: ``|x_T - x_j| / L_jT`` as written (x = east = column), floored at ``mu_min`` so it never zeroes
-  a probability; ``mu = 1`` at the goal. Exponent ``lam`` (the paper's lambda, not given): 1.
+* Eq (1), mu: ``|x_T - x_j| / L_jT`` as written (x = east = column), floored at ``mu_min`` = 0.05 so it never
+  zeroes a probability; ``mu = 1`` at the goal. Exponent ``lam`` (the paper's lambda, not given): 1.
+  This reading depends on the axes (cells level with the goal score highest); ``mu_mode="line"`` offers an
+  axis-free reading of the paper's Figure 2 (alignment of ``j -> T`` with ``S -> T``), which does better on
+  the classic map (``experiments/bench/bench_aco.py``).
 * Eqs (3)-(4): with probability ``q0`` the ant takes the arg-max of ``tau^alpha eta^beta mu^lambda``, else it
   draws from Eq (2); ``q0 = exp(-NC / (2 NC_max))`` with ``NC`` the 1-based iteration. Without the switch
   ``q0`` is the constant ``q0`` (0: pure roulette, the classic ACO).
@@ -35,10 +38,15 @@ Readings of the paper (``docs/DESIGN.md``), each a parameter:
 * Eq (8): ``rho = rho_min + (rho_max - rho_min) (NC / NC_max) (L_sg / L_gb)`` with ``L_sg`` the straight
   start-goal distance and ``L_gb`` the best-so-far length (``rho = rho_min`` before any ant arrived);
   ``rho_min = 0.2``, ``rho_max = 0.5`` bracket the paper's fixed 0.3.
-* Pheromone lives on directed edges (cell, move); ``tau0 = Q / L_sg`` unless given.
+* Pheromone lives on directed edges (cell, move); ``tau0 = Q / L_sg`` unless given (so a deposit
+  ``Q / L`` is of the order of ``tau0``); bounds ``tau_min = 0.05 tau0`` and ``tau_max = 20 tau0`` (a ratio of
+  400: the best path dominates the choice without ever zeroing another edge).
 * Dead ends: an ant never revisits a cell (tabu list); an ant with no allowed move is dropped from the
-  iteration and counted in ``lost_ants``. Ants walk until they reach the goal or are dropped, so no step cap
-  is needed (a walk visits each cell at most once).
+  iteration and counted in ``lost_ants`` (``dead_end="punish"`` also sets the pheromone of its last edge to
+  ``tau_min``). Ants walk until they reach the goal or are dropped, so no step cap is needed (a walk visits
+  each cell at most once). An iteration in which no ant arrives leaves the pheromone as it was.
+* Path optimisation (IACO): the ``candidates`` shortest distinct iteration-best grid paths (default 1: the
+  best) are optimised and the shortest result is returned with its grid path.
 * Lengths are in metres (cells times the resolution). ``iterations`` is the first iteration at which the
   best-so-far length reached its final value.
 
@@ -94,6 +102,10 @@ class ACOParams:
         tau_min: Lower pheromone bound [multiples of tau0].
         tau_max: Upper pheromone bound [multiples of tau0].
         mu_min: Floor of the angle factor mu of Eq (1) [-].
+        dead_end: ``"drop"``: an ant with no allowed move is dropped and counted; ``"punish"``: also set the
+            pheromone of the edge that led it into the dead end to ``tau_min``.
+        mu_mode: ``"x_axis"``: Eq (1) as written (:func:`angle_factor`); ``"line"``: the cosine between
+            ``j -> T`` and ``S -> T`` (:func:`line_factor`).
         corner_cutting: Allow a diagonal move past an occupied orthogonal cell.
         robot_radius: Clearance kept by the path optimisation [m] (QBot 2e: 0.35 m diameter / 2).
         angle_heuristic: Use mu (Eqs 1-2).
@@ -103,6 +115,8 @@ class ACOParams:
         optimise_path: Apply the key-node path optimisation (section 3.1.3).
         elitist: Reward the best-so-far path in Eq (6) (else the iteration's best).
         smoothing: Path optimisation method, see :func:`iaco_dwa.smoothing.optimise_path`.
+        candidates: How many of the run's shortest distinct iteration-best grid paths are optimised; the
+            shortest optimised one is returned [-].
         backend: Ant-walk back-end: ``"auto"`` (numba if installed), ``"numba"`` or ``"numpy"``.
     """
 
@@ -120,6 +134,7 @@ class ACOParams:
     tau_min: float = 0.05  # [x tau0]
     tau_max: float = 20.0  # [x tau0]
     mu_min: float = 0.05  # [-]
+    dead_end: str = "drop"
     mu_mode: str = "x_axis"
     corner_cutting: bool = False
     robot_radius: float = 0.175  # [m]
@@ -130,11 +145,11 @@ class ACOParams:
     optimise_path: bool = True
     elitist: bool = True
     smoothing: str = "greedy"
-    tie_paths: int = 4  # [-]
+    candidates: int = 1  # [-]
     backend: str = "auto"
 
     def __post_init__(self) -> None:
-        for name in ("n_ants", "n_iterations", "tie_paths"):
+        for name in ("n_ants", "n_iterations", "candidates"):
             v = getattr(self, name)
             if not isinstance(v, int | np.integer) or isinstance(v, bool) or v < 1:
                 raise ParameterError(f"ACOParams.{name} must be a whole number >= 1, got {v!r}")
@@ -173,6 +188,8 @@ class ACOParams:
             )
         if self.mu_mode not in ("x_axis", "line"):
             raise ParameterError(f"ACOParams.mu_mode must be x_axis or line, got {self.mu_mode!r}")
+        if self.dead_end not in ("drop", "punish"):
+            raise ParameterError(f"ACOParams.dead_end must be drop or punish, got {self.dead_end!r}")
         if self.backend not in ("auto", "numba", "numpy"):
             raise ParameterError(f"ACOParams.backend must be auto, numba or numpy, got {self.backend!r}")
         if self.backend == "numba" and not HAVE_NUMBA:
@@ -464,7 +481,8 @@ class ColonyRun:
     Attributes:
         best_nodes: ``(K,)`` node numbers of the best path (empty if no ant ever arrived).
         best_length: Its length [m] (``inf`` if none).
-        ties: Node paths of distinct best-so-far paths of the final length, best first (for the optimiser).
+        candidates: Node paths of the shortest distinct iteration-best paths of the run, shortest first
+            (at most ``ACOParams.candidates``; the first is ``best_nodes``), for the path optimisation.
         best_per_iteration: ``(n_iterations,)`` best-so-far length after each iteration [m].
         iterations: First iteration (1-based) at which the best-so-far length reached its final value.
         lost_ants: Ants dropped in dead ends over all iterations.
@@ -472,7 +490,7 @@ class ColonyRun:
 
     best_nodes: np.ndarray
     best_length: float
-    ties: tuple[np.ndarray, ...]
+    candidates: tuple[np.ndarray, ...]
     best_per_iteration: np.ndarray
     iterations: int
     lost_ants: int
@@ -488,6 +506,20 @@ def _generator(rng: np.random.Generator | int | None) -> np.random.Generator:
     raise ParameterError(
         f"rng must be a numpy.random.Generator, an int seed or None, got {type(rng).__name__}"
     )
+
+
+def _offer(pool: list[tuple[float, np.ndarray]], length: float, path: np.ndarray, cap: int) -> None:
+    """Keep the ``cap`` shortest distinct paths in ``pool`` (sorted by length, stable for equal lengths)."""
+    if len(pool) >= cap and length >= pool[-1][0] - 1e-12:
+        return
+    for ln, q in pool:
+        if abs(ln - length) <= 1e-9 and q.shape == path.shape and np.array_equal(q, path):
+            return
+    k = len(pool)
+    while k > 0 and pool[k - 1][0] > length + 1e-9:
+        k -= 1
+    pool.insert(k, (length, path.copy()))
+    del pool[cap:]
 
 
 def run_colony(
@@ -528,7 +560,7 @@ def run_colony(
     best_len = math.inf
     best_nodes = np.zeros(0, dtype=np.int64)
     best_edges: tuple[np.ndarray, np.ndarray] | None = None
-    ties: list[np.ndarray] = []
+    pool: list[tuple[float, np.ndarray]] = []
     curve = np.full(p.n_iterations, math.inf)
     lost = 0
     for it in range(1, p.n_iterations + 1):
@@ -547,15 +579,15 @@ def run_colony(
                 best_len = lb
                 best_nodes = nodes[ib, : ns + 1].copy()
                 best_edges = (nodes[ib, :ns].copy(), moves[ib, :ns].copy())
-                ties = [best_nodes]
-            elif abs(lb - best_len) <= 1e-9 and len(ties) < p.tie_paths:
-                cand = nodes[ib, : ns + 1]
-                if not any(t.shape == cand.shape and np.array_equal(t, cand) for t in ties):
-                    ties.append(cand.copy())
+            _offer(pool, lb, nodes[ib, : ns + 1], p.candidates)
         curve[it - 1] = best_len
+        if p.dead_end == "punish":
+            stuck = np.flatnonzero(~arrived & (nsteps > 0))
+            last = nsteps[stuck] - 1
+            dead_edges = (nodes[stuck, last], moves[stuck, last])
         if not ok.size:
-            tau *= 1.0 - (p.rho_min if p.adaptive_rho else p.rho)
-            np.clip(tau, tmin, tmax, out=tau)
+            if p.dead_end == "punish":
+                tau[dead_edges] = tmin
             continue
         rho = (
             adaptive_rho(it, p.n_iterations, p.rho_min, p.rho_max, l_sg, best_len)
@@ -576,11 +608,13 @@ def run_colony(
         else:
             edges = [(nodes[a, : nsteps[a]], moves[a, : nsteps[a]]) for a in ok]
             ant_system_update(tau, rho, p.Q, edges, [float(length[a]) for a in ok], tmin, tmax)
+        if p.dead_end == "punish":
+            tau[dead_edges] = tmin
     if math.isfinite(best_len):
         first = int(np.flatnonzero(np.abs(curve - best_len) <= 1e-9)[0]) + 1
     else:
         first = 0
-    return ColonyRun(best_nodes, best_len, tuple(ties), curve, first, lost)
+    return ColonyRun(best_nodes, best_len, tuple(c for _, c in pool), curve, first, lost)
 
 
 def _fail(
@@ -663,7 +697,7 @@ def plan(
 
         best_wp: np.ndarray | None = None
         best_wl = math.inf
-        for t in run.ties:
+        for t in run.candidates:
             tc = graph.cells[t]
             wp = optimise_path(grid, tc, clearance=p.robot_radius, method=p.smoothing)
             wl = path_length(wp)

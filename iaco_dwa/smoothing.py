@@ -11,10 +11,10 @@ Methods (``method=``):
 * ``"paper"``: Steps 1-3 as written. From the anchor (first the start ``S``), connect the path points in
   turn; when the segment from the anchor to the current point is blocked, the previous point and the current
   point become key nodes and the current point the new anchor. Key nodes plus ``S`` and ``T`` are joined.
-* ``"greedy"``: the paper's key nodes, then a "furthest visible" pass over them: from each kept node jump to
+* ``"greedy"`` (default): the paper's key nodes, then a "furthest visible" pass over them: from each kept node jump to
   the furthest later key node in sight. (A departure from the paper: it drops redundant key nodes, e.g. the
   pair ``B, C`` of the paper's Figure 3 when ``B`` sees past ``C``.)
-* ``"shortest"`` (default): the shortest polyline whose vertices are a subsequence of the grid path's cells
+* ``"shortest"``: the shortest polyline whose vertices are a subsequence of the grid path's cells
   (dynamic programming over the visibility among the path's cells). Never longer than ``"paper"`` or
   ``"greedy"``, since those are subsequences too. (A departure from the paper, which stops at Step 3.)
 
@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -115,54 +115,73 @@ def segments_visible(
     return d > 0.0 - slack if m == 0.0 else d >= m - slack
 
 
-def _visible_fn(grid: GridMap, pts: np.ndarray, clearance: float) -> Callable[[int, int], bool]:
-    def vis(i: int, j: int) -> bool:
-        return bool(grid.line_of_sight(pts[i], pts[j], clearance=clearance))
+def _confirm(grid: GridMap, points: np.ndarray, idx: list[int], clearance: float) -> list[int]:
+    """Check every shortcut of ``idx`` with the exact per-segment test; expand to the grid steps if it fails.
 
-    return vis
+    The batched test and :meth:`GridMap.line_of_sight` compute the same distance, but not with the same
+    floating-point operations: this makes the exact test the one that decides.
+    """
+    out = [idx[0]]
+    for a, b in itertools.pairwise(idx):
+        if b - a > 1 and not grid.line_of_sight(points[a], points[b], clearance=clearance):
+            out.extend(range(a + 1, b + 1))
+        else:
+            out.append(b)
+    return out
 
 
 def key_node_indices(grid: GridMap, points: np.ndarray, clearance: float) -> list[int]:
-    """Steps 2-3 of section 3.1.3: indices into ``points`` ``(N, 2)`` [m] of ``S``, the key nodes and ``T``."""
+    """Steps 2-3 of section 3.1.3: indices into ``points`` ``(N, 2)`` [m] of ``S``, the key nodes and ``T``.
+
+    From the anchor, the segments to all later points are tested at once; the first blocked one, ``j``, makes
+    ``j - 1`` and ``j`` key nodes and ``j`` the new anchor (the same outcome as testing them one by one).
+    """
     n = points.shape[0]
     if n <= 2:
         return list(range(n))
-    vis = _visible_fn(grid, points, clearance)
     keys = [0]
     anchor = 0
-    for j in range(2, n):
-        if not vis(anchor, j):
-            for k in (j - 1, j):
-                if keys[-1] != k:
-                    keys.append(k)
-            anchor = j
+    while anchor < n - 2:
+        js = np.arange(anchor + 2, n)
+        vis = segments_visible(grid, np.repeat(points[[anchor]], js.size, axis=0), points[js], clearance)
+        blocked = np.flatnonzero(~vis)
+        if not blocked.size:
+            break
+        j = int(js[blocked[0]])
+        for k in (j - 1, j):
+            if keys[-1] != k:
+                keys.append(k)
+        anchor = j
     if keys[-1] != n - 1:
         keys.append(n - 1)
-    return keys
+    return _confirm(grid, points, keys, clearance)
+
+
+def _visibility(grid: GridMap, points: np.ndarray, idx: list[int], clearance: float) -> np.ndarray:
+    """``(K, K)`` bool, True where ``points[idx[a]]`` sees ``points[idx[b]]`` (upper triangle; steps always)."""
+    k = len(idx)
+    sel = points[idx]
+    ii, jj = np.triu_indices(k, k=1)
+    vis = np.zeros((k, k), dtype=bool)
+    vis[ii, jj] = segments_visible(grid, sel[ii], sel[jj], clearance)
+    vis[np.arange(k - 1), np.arange(1, k)] = True  # kept as they are (see the module docstring)
+    return vis
 
 
 def _greedy(grid: GridMap, points: np.ndarray, idx: list[int], clearance: float) -> list[int]:
-    vis = _visible_fn(grid, points, clearance)
+    vis = _visibility(grid, points, idx, clearance)
     out = [idx[0]]
     i = 0
     while i < len(idx) - 1:
-        nxt = i + 1
-        for j in range(len(idx) - 1, i + 1, -1):
-            if vis(idx[i], idx[j]):
-                nxt = j
-                break
+        nxt = int(np.flatnonzero(vis[i])[-1])  # the furthest later node in sight
         out.append(idx[nxt])
         i = nxt
-    return out
+    return _confirm(grid, points, out, clearance)
 
 
 def _shortest(grid: GridMap, points: np.ndarray, clearance: float) -> list[int]:
     n = points.shape[0]
-    ii, jj = np.triu_indices(n, k=1)
-    ok = segments_visible(grid, points[ii], points[jj], clearance)
-    adj = np.zeros((n, n), dtype=bool)
-    adj[ii[ok], jj[ok]] = True
-    adj[np.arange(n - 1), np.arange(1, n)] = True  # grid steps are always allowed (kept as they are)
+    adj = _visibility(grid, points, list(range(n)), clearance)
     seg = np.hypot(*(points[None, :, :] - points[:, None, :]).transpose(2, 0, 1))
     cost = np.full(n, math.inf)
     prev = np.full(n, -1, dtype=np.int64)
@@ -176,21 +195,14 @@ def _shortest(grid: GridMap, points: np.ndarray, clearance: float) -> list[int]:
     while out[-1] != 0:
         out.append(int(prev[out[-1]]))
     out.reverse()
-    # confirm every shortcut with the exact per-segment test; fall back to the grid steps where it disagrees
-    fixed = [out[0]]
-    for a, b in itertools.pairwise(out):
-        if b - a > 1 and not grid.line_of_sight(points[a], points[b], clearance=clearance):
-            fixed.extend(range(a + 1, b + 1))
-        else:
-            fixed.append(b)
-    return fixed
+    return _confirm(grid, points, out, clearance)
 
 
 def optimise_path(
     grid: GridMap,
     cells: np.ndarray | Sequence[Sequence[int]],
     clearance: float = 0.175,
-    method: str = "shortest",
+    method: str = "greedy",
 ) -> np.ndarray:
     """Optimise a grid path into world waypoints.
 

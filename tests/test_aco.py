@@ -44,6 +44,21 @@ def test_eq1_mu_as_written_and_floored() -> None:
     np.testing.assert_allclose(mu, [0.8, 0.05, 1.0, 1.0], rtol=0, atol=1e-15)
 
 
+def test_eq1_line_reading() -> None:
+    cells = np.array([[0, 2], [2, 2], [4, 4], [0, 0]])
+    mu = aco.line_factor(cells, (0, 0), (2, 2), mu_min=0.05)
+    # (0,2): j->T = (2,0) against S->T = (2,2): cos 45 deg; goal: 1; behind the goal: floor; the start: 1
+    np.testing.assert_allclose(mu, [math.sqrt(0.5), 1.0, 0.05, 1.0], rtol=0, atol=1e-15)
+
+
+def test_candidate_pool_keeps_shortest_distinct() -> None:
+    pool: list[tuple[float, np.ndarray]] = []
+    a, b, c = np.array([0, 1]), np.array([0, 2]), np.array([0, 3])
+    for ln, path in ((5.0, a), (3.0, b), (3.0, b), (4.0, c), (6.0, a)):
+        aco._offer(pool, ln, path, 2)
+    assert [(ln, q.tolist()) for ln, q in pool] == [(3.0, [0, 2]), (4.0, [0, 3])]
+
+
 def test_eqs5_to_7_one_update_with_clamp() -> None:
     tau = np.ones((2, 8))
     # rho 0.5, Q 1: best edge (0, 1) with L_best 2 -> 0.5 + 0.5 * 1/2 = 0.75
@@ -125,6 +140,9 @@ def test_presets() -> None:
         (dict(q0=1.5), "q0"),
         (dict(smoothing="spline"), "smoothing"),
         (dict(backend="cuda"), "backend"),
+        (dict(mu_mode="y_axis"), "mu_mode"),
+        (dict(dead_end="retry"), "dead_end"),
+        (dict(candidates=0), "candidates"),
     ],
 )
 def test_params_validated(kw: dict[str, object], msg: str) -> None:
@@ -232,14 +250,21 @@ def _check_grid_path(grid: GridMap, cells: np.ndarray, s: tuple[int, int], g: tu
 
 
 @settings(max_examples=40)
-@given(maps(), st.integers(0, 2**31 - 1))
+@given(
+    maps(),
+    st.integers(0, 2**31 - 1),
+    st.sampled_from(["x_axis", "line"]),
+    st.sampled_from(["drop", "punish"]),
+    st.sampled_from(["paper", "greedy", "shortest"]),
+)
 def test_colony_paths_are_legal_and_never_beat_the_optima(
-    case: tuple[GridMap, tuple[int, int], tuple[int, int]], seed: int
+    case: tuple[GridMap, tuple[int, int], tuple[int, int]], seed: int, mu: str, dead: str, smooth: str
 ) -> None:
     grid, s, g = case
     graph = GridGraph.build(grid)
     nodes, opt = astar(graph, graph.node(s), graph.node(g))
-    r = aco.plan(grid, s, g, ACOParams.iaco(**FAST), rng=seed)
+    params = ACOParams.iaco(mu_mode=mu, dead_end=dead, smoothing=smooth, candidates=2, **FAST)
+    r = aco.plan(grid, s, g, params, rng=seed)
     if not nodes.size:
         assert not r.success and r.reason == "goal unreachable from start"
         return

@@ -48,18 +48,24 @@ def main(out: Path) -> None:
 
     # 1. time per run on the classic map
     rows: list[dict[str, object]] = []
-    iaco_runs = []
-    for name in ("aco", "sim1", "iaco"):
+    iaco_runs: dict[str, list] = {}
+    variants = [
+        ("aco", "aco", None),
+        ("sim1", "sim1", None),
+        ("iaco", "iaco", None),
+        ("iaco", "iaco mu=line", ACOParams.iaco(mu_mode="line")),
+    ]
+    for name, label, params in variants:
         plan = get_planner(name)
-        plan(grid, CLASSIC_START, CLASSIC_GOAL, rng=0)  # numba compile / cache load, not timed
-        rs = [plan(grid, CLASSIC_START, CLASSIC_GOAL, rng=s) for s in range(RUNS)]
+        plan(grid, CLASSIC_START, CLASSIC_GOAL, params, rng=0)  # numba compile / cache load, not timed
+        rs = [plan(grid, CLASSIC_START, CLASSIC_GOAL, params, rng=s) for s in range(RUNS)]
         if name == "iaco":
-            iaco_runs = rs
+            iaco_runs[label] = rs
         t = np.array([r.runtime_s for r in rs])
         gl = np.array([r.grid_length for r in rs])
         rows.append(
             dict(
-                planner=name,
+                planner=label,
                 backend="numba",
                 runs=RUNS,
                 t_mean=float(t.mean()),
@@ -98,20 +104,26 @@ def main(out: Path) -> None:
     sections += [f"## {title}", "", to_markdown(rows, cols)]
 
     # 2. optimality of IACO on the classic map
-    hits = sum(abs(r.grid_length - astar.grid_length) <= 1e-6 for r in iaco_runs)
-    ratio = np.array([r.length / anyang.length for r in iaco_runs])
-    orow = [
-        dict(
-            astar=astar.grid_length,
-            anyangle=anyang.length,
-            hits=f"{hits}/{RUNS}",
-            within2=f"{int(np.sum(ratio <= 1.02 + 1e-12))}/{RUNS}",
-            within1=f"{int(np.sum(ratio <= 1.01 + 1e-12))}/{RUNS}",
-            worst=float((ratio.max() - 1) * 100),
-            mean=float((ratio.mean() - 1) * 100),
+    orow = []
+    ratios = {}
+    for label, rs in iaco_runs.items():
+        hits = sum(abs(r.grid_length - astar.grid_length) <= 1e-6 for r in rs)
+        ratio = np.array([r.length / anyang.length for r in rs])
+        ratios[label] = ratio
+        orow.append(
+            dict(
+                planner=label,
+                astar=astar.grid_length,
+                anyangle=anyang.length,
+                hits=f"{hits}/{RUNS}",
+                within2=f"{int(np.sum(ratio <= 1.02 + 1e-12))}/{RUNS}",
+                within1=f"{int(np.sum(ratio <= 1.01 + 1e-12))}/{RUNS}",
+                worst=float((ratio.max() - 1) * 100),
+                mean=float((ratio.mean() - 1) * 100),
+            )
         )
-    ]
     ocols = [
+        Column("planner"),
         Column("astar", "A* [m]", ".4f"),
         Column("anyangle", "any-angle [m]", ".4f"),
         Column("hits", "grid = A* (target >= 18/20)"),
@@ -122,8 +134,10 @@ def main(out: Path) -> None:
     ]
     title = "IACO on the classic map: grid path vs A*, optimised length vs the any-angle optimum"
     print(to_terminal(orow, ocols, title=title))
-    per_run = ", ".join(f"{(x - 1) * 100:.2f}" for x in ratio)
-    sections += [f"## {title}", "", to_markdown(orow, ocols), f"Excess per run [%]: {per_run}", ""]
+    sections += [f"## {title}", "", to_markdown(orow, ocols)]
+    for label, ratio in ratios.items():
+        per_run = ", ".join(f"{(x - 1) * 100:.2f}" for x in ratio)
+        sections += [f"Excess per run, {label} [%]: {per_run}", ""]
 
     # 3. run time against map size
     srows: list[dict[str, object]] = []
