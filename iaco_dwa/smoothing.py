@@ -47,12 +47,13 @@ def _boxes(grid: GridMap) -> tuple[np.ndarray, np.ndarray]:
 
 
 def segments_clearance(
-    grid: GridMap, p: np.ndarray, q: np.ndarray, limit: float = math.inf, chunk: int = 256
+    grid: GridMap, p: np.ndarray, q: np.ndarray, limit: float = math.inf, chunk: int = 4096
 ) -> np.ndarray:
     """Exact clearance [m] of many world segments ``p[i]``-``q[i]`` (``(S, 2)`` each), map edges as walls.
 
     The same quantity as :meth:`GridMap.segment_clearance` (distance to the nearest occupied square, 0 on
-    contact), for all segments at once, capped at ``limit``.
+    contact), for all segments at once, capped at ``limit``. Only (segment, square) pairs whose bounding boxes
+    come within ``limit`` of each other are evaluated.
     """
     p = np.asarray(p, dtype=float).reshape(-1, 2)
     q = np.asarray(q, dtype=float).reshape(-1, 2)
@@ -64,42 +65,59 @@ def segments_clearance(
     lo, hi = _boxes(grid)
     if lo.shape[0] == 0 or p.shape[0] == 0:
         return out
-    corners = np.stack([lo, hi, np.stack([lo[:, 0], hi[:, 1]], 1), np.stack([hi[:, 0], lo[:, 1]], 1)], 1)
-    for s0 in range(0, p.shape[0], chunk):
-        a = p[s0 : s0 + chunk, None, :]  # (S, 1, 2)
-        b = q[s0 : s0 + chunk, None, :]
-        d = b - a
-        # slab test: does the segment meet the box?
-        with np.errstate(divide="ignore", invalid="ignore"):
-            small = np.abs(d) <= 1e-15
-            inv = np.where(small, np.inf, 1.0 / np.where(small, 1.0, d))
-            t1 = (lo[None] - a) * inv
-            t2 = (hi[None] - a) * inv
-        tmin = np.minimum(t1, t2)
-        tmax = np.maximum(t1, t2)
-        inside = (a >= lo[None]) & (a <= hi[None])
-        tmin = np.where(small, np.where(inside, -np.inf, np.inf), tmin)
-        tmax = np.where(small, np.where(inside, np.inf, -np.inf), tmax)
-        enter = np.maximum(np.maximum(tmin[..., 0], tmin[..., 1]), 0.0)
-        leave = np.minimum(np.minimum(tmax[..., 0], tmax[..., 1]), 1.0)
-        hit = enter <= leave  # (S, K)
-
-        def point_box(pt: np.ndarray) -> np.ndarray:
-            gap = np.maximum(np.maximum(lo[None] - pt, pt - hi[None]), 0.0)
-            return np.hypot(gap[..., 0], gap[..., 1])
-
-        ends = np.minimum(point_box(a), point_box(b))  # (S, K)
-        dd = np.einsum("sij,sij->s", d, d)[:, None, None]  # (S, 1, 1)
-        rel = corners[None] - a[:, :, None, :]  # (S, K, 4, 2)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = np.clip(np.einsum("skcj,sij->skc", rel, d) / dd, 0.0, 1.0)
-        t = np.where(dd > 0, t, 0.0)
-        foot = t[..., None] * d[:, :, None, :]
-        cd = np.hypot(rel[..., 0] - foot[..., 0], rel[..., 1] - foot[..., 1]).min(axis=2)
-        dist = np.minimum(ends, cd)
-        dist[hit] = 0.0
-        out[s0 : s0 + chunk] = np.minimum(out[s0 : s0 + chunk], dist.min(axis=1))
+    span = float(limit) if math.isfinite(limit) else math.inf
+    smin = np.minimum(p, q) - span
+    smax = np.maximum(p, q) + span
+    for s0 in range(0, p.shape[0], max(1, chunk // max(1, lo.shape[0] // 64 + 1))):
+        sl = slice(s0, s0 + max(1, chunk // max(1, lo.shape[0] // 64 + 1)))
+        near = (
+            (lo[None, :, 0] <= smax[sl, None, 0])
+            & (hi[None, :, 0] >= smin[sl, None, 0])
+            & (lo[None, :, 1] <= smax[sl, None, 1])
+            & (hi[None, :, 1] >= smin[sl, None, 1])
+        )
+        si, bi = np.nonzero(near)
+        if si.size == 0:
+            continue
+        si_g = si + s0
+        dist = _pair_distance(p[si_g], q[si_g], lo[bi], hi[bi])
+        np.minimum.at(out, si_g, dist)
     return out
+
+
+def _pair_distance(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Distance between segment ``a[i]``-``b[i]`` and box ``[lo[i], hi[i]]``, ``(P,)`` (0 where they meet)."""
+    d = b - a
+    with np.errstate(divide="ignore", invalid="ignore"):
+        small = np.abs(d) <= 1e-15
+        inv = np.where(small, np.inf, 1.0 / np.where(small, 1.0, d))
+        t1 = (lo - a) * inv
+        t2 = (hi - a) * inv
+    tmin = np.minimum(t1, t2)
+    tmax = np.maximum(t1, t2)
+    inside = (a >= lo) & (a <= hi)
+    tmin = np.where(small, np.where(inside, -np.inf, np.inf), tmin)
+    tmax = np.where(small, np.where(inside, np.inf, -np.inf), tmax)
+    enter = np.maximum(np.maximum(tmin[:, 0], tmin[:, 1]), 0.0)
+    leave = np.minimum(np.minimum(tmax[:, 0], tmax[:, 1]), 1.0)
+    hit = enter <= leave
+
+    def point_box(pt: np.ndarray) -> np.ndarray:
+        gap = np.maximum(np.maximum(lo - pt, pt - hi), 0.0)
+        return np.hypot(gap[:, 0], gap[:, 1])
+
+    ends = np.minimum(point_box(a), point_box(b))
+    corners = np.stack([lo, hi, np.stack([lo[:, 0], hi[:, 1]], 1), np.stack([hi[:, 0], lo[:, 1]], 1)], 1)
+    rel = corners - a[:, None, :]  # (P, 4, 2)
+    dd = np.einsum("ij,ij->i", d, d)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.clip(np.einsum("icj,ij->ic", rel, d) / dd[:, None], 0.0, 1.0)
+    t = np.where(dd[:, None] > 0, t, 0.0)
+    foot = t[..., None] * d[:, None, :]
+    cd = np.hypot(rel[..., 0] - foot[..., 0], rel[..., 1] - foot[..., 1]).min(axis=1)
+    dist = np.minimum(ends, cd)
+    dist[hit] = 0.0
+    return dist
 
 
 def segments_visible(
