@@ -160,12 +160,18 @@ def key_node_indices(grid: GridMap, points: np.ndarray, clearance: float) -> lis
     keys = [0]
     anchor = 0
     while anchor < n - 2:
-        js = np.arange(anchor + 2, n)
-        vis = segments_visible(grid, np.repeat(points[[anchor]], js.size, axis=0), points[js], clearance)
-        blocked = np.flatnonzero(~vis)
-        if not blocked.size:
+        j = -1
+        lo, width = anchor + 2, 8
+        while lo < n:  # windows of growing width: the first blocked point is usually near the anchor
+            js = np.arange(lo, min(n, lo + width))
+            vis = segments_visible(grid, np.repeat(points[[anchor]], js.size, axis=0), points[js], clearance)
+            blocked = np.flatnonzero(~vis)
+            if blocked.size:
+                j = int(js[blocked[0]])
+                break
+            lo, width = lo + width, width * 2
+        if j < 0:
             break
-        j = int(js[blocked[0]])
         for k in (j - 1, j):
             if keys[-1] != k:
                 keys.append(k)
