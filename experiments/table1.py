@@ -143,7 +143,10 @@ def _markdown(t: Table1, runs: int, seed: int) -> str:
             "Length: of the returned polyline (the optimised one for IACO, the grid path otherwise). "
             "Turns: heading changes along it. Iterations: first iteration at which the best-so-far length "
             "reached its final value. `grid = A*`: runs whose grid path is as short as A*'s. Time: per run, "
-            "after one untimed warm-up run (numba compilation).",
+            "after one untimed warm-up run (numba compilation). Readings of the paper where it is silent "
+            "(eta = 1/distance to the goal, mu of Eq (1) as written, pheromone bounds, dead ends) are listed "
+            "in `iaco_dwa/aco.py`; Simulation 1 and IACO share their colony runs (same seeds), so their "
+            "iterations agree.",
             "",
             "## Ours",
             "",
