@@ -20,6 +20,7 @@ COMMAND_MODULES: list[str] = [
     "experiments.cmd_experiment",
     "experiments.cmd_demo",
     "experiments.cmd_scenarios",
+    "experiments.cmd_plan",
 ]
 
 
