@@ -34,9 +34,9 @@
   <worldbody>
     <body name="base" childclass="qbot2e">
       <freejoint name="root"/>
-      <!-- Kobuki base 2.4 kg + deck, Raspberry Pi and Kinect 0.9 kg (chosen, see README): 3.3 kg here,
-           plus 0.1 kg per wheel = 3.5 kg in all. -->
-      <inertial pos="0 0 0.098" mass="3.3" diaginertia="0.036 0.036 0.0457"/>
+      <!-- Kobuki base 2.4 kg + deck and Raspberry Pi 0.35 kg + Kinect 0.55 kg (chosen, derivation in the
+           README) = 3.3 kg here, plus 0.1 kg per wheel = 3.5 kg in all. -->
+      <inertial pos="0.005 0 0.104" mass="3.3" diaginertia="0.0446 0.0416 0.0463"/>
       <geom name="shell" class="collision" type="cylinder" size="0.175 0.045" pos="0 0 0.06"/>
       <geom name="deck" class="collision" type="cylinder" size="0.175 0.005" pos="0 0 0.175"/>
       <geom name="kinect" class="collision" type="box" size="0.032 0.14 0.019" pos="0.03 0 0.251"/>
@@ -46,9 +46,9 @@
       <geom name="post_right_visual" class="visual" type="cylinder" size="0.008 0.035" pos="0 -0.1 0.14" rgba="0.75 0.75 0.78 1"/>
       <geom name="kinect_visual" class="visual" type="box" size="0.032 0.14 0.019" pos="0.03 0 0.251" rgba="0.05 0.05 0.05 1"/>
       <geom name="front_marker_visual" class="visual" type="box" size="0.02 0.02 0.002" pos="0.14 0 0.106" rgba="0.9 0.6 0.1 1"/>
-      <geom name="caster_front" class="caster" pos="0.115 0 0.017"/>
-      <geom name="caster_back" class="caster" pos="-0.135 0 0.017"/>
-      <site name="imu" pos="0.056 0.062 0.0302"/>
+      <geom name="caster_front" class="caster" pos="0.115 0 0.018"/>
+      <geom name="caster_back" class="caster" pos="-0.135 0 0.018"/>
+      <site name="imu" pos="0.056 0.062 0.0304"/>
       <site name="kinect" pos="0.062 0 0.251"/>
       <camera name="head" pos="0.064 0 0.251" xyaxes="0 -1 0 0 0 1" fovy="45.6"/>
       <camera name="chase" pos="-1.2 0 0.9" xyaxes="0 -1 0 0.574 0 0.819" fovy="60"/>

@@ -56,8 +56,8 @@ def test_casters_are_frictionless_and_win_against_the_floor() -> None:
         assert m.geom_condim[g] == 1
         assert m.geom_priority[g] == 1
         assert np.all(m.geom_friction[g] == 0.0)
-        # touching the floor when the wheels do: sphere bottom at z = 0
-        assert m.geom_pos[g][2] - m.geom_size[g][0] == pytest.approx(0.0)
+        # 1 mm above the floor: the wheels carry the weight, as the Kobuki's sprung wheels do
+        assert m.geom_pos[g][2] - m.geom_size[g][0] == pytest.approx(0.001)
 
 
 def test_robot_sensors() -> None:
