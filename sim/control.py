@@ -112,19 +112,34 @@ class WheelPID:
         if not np.all(m.actuator_ctrllimited[self._act]) or np.any(hi <= 0.0) or np.any(lo >= 0.0):
             raise ParameterError("WheelPID: both wheel motors need a ctrlrange around 0 (their torque limit)")
         self._lo, self._hi = lo, hi
-        self._dt = float(m.opt.timestep)
+        self._lo_list, self._hi_list = lo.tolist(), hi.tolist()
+        self._dof_list, self._act_list = self._dof.tolist(), self._act.tolist()
         self.target = np.zeros(2)
         self.reset()
 
     def reset(self) -> None:
         """Forget the integral and the last measurement (call at the start of an episode)."""
-        self._integral = np.zeros(2)
-        self._last: np.ndarray | None = None
+        self._integral_list = [0.0, 0.0]
+        self._last: list[float | None] = [None, None]
+
+    @property
+    def integral(self) -> np.ndarray:
+        """``(2,)`` the integral terms of the two wheels [N m]."""
+        return np.array(self._integral_list)
 
     @property
     def torque_limit(self) -> np.ndarray:
         """``(2,)`` largest torque of each motor [N m] (the upper end of its ``ctrlrange``)."""
         return self._hi.copy()
+
+    @property
+    def target(self) -> np.ndarray:
+        """``(2,)`` wheel speed set-points ``(left, right)`` [rad/s] (a copy)."""
+        return np.array(self._target_list)
+
+    @target.setter
+    def target(self, value: np.ndarray) -> None:
+        self._target_list = [float(value[0]), float(value[1])]
 
     def set_wheel_target(self, left: float, right: float) -> None:
         """Set the wheel speed set-points directly [rad/s] (clamped to +/- ``max_wheel_speed``)."""
@@ -158,16 +173,26 @@ class WheelPID:
         """
         d: mujoco.MjData = raw_mujoco(data)
         dt = float(raw_mujoco(model).opt.timestep)
-        speed = np.asarray(d.qvel[self._dof], dtype=float)
         g = self.gains
-        err = self.target - speed
-        rate = np.zeros(2) if self._last is None else (speed - self._last) / dt
-        self._last = speed
-        candidate = self._integral + g.ki * err * dt
-        raw = g.kp * err + candidate - g.kd * rate
-        out = np.clip(raw, self._lo, self._hi)
-        # Conditional integration: keep the old integral where the output saturates in the error's direction.
-        wind = (raw != out) & (np.sign(err) == np.sign(raw - out))
-        self._integral = np.clip(np.where(wind, self._integral, candidate), self._lo, self._hi)
-        d.ctrl[self._act] = out
-        return out
+        qvel, ctrl = d.qvel, d.ctrl
+        out = [0.0, 0.0]
+        # Plain floats: this runs 500 times a simulated second, and two-element numpy arithmetic costs
+        # several times more than the physics step it precedes.
+        for k in range(2):
+            speed = float(qvel[self._dof_list[k]])
+            err = self._target_list[k] - speed
+            last = self._last[k]
+            rate = 0.0 if last is None else (speed - last) / dt
+            self._last[k] = speed
+            lo, hi = self._lo_list[k], self._hi_list[k]
+            integral = self._integral_list[k]
+            candidate = integral + g.ki * err * dt
+            raw = g.kp * err + candidate - g.kd * rate
+            u = hi if raw > hi else lo if raw < lo else raw
+            # Conditional integration: keep the old integral while the output saturates in the error's direction.
+            if raw == u or (err > 0.0) != (raw > u):
+                integral = candidate
+            self._integral_list[k] = hi if integral > hi else lo if integral < lo else integral
+            ctrl[self._act_list[k]] = u
+            out[k] = u
+        return np.array(out)

@@ -109,7 +109,7 @@ def test_anti_windup_against_a_wall() -> None:
     pid = WheelPID(room, P)
     pid.set_target(0.5, 0.0)
     _run(room, d, pid, 2.0)  # pushing against the carton, saturated
-    assert np.all(np.abs(pid._integral) < 0.05)  # not wound up to the torque limit
+    assert np.all(np.abs(pid.integral) < 0.05)  # not wound up to the torque limit
     pid.set_target(0.0, 0.0)
     speed = np.array(QBot(room, d).wheel_speeds())
     first = pid.update(room, d)
