@@ -51,7 +51,7 @@
       <site name="imu" pos="0.056 0.062 0.0304"/>
       <site name="kinect" pos="0.062 0 0.251"/>
       <camera name="head" pos="0.064 0 0.251" xyaxes="0 -1 0 0 0 1" fovy="45.6"/>
-      <camera name="chase" pos="-1.2 0 0.9" xyaxes="0 -1 0 0.574 0 0.819" fovy="60"/>
+      <camera name="chase" pos="-0.7 0 1.1" xyaxes="0 -1 0 0.707 0 0.707" fovy="60"/>
       <!-- The range ring: 72 rays every 5 degrees from -180 degrees, cast along each site's +z from the
            Kinect height. A rangefinder ignores the geoms of its own body (the shell, deck and Kinect). -->
       <site name="scan_origin" pos="0 0 0.251"/>

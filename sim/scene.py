@@ -421,7 +421,7 @@ def build_scene(
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.visual.headlight.ambient = [0.3, 0.3, 0.3]
-    spec.visual.headlight.diffuse = [0.5, 0.5, 0.5]
+    spec.visual.headlight.diffuse = [0.4, 0.4, 0.4]
 
     x0, x1, y0, y1 = grid.extent
     cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
@@ -448,9 +448,9 @@ def build_scene(
     spec.worldbody.add_light(
         name="sun",
         pos=[cx, cy, 6.0],
-        dir=[0.0, 0.0, -1.0],
+        dir=[0.3, 0.2, -1.0],
         type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
-        diffuse=[0.6, 0.6, 0.6],
+        diffuse=[0.5, 0.5, 0.5],
         castshadow=False,
     )
     for box in _grid_boxes(grid, float(obstacle_height)):
@@ -459,11 +459,15 @@ def build_scene(
         for box in _outer_walls(grid, float(obstacle_height)):
             _add_box(spec, box, _WALL_RGBA)
     if cameras:
-        fovy = 45.0
-        tan = math.tan(math.radians(fovy) / 2.0)
+        # Orthographic, looking straight down: fovy is the visible height [m]; fit the map at the
+        # offscreen buffer's aspect ratio with a 5 % margin.
         aspect = spec.visual.global_.offwidth / spec.visual.global_.offheight
-        h = 1.05 * max(half_h, half_w / aspect) / tan + obstacle_height
-        spec.worldbody.add_camera(name="top", pos=[cx, cy, h], fovy=fovy)
+        spec.worldbody.add_camera(
+            name="top",
+            pos=[cx, cy, obstacle_height + 4.0],
+            proj=mujoco.mjtProjection.mjPROJ_ORTHOGRAPHIC,
+            fovy=1.05 * max(2.0 * half_h, 2.0 * half_w / aspect),
+        )
 
     frame = spec.worldbody.add_frame(name="robot_start", pos=[x, y, 0.0], quat=yaw_quat(yaw))
     spec.attach(load_robot_spec(params, rangefinders=rangefinders), frame=frame, prefix=ROBOT_PREFIX)

@@ -68,7 +68,7 @@ def _scan_cost(model: mujoco.MjModel, method: str, calls: int) -> float:
 
 
 def _raw_multiray_cost(model: mujoco.MjModel, calls: int) -> float:
-    """Seconds per bare ``mj_multiRay`` call of the 72-ray ring (no Python post-processing)."""
+    """Seconds per ``RangeScanner.raw_ranges()``: ray directions and one ``mj_multiRay``, no noise or points."""
     d = mujoco.MjData(model)
     mujoco.mj_forward(model, d)
     scanner = RangeScanner(model, d)
@@ -176,7 +176,7 @@ def main(out: Path) -> None:
     scan_cols = [
         Column("scene"),
         Column("multiray_us", "multiRay scan() [us]", ".1f"),
-        Column("raw_us", "bare mj_multiRay [us]", ".1f"),
+        Column("raw_us", "raw_ranges() [us]", ".1f"),
         Column("sensors_read_us", "sensor scan() [us]", ".1f"),
         Column("ring_step_us", "ring cost per physics step [us]", ".1f"),
         Column("multiray_tick_us", "multiRay per 10 Hz tick [us]", ".1f"),

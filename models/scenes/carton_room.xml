@@ -10,7 +10,7 @@
   <statistic center="1.5 0 0.5" extent="3"/>
 
   <visual>
-    <headlight ambient="0.3 0.3 0.3" diffuse="0.5 0.5 0.5"/>
+    <headlight ambient="0.3 0.3 0.3" diffuse="0.4 0.4 0.4"/>
     <global azimuth="120" elevation="-40"/>
   </visual>
 
@@ -28,8 +28,7 @@
   </default>
 
   <worldbody>
-    <light name="sun" pos="1.5 0 6" dir="0 0 -1" directional="true" diffuse="0.6 0.6 0.6" castshadow="false"/>
-    <light name="lamp" pos="1.5 0 2.5" dir="0 0 -1" diffuse="0.3 0.3 0.3"/>
+    <light name="sun" pos="1.5 0 6" dir="0.3 0.2 -1" directional="true" diffuse="0.5 0.5 0.5" castshadow="false"/>
     <geom name="floor" type="plane" pos="1.5 0 0" size="3.5 3 0.05" material="floor" group="0"/>
     <!-- inner room x in [-0.5, 3.5], y in [-1.5, 1.5]; walls 0.1 m thick outside it, 1.0 m high -->
     <geom name="obstacle_wall_south" class="obstacle" pos="1.5 -1.55 0.5" size="2.1 0.05 0.5" material="wall"/>
@@ -42,6 +41,7 @@
     <geom name="obstacle_carton_3" class="obstacle" pos="1.5 -0.25 0.5" size="0.25 0.25 0.5" material="carton"/>
     <geom name="obstacle_carton_4" class="obstacle" pos="1.5 0.25 0.5" size="0.25 0.25 0.5" material="carton"/>
     <site name="goal" pos="3 0 0.005" type="cylinder" size="0.1 0.005" rgba="0.1 0.8 0.2 0.6" group="4"/>
-    <camera name="top" pos="1.5 0 4.6" fovy="45"/>
+    <!-- orthographic: fovy is the visible height [m]; 3.3 m shows the whole 4.2 m x 3.2 m room at 4:3 -->
+    <camera name="top" pos="1.5 0 5" projection="orthographic" fovy="3.3"/>
   </worldbody>
 </mujoco>
