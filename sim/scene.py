@@ -20,7 +20,6 @@ from __future__ import annotations
 import functools
 import math
 import re
-import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -49,7 +48,6 @@ __all__ = [
     "load_robot_spec",
     "occupied_rectangles",
     "rasterise_boxes",
-    "timed_build",
 ]
 
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
@@ -199,11 +197,13 @@ def carton_room_grid(resolution: float = 0.05) -> GridMap:
 
 # ---------------------------------------------------------------------- grid -> boxes
 def occupied_rectangles(occupancy: np.ndarray) -> np.ndarray:
-    """Cover the occupied cells with few disjoint rectangles (greedy maximal rectangles).
+    """Cover the occupied cells with few disjoint rectangles.
 
-    Scanning rows from the top, each maximal run of occupied, not yet covered cells is grown downwards as long
-    as the rows below are occupied and uncovered over the whole run. The union of the rectangles is exactly
-    the set of occupied cells and no two overlap.
+    Each row is cut into maximal runs of occupied cells; a run identical (same first and last column) to one
+    in the row above extends that rectangle downwards, any other run starts a new one. Done along rows and
+    along columns, the orientation with fewer rectangles wins. The union of the rectangles is exactly the set
+    of occupied cells, no two overlap, and there are never more rectangles than maximal runs along the rows
+    (or the columns): a 1-cell-thick wall is one box, a solid block is one box.
 
     Args:
         occupancy: ``(H, W)`` bool, True = occupied.
@@ -212,21 +212,31 @@ def occupied_rectangles(occupancy: np.ndarray) -> np.ndarray:
         ``(K, 4)`` int64 rows ``(row0, col0, row1, col1)``, half-open: rows ``row0..row1-1``, cols ``col0..col1-1``.
     """
     occ = np.asarray(occupancy, dtype=bool)
-    h = occ.shape[0]
-    covered = np.zeros_like(occ)
+    by_rows = _merge_runs(occ)
+    by_cols = _merge_runs(occ.T)[:, [1, 0, 3, 2]]
+    return by_cols if len(by_cols) < len(by_rows) else by_rows
+
+
+def _merge_runs(occ: np.ndarray) -> np.ndarray:
+    """Rectangles from identical row runs stacked downwards (see :func:`occupied_rectangles`)."""
+    h, w = occ.shape
+    padded = np.zeros((h, w + 2), dtype=np.int8)
+    padded[:, 1:-1] = occ
+    step = np.diff(padded, axis=1)
+    starts_r, starts_c = np.nonzero(step == 1)
+    _, ends_c = np.nonzero(step == -1)  # row-major order matches the starts one to one
+    rows: list[list[tuple[int, int]]] = [[] for _ in range(h)]
+    for r, c0, c1 in zip(starts_r.tolist(), starts_c.tolist(), ends_c.tolist(), strict=True):
+        rows[r].append((c0, c1))
     rects: list[tuple[int, int, int, int]] = []
-    for r in range(h):
-        free_run = occ[r] & ~covered[r]
-        if not free_run.any():
-            continue
-        padded = np.concatenate(([False], free_run, [False])).astype(np.int8)
-        edges = np.flatnonzero(np.diff(padded))
-        for c0, c1 in zip(edges[0::2].tolist(), edges[1::2].tolist(), strict=True):
-            r1 = r + 1
-            while r1 < h and occ[r1, c0:c1].all() and not covered[r1, c0:c1].any():
-                r1 += 1
-            covered[r:r1, c0:c1] = True
-            rects.append((r, c0, r1, c1))
+    open_runs: dict[tuple[int, int], int] = {}
+    for r in range(h + 1):
+        here = set(rows[r]) if r < h else set()
+        for run in [run for run in open_runs if run not in here]:
+            rects.append((open_runs.pop(run), run[0], r, run[1]))
+        for run in here:
+            open_runs.setdefault(run, r)
+    rects.sort()
     return np.array(rects, dtype=np.int64).reshape(-1, 4)
 
 
@@ -298,18 +308,13 @@ def apply_robot_params(spec: mujoco.MjSpec, robot: RobotParams, prefix: str = ""
     ``wheel_mass``. ``height``, ``max_speed`` and ``max_yaw_rate`` are not model quantities (the speed limit
     is the PID's). Raises :class:`ParameterError` if the spec is not a QBot 2e.
     """
-    try:
-        base = spec.body(prefix + "base")
-        wheels = [spec.body(prefix + n) for n in ("wheel_left", "wheel_right")]
-        wheel_geoms = [spec.geom(prefix + n) for n in ("wheel_left", "wheel_right")]
-        round_geoms = [spec.geom(prefix + n) for n in ("shell", "deck", "shell_visual", "deck_visual")]
-        motors = [spec.actuator(prefix + n) for n in ("wheel_left", "wheel_right")]
-    except Exception:  # the bindings raise different types for a missing name
-        raise ParameterError(
-            "apply_robot_params: the spec is not a QBot 2e (a named element is missing)"
-        ) from None
+    base = spec.body(prefix + "base")
+    wheels = [spec.body(prefix + n) for n in ("wheel_left", "wheel_right")]
+    wheel_geoms = [spec.geom(prefix + n) for n in ("wheel_left", "wheel_right")]
+    round_geoms = [spec.geom(prefix + n) for n in ("shell", "deck", "shell_visual", "deck_visual")]
+    motors = [spec.actuator(prefix + n) for n in ("wheel_left", "wheel_right")]
     if base is None or any(x is None for x in (*wheels, *wheel_geoms, *round_geoms, *motors)):
-        raise ParameterError("apply_robot_params: the spec is not a QBot 2e (a named element is missing)")
+        raise ParameterError(f"apply_robot_params: the spec holds no QBot 2e with prefix {prefix!r}")
     body_mass = robot.mass - 2.0 * robot.wheel_mass
     scale = body_mass / float(base.mass)
     base.mass = body_mass
@@ -482,30 +487,28 @@ def compile_scene(spec: mujoco.MjSpec) -> mujoco.MjModel:
         raise ScenarioError(f"{spec.modelname}: the scene does not compile: {e}") from None
 
 
-def load_carton_room(start_pose: Sequence[float] | None = None) -> mujoco.MjModel:
+def load_carton_room(
+    start_pose: Sequence[float] | None = None, robot: RobotParams | None = None
+) -> mujoco.MjModel:
     """``models/scenes/carton_room.xml`` compiled, the robot at ``start_pose`` (default: the layout's start).
 
     Robot names in this model are unprefixed (the scene ``<include>``s the robot file).
+
+    Args:
+        start_pose: Robot start ``(x [m], y [m], yaw [rad])``; ``None`` keeps the file's (the world origin).
+        robot: Parameters written into the robot (:func:`apply_robot_params`); ``None`` keeps the file's.
 
     Raises:
         MapError / ParameterError: for a start pose outside the room, or where the robot would overlap a
             carton or wall (checked on :func:`carton_room_grid`).
     """
     spec = mujoco.MjSpec.from_file(str(CARTON_ROOM_XML))
+    if robot is not None:
+        apply_robot_params(spec, robot)
     if start_pose is not None:
-        x, y, yaw = check_start_pose(carton_room_grid(), start_pose, RobotParams().radius, edges=True)
+        radius = (robot or RobotParams()).radius
+        x, y, yaw = check_start_pose(carton_room_grid(), start_pose, radius, edges=True)
         base = spec.body("base")
         base.pos = [x, y, 0.0]
         base.quat = yaw_quat(yaw)
     return compile_scene(spec)
-
-
-def timed_build(
-    grid: GridMap, start_pose: Sequence[float], **kwargs: object
-) -> tuple[mujoco.MjModel, float, float]:
-    """Build and compile a scene; return it with the build and compile times [s] (for benchmarks)."""
-    t0 = time.perf_counter()
-    spec = build_scene(grid, start_pose, **kwargs)  # type: ignore[arg-type]
-    t1 = time.perf_counter()
-    model = compile_scene(spec)
-    return model, t1 - t0, time.perf_counter() - t1

@@ -19,6 +19,7 @@ from sim.robot import ROBOT_PREFIX, QBot, RobotParams
 from sim.scene import (
     OBSTACLE_GROUP,
     Box,
+    apply_robot_params,
     build_scene,
     carton_room_grid,
     carton_room_layout,
@@ -55,6 +56,10 @@ def _cover(rects: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
 def test_rectangles_cover_exactly_the_occupied_cells_once(occ: np.ndarray) -> None:
     rects = occupied_rectangles(occ)
     assert np.array_equal(_cover(rects, occ.shape), occ.astype(int))
+    # never more boxes than maximal runs along the rows or the columns (merging only ever helps)
+    row_runs = int(np.sum(np.diff(np.pad(occ.astype(np.int8), ((0, 0), (1, 0))), axis=1) == 1))
+    col_runs = int(np.sum(np.diff(np.pad(occ.astype(np.int8), ((1, 0), (0, 0))), axis=0) == 1))
+    assert len(rects) <= min(row_runs, col_runs)
 
 
 def test_rectangles_merge_blocks() -> None:
@@ -196,11 +201,14 @@ def test_carton_room_path_must_turn_around_the_cartons() -> None:
     assert 3.2 < length < 3.7
 
 
-def test_load_carton_room_at_another_start() -> None:
-    m = load_carton_room((0.5, 1.0, 1.0))
+def test_load_carton_room_at_another_start_with_another_robot() -> None:
+    m = load_carton_room((0.5, 1.0, 1.0), robot=RobotParams(mass=5.0))
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
     assert QBot(m, d, prefix="").pose() == pytest.approx((0.5, 1.0, 1.0))
+    assert m.body_subtreemass[m.body("base").id] == pytest.approx(5.0)
+    with pytest.raises(ParameterError, match="no QBot 2e"):
+        apply_robot_params(mujoco.MjSpec(), RobotParams())
 
 
 @pytest.mark.parametrize(
