@@ -278,8 +278,9 @@ def load_robot_spec(robot: RobotParams | None = None, rangefinders: bool = True)
     Args:
         robot: Parameters to apply (:func:`apply_robot_params`); ``None`` keeps the file's values.
         rangefinders: Keep the ring of rangefinder sites and sensors. They are computed at every physics step
-            and cost about a third of a step; :class:`sim.sensors.RangeScanner` casts the same rays with
-            ``mj_multiRay`` at control rate for a fraction of that (see ``experiments/bench/bench_sim.py``).
+            and make it two to three times as expensive (carton room, BARN); :class:`sim.sensors.RangeScanner`
+            casts the same rays with ``mj_multiRay`` at control rate for a small fraction of that
+            (``experiments/bench/bench_sim.py``).
     """
     spec = _robot_template(rangefinders).copy()
     if robot is not None:

@@ -5,10 +5,10 @@ site ``scan_origin`` (the Kinect's height, on the robot's vertical axis), horizo
 Two ways give the same numbers:
 
 * ``method="multiray"`` (the default): one ``mujoco.mj_multiRay`` call when a scan is asked for, i.e. at
-  control rate. About 10 us for 72 rays in the carton room.
+  control rate: about 0.05 ms per scan of 72 rays in the carton room, Python included.
 * ``method="sensors"``: read the rangefinder ring of ``models/qbot2e.xml``. MuJoCo computes those at every
-  physics step (a third of the cost of a step for 72 of them) and they describe the state before the last
-  integration step.
+  physics step (72 of them add 8-16 us to an 11 us step in the carton room, 27-57 us in a BARN world,
+  i.e. 0.5-2.9 ms per 10 Hz control tick) and they describe the state before the last integration step.
 
 ``experiments/bench/bench_sim.py`` measures both; ``multiray`` is far cheaper at 500 Hz physics and 10 Hz
 control, which is why generated scenes leave the rangefinder ring out unless asked for.
