@@ -129,3 +129,13 @@ def test_gains_and_missing_actuators() -> None:
     assert pid.torque_limit == pytest.approx([0.35, 0.35])
     pid.set_wheel_target(30.0, -1.0)
     assert pid.target == pytest.approx([20.0, -1.0])
+
+
+def test_driving_is_deterministic() -> None:
+    poses = []
+    for _ in range(2):
+        m, d, bot, pid = _open_floor()
+        pid.set_target(0.4, 0.8)
+        _run(m, d, pid, 0.5)
+        poses.append((bot.pose(), bot.wheel_speeds(), d.ctrl.tolist()))
+    assert poses[0] == poses[1]
