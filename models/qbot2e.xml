@@ -14,11 +14,16 @@
       <site group="4" rgba="1 0.2 0.2 1" size="0.01"/>
       <default class="visual">
         <geom contype="0" conaffinity="0" group="2" density="0"/>
+        <default class="wheel_visual">
+          <geom type="cylinder" size="0.035 0.0103" zaxis="0 1 0" rgba="0.1 0.1 0.1 1"/>
+        </default>
       </default>
       <default class="collision">
         <geom group="3" density="0" rgba="0.3 0.3 0.3 1"/>
+        <!-- A sphere touches the floor at one point below the axle; a cylinder touches at both rims of its
+             tread, which cannot both roll when the robot turns and scrub away 5-8 % of the yaw rate. -->
         <default class="wheel">
-          <geom type="cylinder" size="0.035 0.0103" zaxis="0 1 0" friction="1.0 0.005 0.0001" rgba="0.1 0.1 0.1 1"/>
+          <geom type="sphere" size="0.035" friction="1.0 0.005 0.0001" rgba="0.1 0.1 0.1 1"/>
           <joint type="hinge" axis="0 1 0"/>
         </default>
         <default class="caster">
@@ -64,11 +69,13 @@
         <inertial pos="0 0 0" mass="0.1" diaginertia="0.0000342 0.0000613 0.0000342"/>
         <joint name="wheel_left" class="wheel"/>
         <geom name="wheel_left" class="wheel"/>
+        <geom name="wheel_left_visual" class="wheel_visual"/>
       </body>
       <body name="wheel_right" pos="0 -0.1175 0.035">
         <inertial pos="0 0 0" mass="0.1" diaginertia="0.0000342 0.0000613 0.0000342"/>
         <joint name="wheel_right" class="wheel"/>
         <geom name="wheel_right" class="wheel"/>
+        <geom name="wheel_right_visual" class="wheel_visual"/>
       </body>
     </body>
   </worldbody>

@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 
 from iaco_dwa.errors import ParameterError
-from sim.robot import RobotParams, _id, raw_mujoco, robot_prefix
+from sim.robot import RobotParams, element_id, raw_mujoco, robot_prefix
 
 __all__ = ["PIDGains", "WheelPID", "diff_drive_forward", "diff_drive_inverse"]
 
@@ -104,8 +104,10 @@ class WheelPID:
             self.prefix = robot_prefix(m)
         obj = mujoco.mjtObj
         names = ("wheel_left", "wheel_right")
-        self._act = np.array([_id(m, obj.mjOBJ_ACTUATOR, self.prefix + n) for n in names], dtype=np.int64)
-        joints = [_id(m, obj.mjOBJ_JOINT, self.prefix + n) for n in names]
+        self._act = np.array(
+            [element_id(m, obj.mjOBJ_ACTUATOR, self.prefix + n) for n in names], dtype=np.int64
+        )
+        joints = [element_id(m, obj.mjOBJ_JOINT, self.prefix + n) for n in names]
         self._dof = np.array([m.jnt_dofadr[j] for j in joints], dtype=np.int64)
         lo = np.asarray(m.actuator_ctrlrange[self._act, 0], dtype=float)
         hi = np.asarray(m.actuator_ctrlrange[self._act, 1], dtype=float)

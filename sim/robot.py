@@ -20,7 +20,7 @@ import numpy as np
 
 from iaco_dwa.errors import ParameterError
 
-__all__ = ["ROBOT_PREFIX", "QBot", "RobotParams", "raw_mujoco", "robot_prefix"]
+__all__ = ["ROBOT_PREFIX", "QBot", "RobotParams", "element_id", "raw_mujoco", "robot_prefix", "yaw_quat"]
 
 ROBOT_PREFIX = "qbot/"
 """Prefix of every robot element in scenes built by :func:`sim.scene.build_scene`."""
@@ -107,7 +107,7 @@ def robot_prefix(model: Any) -> str:
     raise ParameterError("the model holds no QBot 2e (no body named 'base' or 'qbot/base')")
 
 
-def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:
+def element_id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:
     i = int(mujoco.mj_name2id(model, kind, name))
     if i < 0:
         raise ParameterError(f"the model has no {kind.name[6:].lower()} named {name!r}")
@@ -137,11 +137,11 @@ class QBot:
         m = self.model
         self.prefix = robot_prefix(m) if prefix is None else prefix
         obj = mujoco.mjtObj
-        self.base_id = _id(m, obj.mjOBJ_BODY, self.prefix + "base")
-        root = _id(m, obj.mjOBJ_JOINT, self.prefix + "root")
+        self.base_id = element_id(m, obj.mjOBJ_BODY, self.prefix + "base")
+        root = element_id(m, obj.mjOBJ_JOINT, self.prefix + "root")
         self._qadr = int(m.jnt_qposadr[root])
         self._dadr = int(m.jnt_dofadr[root])
-        wheels = [_id(m, obj.mjOBJ_JOINT, self.prefix + n) for n in ("wheel_left", "wheel_right")]
+        wheels = [element_id(m, obj.mjOBJ_JOINT, self.prefix + n) for n in ("wheel_left", "wheel_right")]
         self._wheel_dof = np.array([m.jnt_dofadr[j] for j in wheels], dtype=np.int64)
         self._wheel_qpos = np.array([m.jnt_qposadr[j] for j in wheels], dtype=np.int64)
         root_body = int(m.body_rootid[self.base_id])

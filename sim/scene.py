@@ -312,21 +312,23 @@ def apply_robot_params(spec: mujoco.MjSpec, robot: RobotParams, prefix: str = ""
     base = spec.body(prefix + "base")
     wheels = [spec.body(prefix + n) for n in ("wheel_left", "wheel_right")]
     wheel_geoms = [spec.geom(prefix + n) for n in ("wheel_left", "wheel_right")]
+    wheel_visuals = [spec.geom(prefix + n) for n in ("wheel_left_visual", "wheel_right_visual")]
     round_geoms = [spec.geom(prefix + n) for n in ("shell", "deck", "shell_visual", "deck_visual")]
     motors = [spec.actuator(prefix + n) for n in ("wheel_left", "wheel_right")]
-    if base is None or any(x is None for x in (*wheels, *wheel_geoms, *round_geoms, *motors)):
+    if base is None or any(x is None for x in (*wheels, *wheel_geoms, *wheel_visuals, *round_geoms, *motors)):
         raise ParameterError(f"apply_robot_params: the spec holds no QBot 2e with prefix {prefix!r}")
     body_mass = robot.mass - 2.0 * robot.wheel_mass
     scale = body_mass / float(base.mass)
     base.mass = body_mass
     base.inertia = np.asarray(base.inertia) * scale
-    r, w = robot.wheel_radius, float(wheel_geoms[0].size[1])
+    r, w = robot.wheel_radius, float(wheel_visuals[0].size[1])
     disc = robot.wheel_mass * (3.0 * r * r + (2.0 * w) ** 2) / 12.0
-    for side, (body, geom) in zip((1.0, -1.0), zip(wheels, wheel_geoms, strict=True), strict=True):
-        body.pos = [0.0, side * robot.track / 2.0, r]
-        body.mass = robot.wheel_mass
-        body.inertia = [disc, 0.5 * robot.wheel_mass * r * r, disc]
-        geom.size = [r, w, 0.0]
+    for k, side in enumerate((1.0, -1.0)):
+        wheels[k].pos = [0.0, side * robot.track / 2.0, r]
+        wheels[k].mass = robot.wheel_mass
+        wheels[k].inertia = [disc, 0.5 * robot.wheel_mass * r * r, disc]
+        wheel_geoms[k].size = [r, 0.0, 0.0]  # the contact sphere
+        wheel_visuals[k].size = [r, w, 0.0]
     for g in round_geoms:
         g.size = [robot.radius, float(g.size[1]), 0.0]
     for a in motors:

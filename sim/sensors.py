@@ -28,7 +28,7 @@ import mujoco
 import numpy as np
 
 from iaco_dwa.errors import ParameterError
-from sim.robot import _id, raw_mujoco, robot_prefix
+from sim.robot import element_id, raw_mujoco, robot_prefix
 
 __all__ = ["RangeRingParams", "RangeScanner", "Scan", "ring_angles"]
 
@@ -154,8 +154,8 @@ class RangeScanner:
         self.method = method
         self.rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         m = self.model
-        self.base_id = _id(m, mujoco.mjtObj.mjOBJ_BODY, self.prefix + "base")
-        self.origin_site = _id(m, mujoco.mjtObj.mjOBJ_SITE, self.prefix + "scan_origin")
+        self.base_id = element_id(m, mujoco.mjtObj.mjOBJ_BODY, self.prefix + "base")
+        self.origin_site = element_id(m, mujoco.mjtObj.mjOBJ_SITE, self.prefix + "scan_origin")
         self.angles = ring_angles(self.params)
         self._dirs_body = np.stack(
             [np.cos(self.angles), np.sin(self.angles), np.zeros_like(self.angles)], axis=1
