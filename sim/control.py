@@ -198,3 +198,15 @@ class WheelPID:
             ctrl[self._act_list[k]] = u
             out[k] = u
         return np.array(out)
+
+    def step(self, model: Any, data: Any, nstep: int = 1) -> None:
+        """Advance the physics ``nstep`` steps with a PID update before each (one control period: 50).
+
+        dm_control's ``Environment`` calls ``Task.before_step`` once per control step and then steps the
+        physics ``n_sub_steps`` times; a physics-rate PID needs this loop instead (e.g. from an overridden
+        ``Physics.step``, passing ``physics.model`` and ``physics.data``).
+        """
+        m, d = raw_mujoco(model), raw_mujoco(data)
+        for _ in range(nstep):
+            self.update(m, d)
+            mujoco.mj_step(m, d)

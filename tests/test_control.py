@@ -139,3 +139,14 @@ def test_driving_is_deterministic() -> None:
         _run(m, d, pid, 0.5)
         poses.append((bot.pose(), bot.wheel_speeds(), d.ctrl.tolist()))
     assert poses[0] == poses[1]
+
+
+def test_step_runs_the_pid_before_every_physics_step() -> None:
+    m, d, bot, pid = _open_floor()
+    m2, d2, bot2, pid2 = _open_floor()
+    pid.set_target(0.3, 0.5)
+    pid2.set_target(0.3, 0.5)
+    pid.step(m, d, 50)
+    _run(m2, d2, pid2, 50 * m2.opt.timestep)
+    assert bot.pose() == bot2.pose()
+    assert d.time == pytest.approx(d2.time)
