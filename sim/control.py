@@ -64,7 +64,7 @@ class PIDGains:
         kd: Derivative gain, on the measured speed (no kick on a set-point step) [N m s^2/rad].
     """
 
-    kp: float = 0.1  # [N m s/rad]
+    kp: float = 0.2  # [N m s/rad]
     ki: float = 0.4  # [N m/rad]
     kd: float = 0.0  # [N m s^2/rad]
 
