@@ -1,0 +1,329 @@
+"""Offscreen video of an episode: MuJoCo's renderer to an H.264 mp4 that plays in a browser.
+
+* GL backend: ``MUJOCO_GL`` (``egl`` by default, ``osmesa`` when asked; ``glfw``/``glx`` need a display).
+  MuJoCo reads the variable once, when ``mujoco`` is first imported, so it must be set before that: importing
+  this module sets the default ``egl`` if the variable is unset and ``mujoco`` is not imported yet. EGL and
+  OSMesa both run on the CPU here (Mesa llvmpipe / softpipe). The GL context is made in the process that
+  renders (a context does not survive ``fork``) and every renderer is closed explicitly: one left open at
+  exit fails inside the GL library's shutdown.
+* A missing or failing backend raises :class:`RenderError` with one line
+  (``offscreen rendering unavailable (MUJOCO_GL=egl): ...``); :func:`probe_gl` answers the same question
+  without raising, so an episode can decide to run and log without video.
+* Video: frames go through the ffmpeg bundled with ``imageio-ffmpeg`` (it has libx264; no system ffmpeg
+  needed) as H.264 in yuv420p with ``+faststart`` (the index at the front), which browsers play. The file
+  is written under a temporary name and renamed into place when the recorder closes.
+* The global path (or any polyline) is drawn into the 3D scene itself, as capsules between consecutive
+  points, added to ``renderer.scene`` after ``update_scene`` and before ``render``; so it is occluded by the
+  obstacles like a painted line on the floor would be, and needs no image post-processing.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from iaco_dwa.errors import IacoDwaError
+
+if TYPE_CHECKING:
+    import mujoco
+
+if "mujoco" not in sys.modules:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
+__all__ = [
+    "GL_BACKENDS",
+    "GlStatus",
+    "Overlay",
+    "RenderError",
+    "VideoInfo",
+    "VideoRecorder",
+    "gl_backend",
+    "probe_gl",
+]
+
+#: The values of MUJOCO_GL this module accepts (egl and osmesa are headless).
+GL_BACKENDS = ("egl", "osmesa", "glfw", "glx")
+
+#: A polyline to draw: world points (N, 2) (drawn at ``z = 0.03`` m) or (N, 3) [m], alone (default colour)
+#: or with an RGBA colour (4 floats in [0, 1]).
+Overlay = np.ndarray | tuple[Any, Sequence[float]]
+
+_PATH_RGBA = (0.1, 0.4, 1.0, 1.0)
+_PATH_Z = 0.03  # height of a 2D overlay above the floor [m]
+
+
+class RenderError(IacoDwaError):
+    """Offscreen rendering or video encoding is unavailable or failed."""
+
+
+def gl_backend() -> str:
+    """The GL backend asked for by ``MUJOCO_GL`` (``egl`` when unset).
+
+    Raises:
+        RenderError: ``MUJOCO_GL`` names a backend this module cannot use.
+    """
+    v = os.environ.get("MUJOCO_GL", "").strip().lower() or "egl"
+    if v not in GL_BACKENDS:
+        raise RenderError(
+            f"offscreen rendering unavailable (MUJOCO_GL={v}): unknown backend, use one of {', '.join(GL_BACKENDS)}"
+        )
+    return v
+
+
+def _unavailable(backend: str, e: BaseException) -> RenderError:
+    first = (str(e).strip().splitlines() or [type(e).__name__])[0]
+    return RenderError(f"offscreen rendering unavailable (MUJOCO_GL={backend}): {first}")
+
+
+def _mujoco() -> Any:
+    """Import mujoco after checking the backend (a bad MUJOCO_GL makes the import itself fail)."""
+    backend = gl_backend()
+    os.environ.setdefault("MUJOCO_GL", backend)
+    try:
+        import mujoco
+    except Exception as e:  # RuntimeError for a bad MUJOCO_GL, ImportError/OSError for a missing library
+        raise _unavailable(backend, e) from None
+    return mujoco
+
+
+def _renderer(model: Any, width: int, height: int) -> Any:
+    """A ``mujoco.Renderer`` (the GL context is created here, in this process) or RenderError."""
+    backend = gl_backend()
+    mujoco = _mujoco()
+    vis = model.vis.global_
+    # the offscreen framebuffer must hold the frame; growing it only changes rendering, not physics
+    vis.offwidth, vis.offheight = max(vis.offwidth, width), max(vis.offheight, height)
+    try:
+        return mujoco.Renderer(model, height=height, width=width)
+    except Exception as e:  # FatalError, RuntimeError, ImportError, OSError from the GL libraries
+        raise _unavailable(backend, e) from None
+
+
+@dataclass(frozen=True)
+class GlStatus:
+    """The answer of :func:`probe_gl`."""
+
+    available: bool
+    """True when a frame could be rendered offscreen."""
+    backend: str
+    """The value of MUJOCO_GL tried."""
+    reason: str
+    """Empty when available, else the one-line error."""
+
+
+_PROBE_XML = """
+<mujoco>
+  <worldbody>
+    <light pos="0 0 2"/>
+    <geom type="box" size="0.2 0.2 0.2" rgba="1 0 0 1"/>
+  </worldbody>
+</mujoco>
+"""
+
+
+def probe_gl() -> GlStatus:
+    """Try to render one small frame; never raises.
+
+    Makes a GL context in this process and closes it again (a few tens of milliseconds with EGL on the CPU).
+    """
+    backend = os.environ.get("MUJOCO_GL", "").strip().lower() or "egl"
+    try:
+        mujoco = _mujoco()
+        model = mujoco.MjModel.from_xml_string(_PROBE_XML)
+        data = mujoco.MjData(model)
+        mujoco.mj_forward(model, data)
+        r = _renderer(model, 32, 24)
+        try:
+            r.update_scene(data)
+            img = r.render()
+        finally:
+            r.close()
+        if img.shape != (24, 32, 3) or not img.any():
+            return GlStatus(
+                False, backend, f"offscreen rendering unavailable (MUJOCO_GL={backend}): blank frame"
+            )
+    except RenderError as e:
+        return GlStatus(False, backend, str(e))
+    return GlStatus(True, backend, "")
+
+
+@dataclass(frozen=True)
+class VideoInfo:
+    """What a :class:`VideoRecorder` wrote."""
+
+    path: Path
+    """The mp4 file."""
+    frames: int
+    """Frames written."""
+    width: int
+    """Frame width [px]."""
+    height: int
+    """Frame height [px]."""
+    fps: float
+    """Frames per second of the video."""
+    overlay_segments_dropped: int
+    """Overlay segments not drawn because the scene's geom buffer was full (0 normally)."""
+
+
+def _camera(mujoco: Any, model: Any, camera: str) -> Any:
+    """A camera id, or for ``top`` without such a camera in the model, a free camera looking straight down."""
+    cid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+    if cid >= 0:
+        return cid
+    if camera != "top":
+        names = [model.camera(i).name for i in range(model.ncam)]
+        raise RenderError(f"camera {camera!r} is not in the model (cameras: {', '.join(names) or 'none'})")
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    cam.lookat[:] = model.stat.center
+    cam.distance = 1.6 * model.stat.extent
+    cam.elevation = -90.0
+    cam.azimuth = 90.0  # +x to the right, +y up in the image
+    return cam
+
+
+def _overlay(item: Overlay) -> tuple[np.ndarray, np.ndarray]:
+    if isinstance(item, tuple):
+        pts, rgba = item
+    else:
+        pts, rgba = item, _PATH_RGBA
+    p = np.asarray(pts, dtype=float)
+    if p.ndim != 2 or p.shape[1] not in (2, 3) or not np.isfinite(p).all():
+        raise RenderError(
+            f"an overlay path must be finite (N, 2) or (N, 3) world points [m], got shape {p.shape}"
+        )
+    if p.shape[1] == 2:
+        p = np.column_stack([p, np.full(len(p), _PATH_Z)])
+    c = np.asarray(rgba, dtype=np.float32)
+    if c.shape != (4,):
+        raise RenderError(f"an overlay colour must be 4 floats (RGBA), got {rgba!r}")
+    return p, c
+
+
+class VideoRecorder:
+    """Renders frames of a MuJoCo model offscreen into an H.264 mp4 (a context manager).
+
+    Args:
+        model: The ``mujoco.MjModel`` to render (its offscreen buffer is grown to the frame size if smaller).
+        path: The mp4 file to write.
+        camera: A camera name of the model; ``"top"`` falls back to a free camera straight above the scene
+            when the model has no camera of that name.
+        width, height: Frame size [px], even numbers (yuv420p halves the chroma resolution).
+        fps: Frames per second of the video (the caller decides which physics states become frames).
+        path_width: Radius of the capsules that draw overlay paths [m].
+
+    Raises:
+        RenderError: No usable GL backend, an unknown camera, a bad size, or ffmpeg cannot start.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        path: str | Path,
+        camera: str = "top",
+        width: int = 640,
+        height: int = 480,
+        fps: float = 30,
+        path_width: float = 0.03,
+    ) -> None:
+        for name, v in (("width", width), ("height", height)):
+            if not isinstance(v, int) or v < 16 or v % 2:
+                raise RenderError(f"video {name} must be an even number of pixels >= 16, got {v!r}")
+        if not (isinstance(fps, int | float) and 0 < fps <= 240):
+            raise RenderError(f"video fps must be in (0, 240], got {fps!r}")
+        self.path = Path(path)
+        self.width, self.height, self.fps = width, height, float(fps)
+        self.path_width = float(path_width)
+        self._mj = _mujoco()
+        self._model = model
+        self._cam = _camera(self._mj, model, camera)
+        self.frames = 0
+        self.dropped = 0
+        self._renderer = _renderer(model, width, height)
+        self._tmp = self.path.with_name(f".{self.path.stem}.partial{self.path.suffix or '.mp4'}")
+        try:
+            import imageio_ffmpeg
+
+            self._writer = imageio_ffmpeg.write_frames(
+                str(self._tmp),
+                (width, height),
+                pix_fmt_in="rgb24",
+                pix_fmt_out="yuv420p",
+                fps=self.fps,
+                codec="libx264",
+                quality=None,
+                macro_block_size=2,
+                output_params=["-crf", "20", "-preset", "veryfast", "-movflags", "+faststart"],
+            )
+            self._writer.send(None)  # start ffmpeg now, so a failure shows here and not at the first frame
+        except Exception as e:
+            self._renderer.close()
+            raise RenderError(f"{self.path}: cannot start the video encoder ({e})") from None
+        self._closed = False
+        self.info: VideoInfo | None = None
+
+    def __enter__(self) -> VideoRecorder:
+        return self
+
+    def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> None:
+        self.close()
+
+    def _draw(self, overlays: Sequence[Overlay]) -> None:
+        scene = self._renderer.scene
+        mj = self._mj
+        size = np.zeros(3)
+        mat = np.eye(3).ravel()
+        for item in overlays:
+            pts, rgba = _overlay(item)
+            segments = len(pts) - 1
+            fit = max(0, min(segments, scene.maxgeom - scene.ngeom))  # never write past the geom buffer
+            self.dropped += max(0, segments - fit)
+            for i in range(fit):
+                g = scene.geoms[scene.ngeom]
+                mj.mjv_initGeom(g, mj.mjtGeom.mjGEOM_CAPSULE, size, pts[i], mat, rgba)
+                mj.mjv_connector(g, mj.mjtGeom.mjGEOM_CAPSULE, self.path_width, pts[i], pts[i + 1])
+                scene.ngeom += 1
+
+    def add_frame(self, data: mujoco.MjData, overlay_paths: Sequence[Overlay] = ()) -> np.ndarray:
+        """Render the current state of ``data`` with the overlay paths and append it to the video.
+
+        Returns:
+            The frame, (height, width, 3) uint8 RGB.
+        """
+        if self._closed:
+            raise RenderError(f"{self.path}: the video recorder is closed already")
+        self._renderer.update_scene(data, camera=self._cam)
+        self._draw(overlay_paths)
+        img = self._renderer.render()
+        try:
+            self._writer.send(np.ascontiguousarray(img))
+        except Exception as e:
+            raise RenderError(f"{self.path}: the video encoder failed ({e})") from None
+        self.frames += 1
+        return img
+
+    def close(self) -> VideoInfo:
+        """Finish the mp4, close the renderer (always) and rename the file into place."""
+        if self._closed:
+            assert self.info is not None
+            return self.info
+        self._closed = True
+        try:
+            self._writer.close()
+        except Exception as e:
+            self._tmp.unlink(missing_ok=True)
+            raise RenderError(f"{self.path}: the video encoder failed ({e})") from None
+        finally:
+            self._renderer.close()
+        if self.frames == 0:
+            self._tmp.unlink(missing_ok=True)
+        else:
+            os.replace(self._tmp, self.path)
+        self.info = VideoInfo(self.path, self.frames, self.width, self.height, self.fps, self.dropped)
+        return self.info
