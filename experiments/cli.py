@@ -19,6 +19,7 @@ __all__ = ["COMMAND_MODULES", "build_parser", "main"]
 COMMAND_MODULES: list[str] = [
     "experiments.cmd_experiment",
     "experiments.cmd_demo",
+    "experiments.cmd_inspect",
 ]
 
 

@@ -678,6 +678,10 @@ class LogData:
         return None if m is None else _path_points(m)
 
 
+_MAGIC = b"\x89MCAP0\r\n"
+_MIN_FINISHED = 2 * len(_MAGIC) + 29  # magic, footer record (opcode, length, 2 offsets, crc), magic [bytes]
+
+
 def _unreadable(path: Path, why: object) -> LogError:
     return LogError(
         f"{path}: not a finished MCAP file ({why}); if the episode was killed, get back what it wrote with "
@@ -696,6 +700,12 @@ def read_log(path: str | Path) -> LogData:
         raise LogError(f"{p}: no such file")
     try:
         with open(p, "rb") as f:
+            if f.read(len(_MAGIC)) != _MAGIC:
+                raise LogError(f"{p}: not an MCAP file (it does not start with the MCAP magic bytes)")
+            f.seek(-min(len(_MAGIC), p.stat().st_size), os.SEEK_END)
+            if f.read() != _MAGIC or p.stat().st_size < _MIN_FINISHED:
+                raise _unreadable(p, "it does not end with the MCAP footer: its writer never finished")
+            f.seek(0)
             reader = make_reader(f, decoder_factories=_decoders())
             summary = reader.get_summary()
             if summary is None or summary.statistics is None:

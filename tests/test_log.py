@@ -258,7 +258,7 @@ def test_killed_writer_leaves_a_recoverable_file(tmp_path: Path) -> None:
 def test_garbage_missing_and_bad_input(tmp_path: Path) -> None:
     junk = tmp_path / "junk.mcap"
     junk.write_bytes(b"this is not an mcap file at all" * 10)
-    with pytest.raises(LogError, match="--recover") as e:
+    with pytest.raises(LogError, match="not an MCAP file") as e:
         read_log(junk)
     assert "\n" not in str(e.value) and isinstance(e.value, IacoDwaError)
     with pytest.raises(LogError, match="not an MCAP file"):
@@ -268,8 +268,12 @@ def test_garbage_missing_and_bad_input(tmp_path: Path) -> None:
         read_log(tmp_path / "nope.mcap")
     empty = tmp_path / "empty.mcap"
     empty.write_bytes(b"")
-    with pytest.raises(LogError, match="--recover"):
+    with pytest.raises(LogError, match="not an MCAP file"):
         read_log(empty)
+    headless = tmp_path / "headless.mcap"  # the magic, then nothing: a writer killed at once
+    headless.write_bytes(b"\x89MCAP0\r\n")
+    with pytest.raises(LogError, match="never finished.*--recover"):
+        read_log(headless)
     with pytest.raises(LogError, match="strings"):
         EpisodeLog(tmp_path / "m.mcap", {"seed": 3})  # type: ignore[dict-item]
     with pytest.raises(LogError, match="cannot write"):
