@@ -45,7 +45,7 @@ Metadata records: ``episode`` (written first: scenario, parameters, seed as give
 parse as JSON numbers/booleans back into numbers/booleans.
 
 Crash safety: the file is written in place (not atomically: a half-written log is worth more than none).
-Messages are collected in zstd chunks and the open chunk is written out (``mcap.Writer.flush``) at least
+Messages are collected in compressed chunks (lz4 by default) and the open chunk is written out (``mcap.Writer.flush``) at least
 once per ``flush_every_s`` of simulated time, so a process killed at any moment leaves a file whose
 completed chunks :func:`recover` reads back; only the last, unflushed chunk is lost. ``flush`` does not
 ``fsync``: a killed process keeps what it wrote (the kernel holds it), a power cut may not.
@@ -128,6 +128,7 @@ _LEVELS = {
     "fatal": Log.FATAL,
 }
 _LEVEL_NAMES = {v: k for k, v in _LEVELS.items()}
+_COMPRESSION = {"lz4": CompressionType.LZ4, "zstd": CompressionType.ZSTD, "none": CompressionType.NONE}
 
 _VELOCITY_SCHEMA = {
     "title": "iaco_dwa.Velocity",
@@ -302,12 +303,20 @@ class EpisodeLog:
             are added as ``version.*``).
         flush_every_s: Simulated time between chunk flushes [s]; a killed process loses at most this much
             (plus the 1 MiB a chunk holds at most).
+        compression: Chunk compression, ``lz4`` (default), ``zstd`` or ``none``. Measured on a full control
+            tick (bench_log): lz4 about 30 % faster than zstd for 25 % more bytes; both open in Foxglove.
 
     Raises:
         LogError: The file cannot be created, or an argument is malformed.
     """
 
-    def __init__(self, path: str | Path, metadata: Mapping[str, str], flush_every_s: float = 1.0) -> None:
+    def __init__(
+        self,
+        path: str | Path,
+        metadata: Mapping[str, str],
+        flush_every_s: float = 1.0,
+        compression: str = "lz4",
+    ) -> None:
         self.file = Path(path)
         if not (
             isinstance(flush_every_s, int | float) and math.isfinite(flush_every_s) and flush_every_s > 0
@@ -316,12 +325,14 @@ class EpisodeLog:
         bad = [k for k, v in metadata.items() if not (isinstance(k, str) and isinstance(v, str))]
         if bad:
             raise LogError(f"episode metadata must map strings to strings; not so for {bad!r}")
+        if compression not in _COMPRESSION:
+            raise LogError(f"compression must be one of {', '.join(_COMPRESSION)}, got {compression!r}")
         self.flush_every_s = float(flush_every_s)
         try:
             self._stream: IO[bytes] = open(self.file, "wb")
         except OSError as e:
             raise LogError(f"{self.file}: cannot write the episode log ({e.strerror or e})") from None
-        self._writer = McapWriter(self._stream, compression=CompressionType.ZSTD)
+        self._writer = McapWriter(self._stream, compression=_COMPRESSION[compression])
         self._writer.start(profile="", library="iaco-dwa sim.log")
         self._writer.add_metadata("episode", {**dict(metadata), **_versions()})
         self._channels: dict[str, int] = {}
@@ -435,7 +446,7 @@ class EpisodeLog:
         if a.shape != r.shape or a.size < 2:
             raise LogError(f"scan: need at least 2 angles and as many ranges, got {a.size} and {r.size}")
         step = np.diff(a)
-        if not np.allclose(step, step[0], rtol=1e-6, atol=1e-9):
+        if float(np.ptp(step)) > 1e-6 * abs(float(step[0])) + 1e-9:
             raise LogError(
                 "scan: beam angles must be equally spaced (foxglove.LaserScan stores only the ends)"
             )

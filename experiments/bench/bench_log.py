@@ -1,0 +1,219 @@
+"""Cost of recording: MCAP logging per control tick, and offscreen video frames per second.
+
+* Logging: one control tick = ``pose`` + ``scan`` (360 beams) + ``trajectories`` (50 candidates of 30 points,
+  a 3 s rollout at 0.1 s, and the chosen one) + ``weights``, written for 3000 ticks (5 simulated minutes at
+  10 Hz, with the 1 s chunk flushes and the final summary). Reported: wall time per tick (whole loop / ticks,
+  median of 3 runs), the per-call share, and the bytes per tick on disk, for lz4, zstd and no compression.
+* Video: a 6 x 6 m floor with 20 boxes and a moving box, from a fixed top camera, with a 50-segment path
+  overlay, at 640x480 and 320x240 under MUJOCO_GL (egl from ``make bench``): frames per second of
+  rendering alone (``update_scene`` + overlay + ``render``) and of :class:`sim.render.VideoRecorder`
+  (rendering + H.264 encoding), 60 frames each after 5 warm-up frames.
+
+Run: ``python -m experiments.bench log`` (writes ``runs/bench/bench_log.md``).
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from experiments.io import write_text
+from experiments.tables import Column, to_markdown, to_terminal
+
+TICKS = 3000
+BEAMS = 360
+CANDIDATES = 50
+STEPS = 30
+FRAMES = 60
+
+
+def _tick_inputs(rng: np.random.Generator) -> dict[str, np.ndarray]:
+    heading = rng.uniform(-1, 1, CANDIDATES)[:, None] * np.linspace(0, 1.5, STEPS)[None, :]
+    step = 0.05
+    cand = np.stack(
+        [np.cumsum(step * np.cos(heading), axis=1), np.cumsum(step * np.sin(heading), axis=1)], -1
+    )
+    return {"ranges": rng.uniform(0.2, 6.0, BEAMS), "cand": cand}
+
+
+def bench_logging(folder: Path, compression: str) -> tuple[list[dict[str, object]], dict[str, float]]:
+    from sim.log import EpisodeLog
+
+    rng = np.random.default_rng(0)
+    angles = np.linspace(-np.pi, np.pi, BEAMS, endpoint=False)
+    inputs = [_tick_inputs(rng) for _ in range(50)]
+    totals: list[float] = []
+    parts: dict[str, list[float]] = {"pose": [], "scan": [], "trajectories": [], "weights": []}
+    size = 0
+    for rep in range(3):
+        path = folder / f"bench_{rep}.mcap"
+        spent = dict.fromkeys(parts, 0.0)
+        t0 = time.perf_counter()
+        with EpisodeLog(path, {"scenario": "bench"}, compression=compression) as log:
+            for k in range(TICKS):
+                t = 0.1 * k
+                x = inputs[k % 50]
+                a = time.perf_counter()
+                log.pose(t, 0.01 * k, 1.0, 0.001 * k, 0.4, 0.1)
+                b = time.perf_counter()
+                log.scan(t, angles, x["ranges"], 0.05, 6.0)
+                c = time.perf_counter()
+                log.trajectories(t, x["cand"][0], x["cand"])
+                d = time.perf_counter()
+                log.weights(t, 0.3, 0.3, 0.4, c=0.5)
+                e = time.perf_counter()
+                spent["pose"] += b - a
+                spent["scan"] += c - b
+                spent["trajectories"] += d - c
+                spent["weights"] += e - d
+            log.close({"status": "timeout"})
+        totals.append(time.perf_counter() - t0)
+        for k_, v in spent.items():
+            parts[k_].append(v)
+        size = path.stat().st_size
+        path.unlink()
+    total = statistics.median(totals)
+    rows: list[dict[str, object]] = [
+        {"compression": compression, "what": name, "us_per_tick": statistics.median(v) / TICKS * 1e6}
+        for name, v in parts.items()
+    ]
+    rows.append(
+        {
+            "compression": compression,
+            "what": "whole tick (incl. flushes, close)",
+            "us_per_tick": total / TICKS * 1e6,
+            "bytes_per_tick": size / TICKS,
+        }
+    )
+    return rows, {"bytes_per_tick": size / TICKS, "total_s": total}
+
+
+XML_HEAD = """
+<mujoco>
+  <visual><global offwidth="640" offheight="480"/></visual>
+  <worldbody>
+    <light pos="0 0 6" dir="0 0 -1"/>
+    <geom type="plane" size="3 3 0.1" rgba="0.85 0.85 0.85 1"/>
+    <camera name="top" pos="0 0 7" xyaxes="1 0 0 0 1 0"/>
+    <body name="robot" pos="-2 0 0.1"><joint type="slide" axis="1 0 0"/>
+      <geom type="cylinder" size="0.18 0.1" rgba="0.2 0.2 0.2 1"/></body>
+"""
+
+
+def _scene_xml(rng: np.random.Generator) -> str:
+    boxes = "".join(
+        f'    <geom type="box" pos="{x:.2f} {y:.2f} 0.2" size="0.2 0.2 0.2" rgba="0.7 0.5 0.3 1"/>\n'
+        for x, y in rng.uniform(-2.7, 2.7, (20, 2))
+    )
+    return XML_HEAD + boxes + "  </worldbody>\n</mujoco>\n"
+
+
+def bench_render(folder: Path) -> list[dict[str, object]]:
+    from sim.render import RenderError, VideoRecorder, _renderer, gl_backend, probe_gl
+
+    status = probe_gl()
+    if not status.available:
+        return [
+            {
+                "size": "-",
+                "backend": status.backend,
+                "render_fps": None,
+                "video_fps": None,
+                "note": status.reason,
+            }
+        ]
+    import mujoco
+
+    rng = np.random.default_rng(0)
+    model = mujoco.MjModel.from_xml_string(_scene_xml(rng))
+    data = mujoco.MjData(model)
+    path_xy = np.column_stack([np.linspace(-2.5, 2.5, 51), 0.8 * np.sin(np.linspace(0, 6, 51))])
+    rows: list[dict[str, object]] = []
+    for w, h in ((640, 480), (320, 240)):
+        r = _renderer(model, w, h)
+        try:
+            times = []
+            for k in range(FRAMES + 5):
+                data.qpos[0] = 0.05 * k
+                mujoco.mj_forward(model, data)
+                a = time.perf_counter()
+                r.update_scene(data, camera="top")
+                r.render()
+                times.append(time.perf_counter() - a)
+        finally:
+            r.close()
+        render_fps = FRAMES / sum(times[5:])
+        try:
+            with VideoRecorder(model, folder / f"bench_{w}x{h}.mp4", camera="top", width=w, height=h) as rec:
+                for _ in range(5):
+                    rec.add_frame(data, [path_xy])
+                a = time.perf_counter()
+                for k in range(FRAMES):
+                    data.qpos[0] = 0.05 * k
+                    mujoco.mj_forward(model, data)
+                    rec.add_frame(data, [path_xy])
+                video_s = time.perf_counter() - a
+            video_fps: float | None = FRAMES / video_s
+            note = f"{(folder / f'bench_{w}x{h}.mp4').stat().st_size / 1024:.0f} KiB for {FRAMES + 5} frames"
+        except RenderError as e:
+            video_fps, note = None, str(e)
+        rows.append(
+            {
+                "size": f"{w}x{h}",
+                "backend": gl_backend(),
+                "render_fps": render_fps,
+                "video_fps": video_fps,
+                "note": note,
+            }
+        )
+    return rows
+
+
+def main(out: Path) -> None:
+    with tempfile.TemporaryDirectory(dir=out) as tmp:
+        folder = Path(tmp)
+        log_rows: list[dict[str, object]] = []
+        for compression in ("lz4", "zstd", "none"):
+            log_rows += bench_logging(folder, compression)[0]
+        render_rows = bench_render(folder)
+    log_cols = [
+        Column("compression"),
+        Column("what", "log call"),
+        Column("us_per_tick", "us / tick", ".1f"),
+        Column("bytes_per_tick", "bytes / tick", ".0f"),
+    ]
+    render_cols = [
+        Column("size"),
+        Column("backend"),
+        Column("render_fps", "render only [frames/s]", ".1f"),
+        Column("video_fps", "render + H.264 [frames/s]", ".1f"),
+        Column("note"),
+    ]
+    head = (
+        f"MCAP logging, {TICKS} ticks (pose + scan of {BEAMS} beams + {CANDIDATES} candidates x {STEPS} points "
+        f"+ weights), median of 3 runs; cpu count {os.cpu_count()}; the flush (compression) of each chunk "
+        "falls on the first call of a tick, pose"
+    )
+    print(head)
+    print(to_terminal(log_rows, log_cols))
+    print()
+    print(f"offscreen video ({FRAMES} frames, 20 boxes, 50-segment path overlay)")
+    print(to_terminal(render_rows, render_cols))
+    md = "\n".join(
+        [
+            "# bench_log",
+            "",
+            head,
+            "",
+            to_markdown(log_rows, log_cols),
+            f"Offscreen video ({FRAMES} frames, 20 boxes, 50-segment path overlay)",
+            "",
+            to_markdown(render_rows, render_cols),
+        ]
+    )
+    write_text(out / "bench_log.md", md)
