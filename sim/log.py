@@ -306,6 +306,10 @@ class EpisodeLog:
         compression: Chunk compression, ``lz4`` (default), ``zstd`` or ``none``. Measured on a full control
             tick (bench_log): lz4 about 30 % faster than zstd for 25 % more bytes; both open in Foxglove.
 
+    Attributes:
+        file: The file being written.
+        messages_written: Messages written so far (all topics).
+
     Raises:
         LogError: The file cannot be created, or an argument is malformed.
     """

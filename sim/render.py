@@ -238,6 +238,9 @@ class VideoRecorder:
         if not (isinstance(fps, int | float) and 0 < fps <= 240):
             raise RenderError(f"video fps must be in (0, 240], got {fps!r}")
         self.path = Path(path)
+        folder = self.path.parent if str(self.path.parent) else Path(".")
+        if not folder.is_dir():
+            raise RenderError(f"{self.path}: the folder {folder} does not exist")
         self.width, self.height, self.fps = width, height, float(fps)
         self.path_width = float(path_width)
         self._mj = _mujoco()
@@ -289,6 +292,14 @@ class VideoRecorder:
                 mj.mjv_initGeom(g, mj.mjtGeom.mjGEOM_CAPSULE, size, pts[i], mat, rgba)
                 mj.mjv_connector(g, mj.mjtGeom.mjGEOM_CAPSULE, self.path_width, pts[i], pts[i + 1])
                 scene.ngeom += 1
+
+    def frame_due(self, t: float) -> bool:
+        """Whether the simulated time ``t`` [s] has reached the next frame, ``frames / fps``.
+
+        An episode loop that calls ``if rec.frame_due(data.time): rec.add_frame(data)`` every control tick
+        gets a video in simulated real time (as long as ticks are at least as frequent as frames).
+        """
+        return t >= self.frames / self.fps - 1e-9
 
     def add_frame(self, data: mujoco.MjData, overlay_paths: Sequence[Overlay] = ()) -> np.ndarray:
         """Render the current state of ``data`` with the overlay paths and append it to the video.

@@ -91,6 +91,8 @@ def test_named_camera_and_errors(tmp_path: Path) -> None:
     m, d = model_and_data()
     with pytest.raises(RenderError, match=r"camera 'side' is not in the model \(cameras: chase\)"):
         VideoRecorder(m, tmp_path / "x.mp4", camera="side")
+    with pytest.raises(RenderError, match="does not exist"):
+        VideoRecorder(m, tmp_path / "no" / "x.mp4")
     with pytest.raises(RenderError, match="even number"):
         VideoRecorder(m, tmp_path / "x.mp4", width=641)
     with VideoRecorder(m, tmp_path / "x.mp4", width=32, height=32) as rec:
@@ -99,6 +101,18 @@ def test_named_camera_and_errors(tmp_path: Path) -> None:
     assert not (tmp_path / "x.mp4").exists()  # no frame, no file
     with pytest.raises(RenderError, match="closed"):
         rec.add_frame(d)
+
+
+def test_frame_due_paces_the_video_in_simulated_time(tmp_path: Path) -> None:
+    m, d = model_and_data()
+    mujoco.mj_forward(m, d)
+    with VideoRecorder(m, tmp_path / "paced.mp4", width=32, height=32, fps=4) as rec:
+        ticks = [0.1 * k for k in range(21)]  # 2 s of 10 Hz control
+        for t in ticks:
+            if rec.frame_due(t):
+                rec.add_frame(d)
+    assert rec.info is not None and rec.info.frames == 9  # t = 0, 0.25 (at 0.3), ..., 2.0
+    assert read_back(tmp_path / "paced.mp4")[0]["duration"] == pytest.approx(9 / 4, abs=0.01)
 
 
 def test_full_geom_buffer_drops_segments_instead_of_overflowing(tmp_path: Path) -> None:
