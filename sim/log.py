@@ -20,10 +20,10 @@ topic                schema                      content
 ``/robot/pose``      foxglove.PoseInFrame        base_link pose in ``world`` (x, y [m], yaw as quaternion)
 ``/tf``              foxglove.FrameTransform     ``world`` -> ``base_link``, the same pose
 ``/robot/velocity``  JSON ``{v, w}``             commanded/measured body velocity: v [m/s], w [rad/s]
-``/scan``            foxglove.LaserScan          range scan in ``base_link``; readings outside
-                                                 ``[range_min, range_max]`` or not finite are written as
-                                                 ``+inf`` (no return, the ROS convention); the limits are
-                                                 in the channel's metadata
+``/scan``            foxglove.LaserScan          range scan in ``base_link``; out-of-range readings as in
+                                                 ROS REP 117: ``-inf`` below ``range_min``, ``+inf`` beyond
+                                                 ``range_max`` or no hit (MuJoCo's rangefinder reads -1),
+                                                 NaN stays NaN; the limits are in the channel's metadata
 ``/map``             foxglove.Grid               occupancy, ``uint8`` field ``occupancy`` (0 free, 100
                                                  occupied, Foxglove's "map" colour mode)
 ``/plan/global``     foxglove.SceneUpdate        the global path, one line strip in ``world``
@@ -439,7 +439,7 @@ class EpisodeLog:
         Args:
             t: Simulated time [s].
             angles: Beam bearings, equally spaced, counter-clockwise from base_link's +x, shape (N,) [rad].
-            ranges: Readings, shape (N,) [m]; outside ``[range_min, range_max]`` or not finite = no return.
+            ranges: Readings, shape (N,) [m]; negative = no hit (MuJoCo), written per REP 117 (module docstring).
             range_min, range_max: The sensor's limits [m] (kept in the channel metadata).
         """
         self._check_open()
@@ -455,7 +455,7 @@ class EpisodeLog:
                 "scan: beam angles must be equally spaced (foxglove.LaserScan stores only the ends)"
             )
         with np.errstate(invalid="ignore"):
-            r = np.where((r >= range_min) & (r <= range_max), r, np.inf)
+            r = np.where((r < 0) | (r > range_max), np.inf, np.where(r < range_min, -np.inf, r))
         if "/scan" not in self._channels:
             self._channel_metadata.setdefault(
                 "/scan", {"range_min": repr(float(range_min)), "range_max": repr(float(range_max))}

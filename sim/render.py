@@ -12,9 +12,12 @@
 * Video: frames go through the ffmpeg bundled with ``imageio-ffmpeg`` (it has libx264; no system ffmpeg
   needed) as H.264 in yuv420p with ``+faststart`` (the index at the front), which browsers play. The file
   is written under a temporary name and renamed into place when the recorder closes.
-* The global path (or any polyline) is drawn into the 3D scene itself, as capsules between consecutive
-  points, added to ``renderer.scene`` after ``update_scene`` and before ``render``; so it is occluded by the
-  obstacles like a painted line on the floor would be, and needs no image post-processing.
+* The global path (or any polyline) is drawn into the 3D scene itself, as connector geoms between
+  consecutive points (GL lines of a few pixels by default, or capsules of a width in metres), added to
+  ``renderer.scene`` after ``update_scene`` and before ``render``, never past ``scene.maxgeom``; so it is
+  occluded by the obstacles like a painted line on the floor would be, and needs no image post-processing.
+  Overlay geoms cast no shadow. On the CPU, 50 capsules cost about as much as the rest of a 20-box scene
+  (31 against 11 ms a 640x480 frame, measured while writing this); 50 lines cost about 2 ms.
 """
 
 from __future__ import annotations
@@ -92,17 +95,30 @@ def _mujoco() -> Any:
     return mujoco
 
 
-def _renderer(model: Any, width: int, height: int) -> Any:
-    """A ``mujoco.Renderer`` (the GL context is created here, in this process) or RenderError."""
+def _renderer(
+    model: Any, width: int, height: int, shadow_size: int | None = None, multisamples: int | None = None
+) -> Any:
+    """A ``mujoco.Renderer`` (the GL context is created here, in this process) or RenderError.
+
+    The offscreen buffer is grown to the frame size and the shadow map size / multisampling set as asked
+    (None keeps the model's) only while the GL context is made, which is when MuJoCo reads them; the model
+    is left as it was.
+    """
     backend = gl_backend()
     mujoco = _mujoco()
-    vis = model.vis.global_
-    # the offscreen framebuffer must hold the frame; growing it only changes rendering, not physics
+    vis, quality = model.vis.global_, model.vis.quality
+    saved = (vis.offwidth, vis.offheight, quality.shadowsize, quality.offsamples)
     vis.offwidth, vis.offheight = max(vis.offwidth, width), max(vis.offheight, height)
+    if shadow_size is not None:
+        quality.shadowsize = shadow_size
+    if multisamples is not None:
+        quality.offsamples = multisamples
     try:
         return mujoco.Renderer(model, height=height, width=width)
     except Exception as e:  # FatalError, RuntimeError, ImportError, OSError from the GL libraries
         raise _unavailable(backend, e) from None
+    finally:
+        vis.offwidth, vis.offheight, quality.shadowsize, quality.offsamples = saved
 
 
 @dataclass(frozen=True)
@@ -216,7 +232,13 @@ class VideoRecorder:
             when the model has no camera of that name.
         width, height: Frame size [px], even numbers (yuv420p halves the chroma resolution).
         fps: Frames per second of the video (the caller decides which physics states become frames).
-        path_width: Radius of the capsules that draw overlay paths [m].
+        path_style: ``"line"`` (GL lines, ``max(2, width // 160)`` pixels wide) or ``"capsule"``.
+        path_width: Radius of the capsules of ``path_style="capsule"`` [m].
+        shadow_size: Shadow map size [px] (0: no shadows; None: the model's, MuJoCo's default 4096).
+        multisamples: Multisample anti-aliasing samples (None: the model's, default 4).
+            On the CPU (Mesa llvmpipe) the shadow map dominates: a 20-box scene from above rendered at
+            640x480 in about 12 frames/s with 4096 and 4 samples, 36 with 1024 and none, 116 without shadows
+            (bench_log); seen from above the difference is slight, hence the defaults.
 
     Raises:
         RenderError: No usable GL backend, an unknown camera, a bad size, or ffmpeg cannot start.
@@ -230,7 +252,10 @@ class VideoRecorder:
         width: int = 640,
         height: int = 480,
         fps: float = 30,
+        path_style: str = "line",
         path_width: float = 0.03,
+        shadow_size: int | None = 1024,
+        multisamples: int | None = 0,
     ) -> None:
         for name, v in (("width", width), ("height", height)):
             if not isinstance(v, int) or v < 16 or v % 2:
@@ -242,13 +267,16 @@ class VideoRecorder:
         if not folder.is_dir():
             raise RenderError(f"{self.path}: the folder {folder} does not exist")
         self.width, self.height, self.fps = width, height, float(fps)
-        self.path_width = float(path_width)
+        if path_style not in ("line", "capsule"):
+            raise RenderError(f"path_style must be 'line' or 'capsule', got {path_style!r}")
+        self.path_style = path_style
+        self.path_width = float(path_width) if path_style == "capsule" else float(max(2, width // 160))
         self._mj = _mujoco()
         self._model = model
         self._cam = _camera(self._mj, model, camera)
         self.frames = 0
         self.dropped = 0
-        self._renderer = _renderer(model, width, height)
+        self._renderer = _renderer(model, width, height, shadow_size, multisamples)
         self._tmp = self.path.with_name(f".{self.path.stem}.partial{self.path.suffix or '.mp4'}")
         try:
             import imageio_ffmpeg
@@ -282,6 +310,7 @@ class VideoRecorder:
         mj = self._mj
         size = np.zeros(3)
         mat = np.eye(3).ravel()
+        kind = mj.mjtGeom.mjGEOM_CAPSULE if self.path_style == "capsule" else mj.mjtGeom.mjGEOM_LINE
         for item in overlays:
             pts, rgba = _overlay(item)
             segments = len(pts) - 1
@@ -289,8 +318,9 @@ class VideoRecorder:
             self.dropped += max(0, segments - fit)
             for i in range(fit):
                 g = scene.geoms[scene.ngeom]
-                mj.mjv_initGeom(g, mj.mjtGeom.mjGEOM_CAPSULE, size, pts[i], mat, rgba)
-                mj.mjv_connector(g, mj.mjtGeom.mjGEOM_CAPSULE, self.path_width, pts[i], pts[i + 1])
+                mj.mjv_initGeom(g, kind, size, pts[i], mat, rgba)
+                mj.mjv_connector(g, kind, self.path_width, pts[i], pts[i + 1])
+                g.castshadow = 0
                 scene.ngeom += 1
 
     def frame_due(self, t: float) -> bool:

@@ -120,7 +120,8 @@ def test_scan_and_trajectories_decode_to_what_was_written(tmp_path: Path) -> Non
     scan = data.last("/scan")
     assert scan.frame_id == "base_link"
     assert (scan.start_angle, scan.end_angle) == (-1.0, 1.5)
-    assert list(scan.ranges) == [math.inf, 1.0, math.inf, math.inf, math.inf, 2.5]
+    ranges_back = np.array(scan.ranges)  # REP 117: too close -inf, too far or no hit +inf, NaN stays
+    np.testing.assert_array_equal(ranges_back, [-math.inf, 1.0, math.inf, math.nan, math.inf, 2.5])
     (_, ch, _), *_ = make_reader(open(p, "rb")).iter_messages(topics=["/scan"])
     assert ch.metadata == {"range_min": "0.05", "range_max": "6.0"}
     msgs = [m for _, m in data.messages("/dwa/trajectories")]

@@ -42,10 +42,17 @@ def model_and_data() -> tuple[mujoco.MjModel, mujoco.MjData]:
 
 
 def record(
-    path: Path, n: int, overlay: bool, camera: str = "top", size: tuple[int, int] = (160, 120)
+    path: Path,
+    n: int,
+    overlay: bool,
+    camera: str = "top",
+    size: tuple[int, int] = (160, 120),
+    style: str = "line",
 ) -> None:
     m, d = model_and_data()
-    with VideoRecorder(m, path, camera=camera, width=size[0], height=size[1], fps=10) as rec:
+    with VideoRecorder(
+        m, path, camera=camera, width=size[0], height=size[1], fps=10, path_style=style
+    ) as rec:
         for k in range(n):
             d.qpos[0] = 0.1 * k  # the box moves 0.1 m a frame
             mujoco.mj_forward(m, d)
@@ -68,9 +75,10 @@ def blue_pixels(frame: np.ndarray) -> int:
 
 def test_video_frames_codec_and_overlay(tmp_path: Path) -> None:
     assert gl_backend() == "egl"  # conftest's default
-    with_path, without = tmp_path / "a.mp4", tmp_path / "b.mp4"
+    with_path, without, capsules = tmp_path / "a.mp4", tmp_path / "b.mp4", tmp_path / "c.mp4"
     record(with_path, 12, overlay=True)
     record(without, 12, overlay=False)
+    record(capsules, 2, overlay=True, style="capsule")
     meta, frames = read_back(with_path)
     assert frames.shape == (12, 120, 160, 3)
     assert meta["codec"] == "h264" and str(meta["pix_fmt"]).startswith("yuv420p")
@@ -78,8 +86,10 @@ def test_video_frames_codec_and_overlay(tmp_path: Path) -> None:
     assert frames.std(axis=(1, 2, 3)).min() > 10  # not blank: floor, box, path
     assert np.abs(frames[0].astype(int) - frames[-1].astype(int)).max() > 100  # the box moved
     _, plain = read_back(without)
-    assert min(blue_pixels(f) for f in frames) > 200
+    assert min(blue_pixels(f) for f in frames) > 40  # 2-pixel lines, chroma at half resolution
     assert max(blue_pixels(f) for f in plain) == 0
+    _, caps = read_back(capsules)  # 3 cm capsules are wider than the 2-pixel lines at 160x120
+    assert blue_pixels(caps[0]) > 1.5 * blue_pixels(frames[0])
     blob = with_path.read_bytes()
     assert blob.index(b"moov") < blob.index(b"mdat")  # faststart: playable while it downloads
     assert not list(tmp_path.glob(".*partial*"))

@@ -7,7 +7,8 @@
 * Video: a 6 x 6 m floor with 20 boxes and a moving box, from a fixed top camera, with a 50-segment path
   overlay, at 640x480 and 320x240 under MUJOCO_GL (egl from ``make bench``): frames per second of
   rendering alone (``update_scene`` + overlay + ``render``) and of :class:`sim.render.VideoRecorder`
-  (rendering + H.264 encoding), 60 frames each after 5 warm-up frames.
+  (rendering + H.264 encoding), 60 frames each after 5 warm-up frames; rendering alone also with the
+  model's own shadow/multisample settings (MuJoCo's defaults), which the recorder overrides.
 
 Run: ``python -m experiments.bench log`` (writes ``runs/bench/bench_log.md``).
 """
@@ -134,43 +135,43 @@ def bench_render(folder: Path) -> list[dict[str, object]]:
     data = mujoco.MjData(model)
     path_xy = np.column_stack([np.linspace(-2.5, 2.5, 51), 0.8 * np.sin(np.linspace(0, 6, 51))])
     rows: list[dict[str, object]] = []
-    for w, h in ((640, 480), (320, 240)):
-        r = _renderer(model, w, h)
-        try:
-            times = []
-            for k in range(FRAMES + 5):
-                data.qpos[0] = 0.05 * k
-                mujoco.mj_forward(model, data)
-                a = time.perf_counter()
-                r.update_scene(data, camera="top")
-                r.render()
-                times.append(time.perf_counter() - a)
-        finally:
-            r.close()
-        render_fps = FRAMES / sum(times[5:])
-        try:
-            with VideoRecorder(model, folder / f"bench_{w}x{h}.mp4", camera="top", width=w, height=h) as rec:
-                for _ in range(5):
-                    rec.add_frame(data, [path_xy])
-                a = time.perf_counter()
-                for k in range(FRAMES):
+    settings = (("model default (shadows 4096, 4 samples)", None, None), ("VideoRecorder default", 1024, 0))
+    for label, shadow, samples in settings:
+        for w, h in ((640, 480), (320, 240)):
+            r = _renderer(model, w, h, shadow, samples)
+            try:
+                times = []
+                for k in range(FRAMES + 5):
                     data.qpos[0] = 0.05 * k
                     mujoco.mj_forward(model, data)
-                    rec.add_frame(data, [path_xy])
-                video_s = time.perf_counter() - a
-            video_fps: float | None = FRAMES / video_s
-            note = f"{(folder / f'bench_{w}x{h}.mp4').stat().st_size / 1024:.0f} KiB for {FRAMES + 5} frames"
-        except RenderError as e:
-            video_fps, note = None, str(e)
-        rows.append(
-            {
+                    a = time.perf_counter()
+                    r.update_scene(data, camera="top")
+                    r.render()
+                    times.append(time.perf_counter() - a)
+            finally:
+                r.close()
+            row: dict[str, object] = {
+                "settings": label,
                 "size": f"{w}x{h}",
                 "backend": gl_backend(),
-                "render_fps": render_fps,
-                "video_fps": video_fps,
-                "note": note,
+                "render_fps": FRAMES / sum(times[5:]),
             }
-        )
+            if shadow is not None:  # the recorder itself, with its defaults
+                video = folder / f"bench_{w}x{h}.mp4"
+                try:
+                    with VideoRecorder(model, video, camera="top", width=w, height=h) as rec:
+                        for _ in range(5):
+                            rec.add_frame(data, [path_xy])
+                        a = time.perf_counter()
+                        for k in range(FRAMES):
+                            data.qpos[0] = 0.05 * k
+                            mujoco.mj_forward(model, data)
+                            rec.add_frame(data, [path_xy])
+                        row["video_fps"] = FRAMES / (time.perf_counter() - a)
+                    row["note"] = f"{video.stat().st_size / 1024:.0f} KiB for {FRAMES + 5} frames"
+                except RenderError as e:
+                    row["note"] = str(e)
+            rows.append(row)
     return rows
 
 
@@ -188,6 +189,7 @@ def main(out: Path) -> None:
         Column("bytes_per_tick", "bytes / tick", ".0f"),
     ]
     render_cols = [
+        Column("settings"),
         Column("size"),
         Column("backend"),
         Column("render_fps", "render only [frames/s]", ".1f"),
