@@ -86,6 +86,21 @@ def test_round_trip_topics_counts_poses_metadata(tmp_path: Path) -> None:
     assert (tf.translation.x, tf.translation.y) == tick_values(24)[1:3]
 
 
+@pytest.mark.parametrize("compression", ["lz4", "zstd", "none"])
+def test_every_compression_reads_back_and_recovers(tmp_path: Path, compression: str) -> None:
+    p = tmp_path / f"{compression}.mcap"
+    log = EpisodeLog(p, {}, compression=compression)
+    for k in range(300):
+        log.pose(*tick_values(k))
+    log.close({"status": "timeout"})
+    np.testing.assert_array_equal(read_log(p).poses[:, 1], [tick_values(k)[1] for k in range(300)])
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(p.read_bytes()[: int(p.stat().st_size * 0.6)])
+    assert 0 < recover(cut, tmp_path / "rec.mcap").topics["/robot/pose"] < 300
+    with pytest.raises(LogError, match="compression must be one of lz4, zstd, none"):
+        EpisodeLog(tmp_path / "bad.mcap", {}, compression="gzip")
+
+
 def test_grid_rows_flipped_to_foxglove_order(tmp_path: Path) -> None:
     occ = np.array([[1, 1, 0, 0], [0, 0, 0, 0], [0, 0, 0, 1]], dtype=bool)
     grid = GridMap(occ, 0.25, (3.0, -1.0))

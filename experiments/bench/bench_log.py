@@ -6,7 +6,7 @@
   median of 3 runs), the per-call share, and the bytes per tick on disk, for lz4, zstd and no compression.
 * Video: a 6 x 6 m floor with 20 boxes and a moving box, from a fixed top camera, with a 50-segment path
   overlay, at 640x480 and 320x240 under MUJOCO_GL (egl from ``make bench``): frames per second of
-  rendering alone (``update_scene`` + overlay + ``render``) and of :class:`sim.render.VideoRecorder`
+  rendering alone (``update_scene`` + ``render``, no overlay) and of :class:`sim.render.VideoRecorder`
   (rendering + H.264 encoding), 60 frames each after 5 warm-up frames; rendering alone also with the
   model's own shadow/multisample settings (MuJoCo's defaults), which the recorder overrides.
 
