@@ -53,6 +53,7 @@ completed chunks :func:`recover` reads back; only the last, unflushed chunk is l
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -97,6 +98,7 @@ __all__ = [
     "LogData",
     "LogError",
     "RecoverReport",
+    "episode_metadata",
     "grid_from_message",
     "read_log",
     "recover",
@@ -289,6 +291,26 @@ def _metadata_value(v: object) -> str:
     if isinstance(v, bool | int | float | np.integer | np.floating | np.bool_):
         return json.dumps(v.item() if isinstance(v, np.generic) else v)
     return json.dumps(v, default=str)
+
+
+def episode_metadata(scenario: str, seed: int | None, **parameters: object) -> dict[str, str]:
+    """The ``episode`` metadata record for :class:`EpisodeLog`: every value a string.
+
+    Args:
+        scenario: The scenario's name (or file).
+        seed: The episode's seed (None: ``"none"``).
+        **parameters: Parameter sets, each written as JSON under ``parameters.NAME``; dataclasses (the
+            project's frozen parameter sets) as their fields, anything else as JSON (``str()`` if not JSON).
+
+    Example:
+        ``episode_metadata("carton_room", 0, planner=IacoParams(), dwa=DwaParams())``
+    """
+    out = {"scenario": str(scenario), "seed": "none" if seed is None else str(int(seed))}
+    for name, value in parameters.items():
+        if dataclasses.is_dataclass(value) and not isinstance(value, type):
+            value = dataclasses.asdict(value)
+        out[f"parameters.{name}"] = json.dumps(value, sort_keys=True, default=str)
+    return out
 
 
 class EpisodeLog:
@@ -757,6 +779,7 @@ def read_log(path: str | Path) -> LogData:
     if len(vels) != len(poses):
         raise LogError(f"{p}: {len(poses)} poses but {len(vels)} velocities: not a log written by EpisodeLog")
     arr = np.column_stack([np.array(poses).reshape(-1, 4), np.array(vels).reshape(-1, 2)])
+    arr.setflags(write=False)
     return LogData(
         path=p,
         topics=topics,

@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import textwrap
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +21,7 @@ from mcap.stream_reader import StreamReader, breakup_chunk
 
 from iaco_dwa.errors import IacoDwaError
 from iaco_dwa.grid import GridMap
-from sim.log import TOPICS, EpisodeLog, LogError, grid_from_message, read_log, recover
+from sim.log import TOPICS, EpisodeLog, LogError, episode_metadata, grid_from_message, read_log, recover
 
 ANGLES = np.linspace(-math.pi, math.pi, 36, endpoint=False)
 REPO = Path(__file__).resolve().parents[1]
@@ -81,6 +82,11 @@ def test_round_trip_topics_counts_poses_metadata(tmp_path: Path) -> None:
     assert data.recovery is None
     weights = [m for _, m in data.messages("/fuzzy/weights")]
     assert weights[0] == {"alpha": 0.2, "beta": 0.3, "gamma": 0.5, "c": 0.25}
+    with pytest.raises(ValueError):
+        data.poses[0, 0] = 1.0  # the result is read-only
+    with open(p, "rb") as f:  # the file is sound: every chunk and the summary pass their CRCs
+        checked = make_reader(f, validate_crcs=True)
+        assert sum(1 for _ in checked.iter_messages()) == sum(data.topics.values())
     tf = data.last("/tf")
     assert (tf.parent_frame_id, tf.child_frame_id) == ("world", "base_link")
     assert (tf.translation.x, tf.translation.y) == tick_values(24)[1:3]
@@ -99,6 +105,22 @@ def test_every_compression_reads_back_and_recovers(tmp_path: Path, compression: 
     assert 0 < recover(cut, tmp_path / "rec.mcap").topics["/robot/pose"] < 300
     with pytest.raises(LogError, match="compression must be one of lz4, zstd, none"):
         EpisodeLog(tmp_path / "bad.mcap", {}, compression="gzip")
+
+
+def test_episode_metadata_strings() -> None:
+    @dataclass(frozen=True)
+    class Params:
+        alpha: float = 1.0
+        rho: float = 0.5
+
+    meta = episode_metadata("carton_room", 3, aco=Params(), extra={"k": [1, 2]})
+    assert meta == {
+        "scenario": "carton_room",
+        "seed": "3",
+        "parameters.aco": '{"alpha": 1.0, "rho": 0.5}',
+        "parameters.extra": '{"k": [1, 2]}',
+    }
+    assert episode_metadata("x", None)["seed"] == "none"
 
 
 def test_grid_rows_flipped_to_foxglove_order(tmp_path: Path) -> None:
