@@ -20,7 +20,7 @@ import numpy as np
 
 from experiments.io import check_writable, write_figure
 from experiments.tables import Column, to_terminal
-from sim.log import LogData, read_log, recover
+from sim.log import LogData, LogError, read_log, recover
 
 __all__ = ["driven_metrics", "recovered_path", "register", "render_report"]
 
@@ -32,9 +32,13 @@ def register(sub: Any) -> None:
     p = sub.add_parser(
         "inspect",
         help="show what an episode log (MCAP) holds; plot it; recover a cut one",
-        description=__doc__.splitlines()[0] if __doc__ else None,
+        description="Show what an episode log holds (topics, outcome, metrics, events), plot the run, "
+        "or recover a log whose episode was killed.",
     )
-    p.add_argument("file", type=Path, metavar="FILE.mcap", help="an episode log written by iaco-dwa run")
+    # optional so that `inspect --recover FILE.mcap` (the output name omitted) also works, see run()
+    p.add_argument(
+        "file", type=Path, nargs="?", metavar="FILE.mcap", help="an episode log written by iaco-dwa run"
+    )
     p.add_argument(
         "--plot", type=Path, metavar="OUT.png", help="draw the map, the planned and the driven path"
     )
@@ -172,6 +176,12 @@ def plot_log(log: LogData, out: Path, force: bool) -> Path:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.file is None:
+        if args.recover in (None, _DEFAULT):
+            raise LogError(
+                "no log file given: iaco-dwa inspect FILE.mcap [--plot OUT.png] [--recover [OUT.mcap]]"
+            )
+        args.file, args.recover = Path(args.recover), _DEFAULT  # `inspect --recover FILE.mcap`
     src: Path = args.file
     plot_out = check_writable(args.plot, args.force) if args.plot else None
     if args.recover is not None:

@@ -88,6 +88,9 @@ def test_recover_a_cut_log(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
 
     assert main(["inspect", str(cut), "--recover"]) == 2  # never overwrite without --force
     assert "exists already" in capsys.readouterr().err
+    out_path.unlink()
+    assert main(["inspect", "--recover", str(cut)]) == 0  # the output name omitted, FILE after the flag
+    assert read_log(out_path).topics == saved.topics
     other = tmp_path / "other.mcap"
     assert main(["inspect", str(cut), "--recover", str(other)]) == 0
     assert read_log(other).topics == saved.topics
@@ -105,3 +108,5 @@ def test_garbage_is_one_line_exit_2(tmp_path: Path, capsys: pytest.CaptureFixtur
         err = capsys.readouterr().err
         assert err.startswith("iaco-dwa: error: ") and err.count("\n") == 1, err
     assert not recovered_path(junk).exists()
+    assert main(["inspect"]) == 2
+    assert capsys.readouterr().err.startswith("iaco-dwa: error: no log file given")
