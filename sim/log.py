@@ -8,8 +8,10 @@ Why ``foxglove-schemas-protobuf`` + ``mcap-protobuf-support`` rather than ``foxg
 in ``pyproject.toml``; this pair is pure Python (the SDK is a 52 MB native wheel), lets one process write any
 number of files at once without the SDK's per-file ``foxglove.Context`` bookkeeping, and ships the decoder
 that :func:`read_log` uses, so what is written and what the tests read back go through the same schemas.
-It is about 2x slower per message than the SDK (FACTS.md: 40k messages in 0.35 s against 0.16 s), which the
-log-cost benchmark (``experiments/bench/bench_log.py``) shows is small next to a control tick.
+It is about 2x slower per message than the SDK (FACTS.md: 40k messages in 0.35 s against 0.16 s); the bulk
+of a tick, the 50 candidate line strips, is therefore encoded with numpy instead of protobuf objects, and a
+whole control tick (pose, 360-beam scan, 50 trajectories, weights) costs about 0.3 ms with lz4 chunks
+(``python -m experiments.bench log``).
 
 Topics (all times are simulated: ``log_time`` = ``t`` in nanoseconds since the episode started, so the
 Foxglove timeline starts at 1970-01-01 00:00:00 and reads as simulated seconds):
@@ -19,7 +21,7 @@ topic                schema                      content
 ==================== =========================== ===========================================================
 ``/robot/pose``      foxglove.PoseInFrame        base_link pose in ``world`` (x, y [m], yaw as quaternion)
 ``/tf``              foxglove.FrameTransform     ``world`` -> ``base_link``, the same pose
-``/robot/velocity``  JSON ``{v, w}``             commanded/measured body velocity: v [m/s], w [rad/s]
+``/robot/velocity``  JSON ``{v, w}``             body velocity as given: v [m/s], w [rad/s] (Plot panel)
 ``/scan``            foxglove.LaserScan          range scan in ``base_link``; out-of-range readings as in
                                                  ROS REP 117: ``-inf`` below ``range_min``, ``+inf`` beyond
                                                  ``range_max`` or no hit (MuJoCo's rangefinder reads -1),
@@ -45,9 +47,10 @@ Metadata records: ``episode`` (written first: scenario, parameters, seed as give
 parse as JSON numbers/booleans back into numbers/booleans.
 
 Crash safety: the file is written in place (not atomically: a half-written log is worth more than none).
-Messages are collected in compressed chunks (lz4 by default) and the open chunk is written out (``mcap.Writer.flush``) at least
-once per ``flush_every_s`` of simulated time, so a process killed at any moment leaves a file whose
-completed chunks :func:`recover` reads back; only the last, unflushed chunk is lost. ``flush`` does not
+Messages are collected in compressed chunks (lz4 by default) and the open chunk is written out
+(``mcap.Writer.flush``) at least once per ``flush_every_s`` of simulated time, so a process killed at any
+moment leaves a file whose completed chunks :func:`recover` reads back; only the last, unflushed chunk is
+lost. ``flush`` does not
 ``fsync``: a killed process keeps what it wrote (the kernel holds it), a power cut may not.
 """
 

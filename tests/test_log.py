@@ -66,7 +66,7 @@ def test_round_trip_topics_counts_poses_metadata(tmp_path: Path) -> None:
     assert data.topics["/scan"] == data.topics["/dwa/trajectories"] == data.topics["/fuzzy/weights"] == 25
     assert data.topics["/map"] == data.topics["/plan/global"] == data.topics["/plan/subgoals"] == 1
     assert data.topics["/events"] == 2
-    assert data.schemas["/robot/pose"] == "foxglove.PoseInFrame"
+    assert data.schemas == TOPICS
     assert data.schemas["/dwa/trajectories"] == "foxglove.SceneUpdate"
     expected = np.array([tick_values(k) for k in range(25)])
     assert data.poses.shape == (25, 6)
