@@ -21,6 +21,7 @@ COMMAND_MODULES: list[str] = [
     "experiments.cmd_demo",
     "experiments.cmd_scenarios",
     "experiments.cmd_plan",
+    "experiments.cmd_inspect",
 ]
 
 
