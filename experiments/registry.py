@@ -16,7 +16,9 @@ from iaco_dwa.errors import ScenarioError
 __all__ = ["EXPERIMENTS", "EXPERIMENT_MODULES", "Experiment", "all_experiments", "get", "register"]
 
 #: Modules that define experiments (imported lazily, so ``iaco-dwa --help`` stays fast).
-EXPERIMENT_MODULES: list[str] = []
+EXPERIMENT_MODULES: list[str] = [
+    "experiments.table4",
+]
 
 RunFn = Callable[[argparse.Namespace], int]
 ArgsFn = Callable[[argparse.ArgumentParser], None]

@@ -1,0 +1,630 @@
+"""The dynamic window approach and its fuzzy improvement IDWA (paper section 3.2, Eqs (9)-(10)).
+
+One control step of :class:`DWAPlanner` reads like the method:
+
+1. the dynamic window: velocities reachable within one control period under the acceleration limits,
+   intersected with the robot's velocity limits (Table 3);
+2. the candidate set ``(v, w)`` sampled in the window at the resolutions of Table 3; with the angular
+   correction of Eq (10) each candidate's ``w`` becomes ``(v / v_max) * w`` *before* the rollout, so what is
+   scored is what is driven (DESIGN.md);
+3. the rollout of every candidate at once over the horizon: exact constant-``(v, w)`` arcs of the unicycle;
+4. admissibility: a candidate whose predicted disc (robot radius) touches an obstacle, or whose braking
+   distance exceeds the checked free distance, is rejected, not scored;
+5. the named critics of Eq (9): heading ``P``, clearance ``Dist``, velocity ``Vel``, each scoring all candidates
+   in one call; ``delta`` is the classic DWA normalisation of each term over the admissible candidate set
+   (each raw score divided by the sum over the set, as in the MATLAB DWA code the paper's Table 3 comes from;
+   ``minmax`` is available as an option); total ``G = alpha*P + beta*Dist + gamma*Vel``; the best wins.
+
+When no candidate is admissible the decision says so (``admissible=False``), stops (``v = 0``) and turns in
+place towards the goal; it never loops or raises.
+
+:class:`IDWA` is the controller the episode calls every tick: fixed weights (the DWA cases of Table 2),
+fuzzy weights without Eq (10) (IDWA1) or fuzzy weights with Eq (10) (IDWA).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from iaco_dwa.errors import ParameterError
+from iaco_dwa.fuzzy import FuzzyOutput, FuzzyWeights
+from iaco_dwa.grid import GridMap
+
+__all__ = [
+    "IDWA",
+    "ClearanceCritic",
+    "Critic",
+    "CriticContext",
+    "CriticScore",
+    "DWADecision",
+    "DWAParams",
+    "DWAPlanner",
+    "DWAWeights",
+    "HeadingCritic",
+    "IDWAStep",
+    "Obstacles",
+    "RobotState",
+    "VelocityCritic",
+    "dynamic_window",
+    "rollout",
+    "wrap_angle",
+]
+
+_STRAIGHT = 1e-9  # [rad/s] below this |w| a trajectory is a straight line
+
+
+def wrap_angle(a: np.ndarray | float) -> np.ndarray:
+    """Angles wrapped to ``[-pi, pi)`` [rad]."""
+    return (np.asarray(a, dtype=float) + math.pi) % (2.0 * math.pi) - math.pi
+
+
+# ---------------------------------------------------------------------------------------------- parameters
+@dataclass(frozen=True)
+class DWAParams:
+    """Kinematic limits, resolutions and horizon of the dynamic window (Table 3 defaults).
+
+    Angles are stored in radians; the defaults are Table 3's degrees converted.
+    """
+
+    v_max: float = 0.5  # [m/s] maximum linear speed
+    v_min: float = 0.0  # [m/s] minimum linear speed (0: no reversing)
+    accel_v: float = 0.2  # [m/s^2] linear acceleration limit v_a
+    w_max: float = math.radians(20.0)  # [rad/s] maximum |angular speed| (20 deg/s)
+    accel_w: float = math.radians(50.0)  # [rad/s^2] angular acceleration limit w_a (50 deg/s^2)
+    v_resolution: float = 0.01  # [m/s] linear velocity resolution
+    w_resolution: float = math.radians(1.0)  # [rad/s] angular velocity resolution (1 deg/s)
+    dt: float = 0.1  # [s] time resolution: rollout step and control period of the window
+    horizon: float = 3.0  # [s] forecast period
+    robot_radius: float = 0.175  # [m] collision radius of the robot disc (QBot 2e: 0.35 m diameter)
+    clearance_cap: float = 1.0  # [m] the Dist critic saturates at this clearance
+    clearance_stride: int = 1  # [steps] check clearance every this many rollout steps (1 = every step)
+    normalisation: str = "sum"  # delta of Eq (9): "sum" (score / sum over candidates) or "minmax"
+
+    def __post_init__(self) -> None:
+        positive = ("v_max", "accel_v", "w_max", "accel_w", "v_resolution", "w_resolution", "dt", "horizon")
+        for name in positive:
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise ParameterError(f"DWAParams.{name} must be a positive finite number, got {v!r}")
+        for name in ("robot_radius", "clearance_cap"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+                raise ParameterError(f"DWAParams.{name} must be a finite number >= 0, got {v!r}")
+        if not (math.isfinite(self.v_min) and -self.v_max <= self.v_min < self.v_max):
+            raise ParameterError(f"DWAParams.v_min must lie in [-v_max, v_max), got {self.v_min!r}")
+        if self.horizon < self.dt:
+            raise ParameterError(f"DWAParams.horizon ({self.horizon} s) is shorter than dt ({self.dt} s)")
+        if not (isinstance(self.clearance_stride, int) and self.clearance_stride >= 1):
+            raise ParameterError(
+                f"DWAParams.clearance_stride must be an int >= 1, got {self.clearance_stride!r}"
+            )
+        if self.normalisation not in ("sum", "minmax"):
+            raise ParameterError(
+                f"DWAParams.normalisation must be 'sum' or 'minmax', got {self.normalisation!r}"
+            )
+
+    @property
+    def steps(self) -> int:
+        """Number of rollout steps T = round(horizon / dt)."""
+        return max(1, round(self.horizon / self.dt))
+
+
+@dataclass(frozen=True)
+class DWAWeights:
+    """Weights of Eq (9): heading ``alpha``, clearance ``beta``, velocity ``gamma`` (dimensionless, >= 0)."""
+
+    alpha: float
+    beta: float
+    gamma: float
+
+    def __post_init__(self) -> None:
+        for name in ("alpha", "beta", "gamma"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+                raise ParameterError(f"DWAWeights.{name} must be a finite number >= 0, got {v!r}")
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """Pose and velocity of the robot (world frame).
+
+    Attributes:
+        x, y: Position [m].
+        yaw: Heading [rad], counter-clockwise from +x.
+        v: Linear speed [m/s].
+        w: Angular speed [rad/s], counter-clockwise positive.
+    """
+
+    x: float
+    y: float
+    yaw: float
+    v: float = 0.0
+    w: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("x", "y", "yaw", "v", "w"):
+            if not math.isfinite(getattr(self, name)):
+                raise ParameterError(f"RobotState.{name} must be finite, got {getattr(self, name)!r}")
+
+    def as_array(self) -> np.ndarray:
+        """``(5,)`` ``[x, y, yaw, v, w]``."""
+        return np.array([self.x, self.y, self.yaw, self.v, self.w])
+
+
+# ---------------------------------------------------------------------------------------------- obstacles
+@dataclass(frozen=True, eq=False)
+class Obstacles:
+    """Obstacles as discs around points in the world frame, with a KD-tree for clearance queries.
+
+    Range-scan points are discs of radius 0; pillars are points with a radius; a grid becomes the centres of its
+    boundary cells, each covered by a disc of radius ``res/sqrt(2)`` (conservative: it contains the square).
+
+    Attributes:
+        points: ``(N, 2)`` world ``(x, y)`` [m] (read-only copy).
+        radius: Radius of every obstacle disc [m].
+    """
+
+    points: np.ndarray
+    radius: float = 0.0
+    _tree: cKDTree | None = field(default=None, init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        pts = (
+            np.array(self.points, dtype=float, copy=True).reshape(-1, 2)
+            if np.size(self.points)
+            else np.zeros((0, 2))
+        )
+        if not np.isfinite(pts).all():
+            raise ParameterError("Obstacles: points must be finite")
+        if not (math.isfinite(self.radius) and self.radius >= 0):
+            raise ParameterError(f"Obstacles.radius must be finite and >= 0, got {self.radius!r}")
+        pts.setflags(write=False)
+        object.__setattr__(self, "points", pts)
+        object.__setattr__(self, "_tree", cKDTree(pts) if len(pts) else None)
+
+    @classmethod
+    def from_points(
+        cls, points_world: np.ndarray | Sequence[Sequence[float]], radius: float = 0.0
+    ) -> Obstacles:
+        """Obstacle points ``(N, 2)`` in the world frame [m] (e.g. a range scan), each a disc of ``radius`` [m]."""
+        pts = np.asarray(points_world, dtype=float)
+        if pts.size and (pts.ndim != 2 or pts.shape[1] != 2):
+            raise ParameterError(f"Obstacles.from_points: points must have shape (N, 2), got {pts.shape}")
+        return cls(pts, radius)
+
+    @classmethod
+    def from_grid(cls, grid: GridMap, edges: bool = True) -> Obstacles:
+        """The occupied cells of ``grid`` that border free space (and, with ``edges``, a wall ring around it)."""
+        occ = np.asarray(grid.occupancy)
+        pad = np.pad(occ, 1, constant_values=bool(edges))
+        free = ~pad
+        near_free = np.zeros_like(pad)
+        for dr in (-1, 0, 1):
+            for dc in (-1, 0, 1):
+                near_free |= np.roll(np.roll(free, dr, axis=0), dc, axis=1)
+        boundary = pad & near_free
+        boundary[0, :] &= edges
+        boundary[-1, :] &= edges
+        boundary[:, 0] &= edges
+        boundary[:, -1] &= edges
+        rr, cc = np.nonzero(boundary)
+        pts = grid.cell_to_world(np.stack([rr - 1, cc - 1], axis=1)) if rr.size else np.zeros((0, 2))
+        return cls(pts, grid.resolution / math.sqrt(2.0))
+
+    def __len__(self) -> int:
+        return int(self.points.shape[0])
+
+    def distance(self, xy: np.ndarray, upper_bound: float = math.inf) -> np.ndarray:
+        """Distance [m] from world points ``(..., 2)`` to the nearest obstacle surface (``inf`` if none).
+
+        Points farther than ``upper_bound`` [m] may be reported as ``inf`` (faster KD-tree search).
+        """
+        q = np.asarray(xy, dtype=float)
+        shape = q.shape[:-1]
+        if self._tree is None:
+            return np.full(shape, math.inf)
+        d, _ = self._tree.query(q.reshape(-1, 2), k=1, distance_upper_bound=upper_bound + self.radius)
+        return (np.asarray(d) - self.radius).reshape(shape)
+
+    def nearest_distance(self, x: float, y: float) -> float:
+        """Distance [m] from one world point to the nearest obstacle surface (``inf`` if there is none)."""
+        return float(self.distance(np.array([x, y]))[()])
+
+
+# ---------------------------------------------------------------------------------------------- window, rollout
+def dynamic_window(state: RobotState, params: DWAParams) -> tuple[float, float, float, float]:
+    """The dynamic window ``(v_lo, v_hi, w_lo, w_hi)`` [m/s, rad/s].
+
+    Velocities reachable within one period ``dt`` under ``accel_v``/``accel_w``, intersected with
+    ``[v_min, v_max]`` x ``[-w_max, w_max]``. A current velocity outside the limits gives the nearest limit.
+    """
+    p = params
+    v_lo = max(p.v_min, state.v - p.accel_v * p.dt)
+    v_hi = min(p.v_max, state.v + p.accel_v * p.dt)
+    w_lo = max(-p.w_max, state.w - p.accel_w * p.dt)
+    w_hi = min(p.w_max, state.w + p.accel_w * p.dt)
+    if v_lo > v_hi:
+        v_lo = v_hi = p.v_max if state.v > p.v_max else p.v_min
+    if w_lo > w_hi:
+        w_lo = w_hi = p.w_max if state.w > p.w_max else -p.w_max
+    return v_lo, v_hi, w_lo, w_hi
+
+
+def _samples(lo: float, hi: float, res: float) -> np.ndarray:
+    """``lo, lo + res, ...`` up to ``hi`` (and ``hi`` itself when the grid misses it by more than 1e-9)."""
+    n = int(math.floor((hi - lo) / res + 1e-9)) + 1
+    s = lo + res * np.arange(n)
+    if hi - s[-1] > 1e-9:
+        s = np.append(s, hi)
+    return s
+
+
+def candidates(
+    state: RobotState, params: DWAParams, angular_correction: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """The candidate set ``(v, w)`` of the window, each ``(N,)``; with Eq (10) ``w`` is corrected.
+
+    Eq (10): ``w' = (v / v_max) * w``, applied to every candidate before the rollout; ``w'`` is kept inside
+    the window's angular range (the acceleration limit still holds for what is driven).
+    """
+    v_lo, v_hi, w_lo, w_hi = dynamic_window(state, params)
+    vs = _samples(v_lo, v_hi, params.v_resolution)
+    ws = _samples(w_lo, w_hi, params.w_resolution)
+    v = np.repeat(vs, ws.size)
+    w = np.tile(ws, vs.size)
+    if angular_correction:
+        w = np.clip(np.abs(v) / params.v_max * w, w_lo, w_hi)
+    return v, w
+
+
+def rollout(state: RobotState, v: np.ndarray, w: np.ndarray, params: DWAParams) -> np.ndarray:
+    """Predicted poses of constant ``(v, w)`` commands: exact unicycle arcs.
+
+    Args:
+        state: Start pose (its velocity is not used: the command is applied at once, as in DWA).
+        v, w: ``(N,)`` commands [m/s], [rad/s].
+        params: ``dt`` and ``horizon`` give the ``T`` sample times ``dt, 2 dt, ..., T dt``.
+
+    Returns:
+        ``(N, T, 3)`` world ``(x, y, yaw)`` [m, m, rad] (yaw not wrapped).
+    """
+    v = np.asarray(v, dtype=float)[:, None]
+    w = np.asarray(w, dtype=float)[:, None]
+    t = params.dt * np.arange(1, params.steps + 1)[None, :]
+    yaw = state.yaw + w * t
+    straight = np.abs(w) < _STRAIGHT
+    w_safe = np.where(straight, 1.0, w)
+    s0, c0 = math.sin(state.yaw), math.cos(state.yaw)
+    sy, cy = np.sin(yaw), np.cos(yaw)
+    x = np.where(straight, state.x + v * t * c0, state.x + v / w_safe * (sy - s0))
+    y = np.where(straight, state.y + v * t * s0, state.y - v / w_safe * (cy - c0))
+    return np.stack([x, y, yaw], axis=-1)
+
+
+# ---------------------------------------------------------------------------------------------- critics
+@dataclass(frozen=True)
+class CriticContext:
+    """What every critic may read in one control step.
+
+    Attributes:
+        state: The robot now.
+        goal: ``(2,)`` world goal [m].
+        v, w: ``(N,)`` candidate commands (as driven) [m/s], [rad/s].
+        trajectories: ``(N, T, 3)`` predicted poses.
+        clearance: ``(N,)`` smallest predicted clearance robot surface to obstacle surface [m] (``inf``: none).
+        params: The planner's parameters.
+    """
+
+    state: RobotState
+    goal: np.ndarray
+    v: np.ndarray
+    w: np.ndarray
+    trajectories: np.ndarray
+    clearance: np.ndarray
+    params: DWAParams
+
+
+class Critic(Protocol):
+    """A named scoring term of Eq (9): higher raw scores are better."""
+
+    @property
+    def name(self) -> str:
+        """The critic's name in logs and breakdowns."""
+        ...
+
+    def score(self, ctx: CriticContext) -> np.ndarray:
+        """``(N,)`` raw scores of every candidate."""
+        ...
+
+
+@dataclass(frozen=True)
+class HeadingCritic:
+    """``P(v, w)`` of Eq (9): ``pi - |angle|`` between the trajectory's end heading and the goal [rad].
+
+    The angle is between the heading at the trajectory's end and the bearing of the goal seen from there, as in
+    the classic DWA; aligned scores ``pi``, facing away scores 0.
+    """
+
+    name: str = "heading"
+
+    def score(self, ctx: CriticContext) -> np.ndarray:
+        end = ctx.trajectories[:, -1, :]
+        bearing = np.arctan2(ctx.goal[1] - end[:, 1], ctx.goal[0] - end[:, 0])
+        return math.pi - np.abs(wrap_angle(bearing - end[:, 2]))
+
+
+@dataclass(frozen=True)
+class ClearanceCritic:
+    """``Dist(v, w)`` of Eq (9): smallest predicted clearance [m], saturated at ``params.clearance_cap``."""
+
+    name: str = "dist"
+
+    def score(self, ctx: CriticContext) -> np.ndarray:
+        return np.minimum(ctx.clearance, ctx.params.clearance_cap)
+
+
+@dataclass(frozen=True)
+class VelocityCritic:
+    """``Vel(v, w)`` of Eq (9): the candidate's linear speed ``|v|`` [m/s]."""
+
+    name: str = "velocity"
+
+    def score(self, ctx: CriticContext) -> np.ndarray:
+        return np.abs(ctx.v)
+
+
+@dataclass(frozen=True)
+class CriticScore:
+    """One critic's breakdown over the candidate set.
+
+    Attributes:
+        name: The critic.
+        weight: Its weight in Eq (9).
+        raw: ``(N,)`` raw scores (NaN for rejected candidates).
+        normalised: ``(N,)`` scores after ``delta`` (0 for rejected candidates).
+    """
+
+    name: str
+    weight: float
+    raw: np.ndarray
+    normalised: np.ndarray
+
+
+@dataclass(frozen=True)
+class DWADecision:
+    """The outcome of one control step.
+
+    Attributes:
+        v: Commanded linear speed [m/s].
+        w: Commanded angular speed [rad/s] (after Eq (10) when it is on).
+        admissible: False when no candidate was admissible (then ``v = 0`` and ``w`` turns in place).
+        reason: ``"ok"`` or why nothing was admissible.
+        trajectory: ``(T, 3)`` predicted poses of the command (world ``x, y, yaw``).
+        candidates: ``(N, 2)`` candidate ``(v, w)`` as rolled out.
+        admissible_mask: ``(N,)`` True for candidates that were scored.
+        clearance: ``(N,)`` smallest predicted clearance of every candidate [m] (``inf``: no obstacle near).
+        critics: Per-critic raw and normalised scores.
+        total: ``(N,)`` Eq (9) totals, ``-inf`` for rejected candidates.
+        chosen: Index of the chosen candidate, ``-1`` when nothing was admissible.
+        trajectories: ``(N, T, 3)`` all candidate trajectories, or None unless asked for.
+    """
+
+    v: float
+    w: float
+    admissible: bool
+    reason: str
+    trajectory: np.ndarray
+    candidates: np.ndarray
+    admissible_mask: np.ndarray
+    clearance: np.ndarray
+    critics: tuple[CriticScore, ...]
+    total: np.ndarray
+    chosen: int
+    trajectories: np.ndarray | None = None
+
+    def critic(self, name: str) -> CriticScore:
+        """The breakdown of the critic called ``name``."""
+        for c in self.critics:
+            if c.name == name:
+                return c
+        raise KeyError(name)
+
+
+def _normalise(raw: np.ndarray, mask: np.ndarray, mode: str) -> np.ndarray:
+    """``delta`` of Eq (9) over the admissible candidates (0 for the others)."""
+    out = np.zeros_like(raw)
+    if not mask.any():
+        return out
+    r = raw[mask]
+    if mode == "sum":
+        s = r.sum()
+        if s > 0:
+            out[mask] = r / s
+    else:
+        lo, hi = r.min(), r.max()
+        if hi > lo:
+            out[mask] = (r - lo) / (hi - lo)
+    return out
+
+
+class DWAPlanner:
+    """The dynamic window approach: window, candidates, rollout, admissibility, critics, choice."""
+
+    def __init__(self, params: DWAParams | None = None) -> None:
+        self.params = params or DWAParams()
+        #: The three terms of Eq (9), in the order of the weights (alpha, beta, gamma).
+        self.critics: tuple[Critic, Critic, Critic] = (HeadingCritic(), ClearanceCritic(), VelocityCritic())
+
+    def plan(
+        self,
+        state: RobotState,
+        goal_xy: Sequence[float] | np.ndarray,
+        obstacles: Obstacles,
+        weights: DWAWeights,
+        angular_correction: bool = False,
+        keep_trajectories: bool = False,
+    ) -> DWADecision:
+        """One control step; see the module docstring for the method.
+
+        Args:
+            state: The robot now (world frame).
+            goal_xy: ``(2,)`` world goal [m].
+            obstacles: What the robot knows of its surroundings.
+            weights: ``alpha, beta, gamma`` of Eq (9).
+            angular_correction: Apply Eq (10) to the candidates.
+            keep_trajectories: Return every candidate's trajectory (for logs and plots).
+
+        Returns:
+            The decision with its full breakdown. Deterministic: same inputs, same decision.
+        """
+        p = self.params
+        goal = np.asarray(goal_xy, dtype=float).reshape(2)
+        v, w = candidates(state, p, angular_correction)
+        traj = rollout(state, v, w, p)
+        r = p.robot_radius
+        pts = traj[:, p.clearance_stride - 1 :: p.clearance_stride, :2]
+        if p.clearance_stride > 1 and (p.steps % p.clearance_stride):
+            pts = np.concatenate([pts, traj[:, -1:, :2]], axis=1)
+        dmin = obstacles.distance(pts, upper_bound=r + p.clearance_cap).min(axis=1)
+        clearance = dmin - r
+        # Between two checked samples the path can come closer than both: a chord of length L dips up to
+        # L^2 / (8 r) towards a point at distance r, and the arc of radius |v / w| bulges up to its sagitta
+        # L |w| h / 8 (h = sample spacing in time) off the chord. Require that much more, so the whole swept path
+        # stays out of every obstacle disc.
+        h = p.dt * p.clearance_stride
+        chord = np.abs(v) * h
+        margin = chord * chord / (8.0 * max(r, 1e-3)) + chord * np.abs(w) * h / 8.0
+        collision = clearance <= margin
+        # Fox et al.'s braking condition: the robot must be able to stop within the checked free distance.
+        cannot_brake = v * v / (2.0 * p.accel_v) > np.abs(v) * p.horizon
+        mask = ~collision & ~cannot_brake
+        ctx = CriticContext(state, goal, v, w, traj, clearance, p)
+        wts = (weights.alpha, weights.beta, weights.gamma)
+        scores = []
+        total = np.zeros(v.size)
+        for critic, wt in zip(self.critics, wts, strict=True):
+            raw = np.where(mask, critic.score(ctx), np.nan)
+            norm = _normalise(np.nan_to_num(raw), mask, p.normalisation)
+            scores.append(CriticScore(critic.name, float(wt), raw, norm))
+            total += wt * norm
+        total = np.where(mask, total, -np.inf)
+        cand = np.stack([v, w], axis=1)
+        keep = traj if keep_trajectories else None
+        if mask.any():
+            i = int(np.argmax(total))
+            return DWADecision(
+                float(v[i]),
+                float(w[i]),
+                True,
+                "ok",
+                traj[i],
+                cand,
+                mask,
+                clearance,
+                tuple(scores),
+                total,
+                i,
+                keep,
+            )
+        w_rot = self._rotate_in_place(state, goal)
+        stop = rollout(state, np.zeros(1), np.array([w_rot]), p)[0]
+        reason = "no admissible candidate (all collide or cannot brake): stop and turn in place"
+        return DWADecision(
+            0.0, w_rot, False, reason, stop, cand, mask, clearance, tuple(scores), total, -1, keep
+        )
+
+    def _rotate_in_place(self, state: RobotState, goal: np.ndarray) -> float:
+        """Turn towards the goal (counter-clockwise when it is straight ahead or behind), within the window."""
+        p = self.params
+        err = float(wrap_angle(math.atan2(goal[1] - state.y, goal[0] - state.x) - state.yaw))
+        sign = -1.0 if err < 0 else 1.0
+        _, _, w_lo, w_hi = dynamic_window(state, p)
+        w = min(max(sign * p.w_max, w_lo), w_hi)
+        if abs(w) < p.w_resolution:  # the window still carries an opposite turn: at least start turning
+            w = sign * min(p.w_max, p.accel_w * p.dt)
+        return w
+
+
+# ---------------------------------------------------------------------------------------------- IDWA
+@dataclass(frozen=True)
+class IDWAStep:
+    """One tick of :class:`IDWA`.
+
+    Attributes:
+        decision: The planner's decision (``decision.v``, ``decision.w`` are the command).
+        weights: The weights used.
+        fuzzy: The fuzzy controllers' outputs, None with fixed weights.
+        gd: Distance to the goal [m].
+        hd: Absolute heading error to the goal [rad].
+        od: Clearance to the nearest obstacle, robot surface to obstacle surface [m] (``inf``: none).
+    """
+
+    decision: DWADecision
+    weights: DWAWeights
+    fuzzy: FuzzyOutput | None
+    gd: float
+    hd: float
+    od: float
+
+
+class IDWA:
+    """The local controller of the paper: DWA with fixed weights, IDWA1 (fuzzy) or IDWA (fuzzy + Eq (10)).
+
+    Args:
+        params: Kinematic limits (Table 3).
+        fuzzy: The fuzzy weight controllers (used unless ``fixed_weights`` is given).
+        fixed_weights: Constant weights (Table 2's DWA cases); disables the fuzzy controllers.
+        angular_correction: Apply Eq (10).
+    """
+
+    def __init__(
+        self,
+        params: DWAParams | None = None,
+        fuzzy: FuzzyWeights | None = None,
+        fixed_weights: DWAWeights | None = None,
+        angular_correction: bool = True,
+    ) -> None:
+        self.params = params or DWAParams()
+        self.planner = DWAPlanner(self.params)
+        self.fuzzy = fuzzy or FuzzyWeights()
+        self.fixed_weights = fixed_weights
+        self.angular_correction = angular_correction
+
+    @classmethod
+    def dwa(cls, weights: DWAWeights, params: DWAParams | None = None) -> IDWA:
+        """Classic DWA with constant weights and no Eq (10)."""
+        return cls(params, fixed_weights=weights, angular_correction=False)
+
+    @classmethod
+    def idwa1(cls, params: DWAParams | None = None, fuzzy: FuzzyWeights | None = None) -> IDWA:
+        """Fuzzy weights without the angular correction (the paper's IDWA1)."""
+        return cls(params, fuzzy, angular_correction=False)
+
+    def command(
+        self,
+        state: RobotState,
+        goal_xy: Sequence[float] | np.ndarray,
+        obstacles: Obstacles,
+        keep_trajectories: bool = False,
+    ) -> IDWAStep:
+        """The command for this tick: fuzzy inputs, weights, one DWA step."""
+        gx, gy = float(goal_xy[0]), float(goal_xy[1])
+        gd = math.hypot(gx - state.x, gy - state.y)
+        hd = abs(float(wrap_angle(math.atan2(gy - state.y, gx - state.x) - state.yaw))) if gd > 0 else 0.0
+        od = max(obstacles.nearest_distance(state.x, state.y) - self.params.robot_radius, 0.0)
+        fz: FuzzyOutput | None = None
+        if self.fixed_weights is not None:
+            weights = self.fixed_weights
+        else:
+            fz = self.fuzzy.evaluate(gd, hd, od)
+            weights = DWAWeights(fz.alpha, fz.beta, fz.gamma)
+        decision = self.planner.plan(
+            state, (gx, gy), obstacles, weights, self.angular_correction, keep_trajectories=keep_trajectories
+        )
+        return IDWAStep(decision, weights, fz, gd, hd, od)

@@ -1,0 +1,296 @@
+"""Fuzzy weights of the dynamic window (paper section 3.2.1, Figure 4).
+
+Three Mamdani controllers set the weights of Eq (9):
+
+* F1, direction: goal distance ``Gd`` and heading error ``Hd`` -> heading weight ``alpha1``, speed weight ``gamma1``;
+* F2, safety: goal distance ``Gd`` and obstacle distance ``Od`` -> clearance weight ``beta2``, speed weight ``gamma2``;
+* F3, fusion: heading error ``Hd`` and obstacle distance ``Od`` -> adjustment coefficient ``c``;
+
+combined as ``alpha = c*alpha1``, ``beta = (1-c)*beta2``, ``gamma = c*gamma1 + (1-c)*gamma2`` (DESIGN.md).
+
+Figure 5 (membership functions and rule tables) is not in the text. The membership functions and the three
+3x3 rule tables below are derived from the three phases of section 3.2.1; ``docs/fuzzy_rules.md`` gives them
+as tables with the reasoning. Inference is Mamdani: AND = min, implication = min (clipping), aggregation = max,
+centroid defuzzification over a sampled output universe: exactly what ``skfuzzy.control`` does. The membership
+functions are built with scikit-fuzzy (``trimf``/``trapmf``) on sampled universes; the rule base is evaluated
+in plain numpy (the fast path, :meth:`FuzzyWeights.evaluate`), and :func:`build_skfuzzy_controllers` builds the
+same rule base with ``skfuzzy.control`` for the cross-check tests. Every breakpoint lies on its universe's
+grid, so interpolating the sampled memberships is exact and both paths agree to rounding.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import skfuzzy as fuzz
+
+from iaco_dwa.errors import ParameterError
+
+__all__ = [
+    "F1_ALPHA1",
+    "F1_GAMMA1",
+    "F2_BETA2",
+    "F2_GAMMA2",
+    "F3_C",
+    "TERMS",
+    "FuzzyOutput",
+    "FuzzyWeights",
+    "MembershipSet",
+    "build_skfuzzy_controllers",
+    "default_memberships",
+]
+
+#: Linguistic terms of every variable, in this order: Small, Medium, Large.
+TERMS: tuple[str, str, str] = ("S", "M", "L")
+
+# Rule tables: row = first input's term (S, M, L), column = second input's term (S, M, L), entry = output term.
+#: F1: rows Gd, columns Hd -> alpha1 (heading weight).
+F1_ALPHA1: tuple[str, ...] = ("LLM", "LMS", "MSS")
+#: F1: rows Gd, columns Hd -> gamma1 (speed weight of the direction controller).
+F1_GAMMA1: tuple[str, ...] = ("SSM", "LMM", "LLM")
+#: F2: rows Gd, columns Od -> beta2 (clearance weight).
+F2_BETA2: tuple[str, ...] = ("MSS", "LMS", "LMS")
+#: F2: rows Gd, columns Od -> gamma2 (speed weight of the safety controller).
+F2_GAMMA2: tuple[str, ...] = ("MSS", "MML", "MML")
+#: F3: rows Hd, columns Od -> c (share of the direction controller).
+F3_C: tuple[str, ...] = ("MLL", "SML", "SSM")
+
+
+@dataclass(frozen=True)
+class MembershipSet:
+    """Universes and S/M/L membership functions of every variable (units in the field comments).
+
+    Each membership is given by its scikit-fuzzy shape: 3 points = ``trimf``, 4 points = ``trapmf``.
+    Every breakpoint must lie on its universe grid (then interpolation of the sampled function is exact).
+    """
+
+    gd_max: float = 12.0  # [m] goal distance universe [0, gd_max]
+    gd_step: float = 0.05  # [m] sampling of the Gd universe
+    gd_terms: tuple[tuple[float, ...], ...] = ((0, 0, 1, 3), (1, 3, 5), (3, 5, 12, 12))  # [m]
+    hd_max: float = 180.0  # [deg] heading-error universe [0, hd_max]
+    hd_step: float = 1.0  # [deg]
+    hd_terms: tuple[tuple[float, ...], ...] = ((0, 0, 15, 45), (15, 45, 90), (45, 90, 180, 180))  # [deg]
+    od_max: float = 3.0  # [m] obstacle clearance universe [0, od_max]
+    od_step: float = 0.01  # [m]
+    od_terms: tuple[tuple[float, ...], ...] = (
+        (0, 0, 0.25, 0.75),
+        (0.25, 0.75, 1.5),
+        (0.75, 1.5, 3, 3),
+    )  # [m]
+    out_step: float = 0.01  # [-] sampling of every output universe [0, 1]
+    out_terms: tuple[tuple[float, ...], ...] = ((0, 0, 0.5), (0, 0.5, 1), (0.5, 1, 1))  # [-]
+
+    def __post_init__(self) -> None:
+        for name in ("gd", "hd", "od", "out"):
+            top = 1.0 if name == "out" else getattr(self, f"{name}_max")
+            step = getattr(self, f"{name}_step")
+            terms = getattr(self, f"{name}_terms")
+            if not (math.isfinite(top) and top > 0):
+                raise ParameterError(f"MembershipSet.{name}_max must be positive, got {top!r}")
+            if not (math.isfinite(step) and 0 < step < top):
+                raise ParameterError(f"MembershipSet.{name}_step must lie in (0, {top}), got {step!r}")
+            if len(terms) != 3:
+                raise ParameterError(f"MembershipSet.{name}_terms needs 3 terms (S, M, L), got {len(terms)}")
+            for t in terms:
+                if len(t) not in (3, 4) or list(t) != sorted(t) or t[0] < 0 or t[-1] > top + 1e-12:
+                    raise ParameterError(
+                        f"MembershipSet.{name}_terms: {t!r} is not a sorted trimf/trapmf inside [0, {top}]"
+                    )
+                for b in t:
+                    if abs(b / step - round(b / step)) > 1e-9:
+                        raise ParameterError(
+                            f"MembershipSet.{name}_terms: breakpoint {b} is not on the {step} grid"
+                        )
+
+    def universe(self, name: str) -> np.ndarray:
+        """The sampled universe of ``gd``, ``hd``, ``od`` or ``out``."""
+        top = 1.0 if name == "out" else float(getattr(self, f"{name}_max"))
+        step = float(getattr(self, f"{name}_step"))
+        n = round(top / step) + 1
+        return np.linspace(0.0, top, n)
+
+    def curves(self, name: str) -> np.ndarray:
+        """``(3, U)`` sampled S, M, L memberships of ``name`` (built with skfuzzy's trimf/trapmf)."""
+        u = self.universe(name)
+        rows = []
+        for t in getattr(self, f"{name}_terms"):
+            rows.append(fuzz.trimf(u, list(t)) if len(t) == 3 else fuzz.trapmf(u, list(t)))
+        return np.vstack(rows).astype(float)
+
+
+def default_memberships() -> MembershipSet:
+    """The membership functions of ``docs/fuzzy_rules.md``."""
+    return MembershipSet()
+
+
+@dataclass(frozen=True)
+class FuzzyOutput:
+    """One fuzzy weight update.
+
+    Attributes:
+        alpha: Heading weight of Eq (9), ``c * alpha1`` [-].
+        beta: Clearance weight of Eq (9), ``(1 - c) * beta2`` [-].
+        gamma: Velocity weight of Eq (9), ``c * gamma1 + (1 - c) * gamma2`` [-].
+        alpha1: F1's heading weight [-], in [0, 1].
+        gamma1: F1's speed weight [-].
+        beta2: F2's clearance weight [-].
+        gamma2: F2's speed weight [-].
+        c: F3's share of the direction controller [-].
+    """
+
+    alpha: float
+    beta: float
+    gamma: float
+    alpha1: float
+    gamma1: float
+    beta2: float
+    gamma2: float
+    c: float
+
+
+def _table_masks(table: tuple[str, ...]) -> np.ndarray:
+    """``(3, 9)`` one-hot: entry ``[k, 3*i + j]`` is 1 if rule (i, j) concludes output term k."""
+    if len(table) != 3 or any(len(r) != 3 or set(r) - set(TERMS) for r in table):
+        raise ParameterError(f"a rule table needs 3 rows of 3 terms from {TERMS}, got {table!r}")
+    m = np.zeros((3, 9))
+    for i, row in enumerate(table):
+        for j, term in enumerate(row):
+            m[TERMS.index(term), 3 * i + j] = 1.0
+    return m
+
+
+@dataclass(frozen=True)
+class FuzzyWeights:
+    """The three fuzzy controllers F1, F2, F3 and their combination (section 3.2.1).
+
+    Attributes:
+        memberships: Universes and membership functions.
+        f1_alpha1, f1_gamma1: F1 rule tables (rows Gd S/M/L, columns Hd S/M/L).
+        f2_beta2, f2_gamma2: F2 rule tables (rows Gd, columns Od).
+        f3_c: F3 rule table (rows Hd, columns Od).
+    """
+
+    memberships: MembershipSet = field(default_factory=default_memberships)
+    f1_alpha1: tuple[str, ...] = F1_ALPHA1
+    f1_gamma1: tuple[str, ...] = F1_GAMMA1
+    f2_beta2: tuple[str, ...] = F2_BETA2
+    f2_gamma2: tuple[str, ...] = F2_GAMMA2
+    f3_c: tuple[str, ...] = F3_C
+
+    def __post_init__(self) -> None:
+        ms = self.memberships
+        inputs = {}
+        for name in ("gd", "hd", "od"):
+            curves = ms.curves(name)
+            if (curves.max(axis=0) <= 0).any():
+                raise ParameterError(f"FuzzyWeights: the {name} terms leave part of the universe uncovered")
+            inputs[name] = (curves, float(ms.universe(name)[-1]), float(getattr(ms, f"{name}_step")))
+        object.__setattr__(self, "_inputs", inputs)
+        # Outputs in this order: alpha1, gamma1 (F1), beta2, gamma2 (F2), c (F3).
+        masks = np.stack([_table_masks(t) for t in self._tables()])  # (5, 3, 9)
+        object.__setattr__(self, "_masks", masks)
+        out_u = ms.universe("out")
+        object.__setattr__(self, "_out_u", out_u)
+        object.__setattr__(self, "_out_curves", ms.curves("out"))  # (3, U)
+        dx = np.diff(out_u)
+        object.__setattr__(self, "_c_area", 0.5 * dx)
+        object.__setattr__(self, "_c_x1", 0.5 * dx * out_u[:-1])
+        object.__setattr__(self, "_c_dx2", dx * dx / 6.0)
+
+    def _tables(self) -> tuple[tuple[str, ...], ...]:
+        return (self.f1_alpha1, self.f1_gamma1, self.f2_beta2, self.f2_gamma2, self.f3_c)
+
+    def _mu(self, name: str, x: float) -> np.ndarray:
+        """``(3,)`` memberships of a crisp input (clamped to its universe), by linear interpolation."""
+        curves, top, step = self._inputs[name]  # type: ignore[attr-defined]
+        x = min(max(x, 0.0), top)
+        s = x / step
+        i = min(int(s), curves.shape[1] - 2)
+        f = s - i
+        return curves[:, i] * (1.0 - f) + curves[:, i + 1] * f
+
+    def raw_outputs(self, gd: float, hd: float, od: float) -> np.ndarray:
+        """``(5,)`` defuzzified ``alpha1, gamma1, beta2, gamma2, c`` (see :meth:`evaluate` for the inputs)."""
+        g = self._mu("gd", gd)
+        h = self._mu("hd", math.degrees(abs(hd)))
+        o = self._mu("od", od)
+        acts = np.stack(
+            [np.minimum.outer(g, h).ravel(), np.minimum.outer(g, o).ravel(), np.minimum.outer(h, o).ravel()]
+        )
+        a = acts[[0, 0, 1, 1, 2]]  # (5, 9): each output's controller
+        term_act = (self._masks * a[:, None, :]).max(axis=2)  # type: ignore[attr-defined]  # (5, 3)
+        agg = np.minimum(term_act[:, :, None], self._out_curves[None]).max(axis=1)  # type: ignore[attr-defined]
+        # Centroid of the piecewise-linear aggregate, as skfuzzy.defuzzify.centroid integrates it.
+        y1 = agg[:, :-1]
+        y2 = agg[:, 1:]
+        area = (self._c_area * (y1 + y2)).sum(axis=1)  # type: ignore[attr-defined]
+        moment = (self._c_x1 * (y1 + y2) + self._c_dx2 * (y1 + 2.0 * y2)).sum(axis=1)  # type: ignore[attr-defined]
+        return moment / np.maximum(area, np.finfo(float).eps)
+
+    def evaluate(self, gd: float, hd: float, od: float) -> FuzzyOutput:
+        """One weight update: F1, F2, F3 and the combination.
+
+        Args:
+            gd: Distance from the robot to the goal [m] (clamped to [0, gd_max]).
+            hd: Heading error, angle between the robot's heading and the direction to the goal [rad]; its
+                absolute value is used (clamped to [0, hd_max]).
+            od: Clearance to the nearest obstacle (surface to robot surface) [m] (clamped to [0, od_max];
+                ``inf`` when no obstacle is seen).
+
+        Returns:
+            The combined weights and the five controller outputs.
+        """
+        a1, g1, b2, g2, c = (float(v) for v in self.raw_outputs(float(gd), float(hd), float(od)))
+        return FuzzyOutput(
+            alpha=c * a1,
+            beta=(1.0 - c) * b2,
+            gamma=c * g1 + (1.0 - c) * g2,
+            alpha1=a1,
+            gamma1=g1,
+            beta2=b2,
+            gamma2=g2,
+            c=c,
+        )
+
+
+def build_skfuzzy_controllers(fw: FuzzyWeights | None = None) -> dict[str, Any]:
+    """The same rule base as ``skfuzzy.control`` systems (slow; for cross-checks and comparisons).
+
+    Returns:
+        ``{"F1": sim, "F2": sim, "F3": sim}`` of ``ControlSystemSimulation``; inputs ``gd`` [m], ``hd`` [deg],
+        ``od`` [m]; outputs ``alpha1, gamma1`` / ``beta2, gamma2`` / ``c``.
+    """
+    from skfuzzy import control as ctrl
+
+    fw = fw or FuzzyWeights()
+    ms = fw.memberships
+
+    def antecedent(name: str) -> Any:
+        a = ctrl.Antecedent(ms.universe(name), name)
+        for term, curve in zip(TERMS, ms.curves(name), strict=True):
+            a[term] = curve
+        return a
+
+    def consequent(name: str) -> Any:
+        c = ctrl.Consequent(ms.universe("out"), name, defuzzify_method="centroid")
+        for term, curve in zip(TERMS, ms.curves("out"), strict=True):
+            c[term] = curve
+        return c
+
+    def system(in1: str, in2: str, outs: dict[str, tuple[str, ...]]) -> Any:
+        a, b = antecedent(in1), antecedent(in2)
+        cons = {n: consequent(n) for n in outs}
+        rules = []
+        for i, ti in enumerate(TERMS):
+            for j, tj in enumerate(TERMS):
+                rules.append(ctrl.Rule(a[ti] & b[tj], [cons[n][t[i][j]] for n, t in outs.items()]))
+        return ctrl.ControlSystemSimulation(ctrl.ControlSystem(rules))
+
+    return {
+        "F1": system("gd", "hd", {"alpha1": fw.f1_alpha1, "gamma1": fw.f1_gamma1}),
+        "F2": system("gd", "od", {"beta2": fw.f2_beta2, "gamma2": fw.f2_gamma2}),
+        "F3": system("hd", "od", {"c": fw.f3_c}),
+    }
