@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pytest
@@ -22,7 +22,7 @@ class Constant:
 
     v: float
     w: float
-    params: DWAParams = DWAParams()
+    params: DWAParams = field(default_factory=DWAParams)
 
     def command(
         self, state: RobotState, goal_xy: Sequence[float] | np.ndarray, obstacles: Obstacles
