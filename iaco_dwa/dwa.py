@@ -8,7 +8,9 @@ One control step of :class:`DWAPlanner` reads like the method:
    correction of Eq (10) each candidate's ``w`` becomes ``(v / v_max) * w`` *before* the rollout, so what is
    scored is what is driven (DESIGN.md);
 3. the rollout of every candidate at once over the horizon: exact constant-``(v, w)`` arcs of the unicycle;
-4. admissibility: a candidate whose predicted disc (robot radius) touches an obstacle, or whose braking
+4. admissibility: a candidate whose predicted disc (robot radius) touches an obstacle anywhere along its
+   continuous arc over the horizon (exact point-to-arc distances, :meth:`Obstacles.arc_distance`; sampled
+   every ``clearance_stride`` steps with a KD-tree only when an arc sweeps pi or more), or whose braking
    distance exceeds the checked free distance, is rejected, not scored;
 5. the named critics of Eq (9): heading ``P``, clearance ``Dist``, velocity ``Vel``, each scoring all candidates
    in one call; ``delta`` is the classic DWA normalisation of each term over the admissible candidate set
@@ -83,7 +85,7 @@ class DWAParams:
     horizon: float = 3.0  # [s] forecast period
     robot_radius: float = 0.175  # [m] collision radius of the robot disc (QBot 2e: 0.35 m diameter)
     clearance_cap: float = 1.0  # [m] the Dist critic saturates at this clearance
-    clearance_stride: int = 1  # [steps] check clearance every this many rollout steps (1 = every step)
+    clearance_stride: int = 1  # [steps] sampled fallback only (sweeps >= pi): check every this many steps
     normalisation: str = "sum"  # delta of Eq (9): "sum" (score / sum over candidates) or "minmax"
 
     def __post_init__(self) -> None:
@@ -232,6 +234,86 @@ class Obstacles:
         d, _ = self._tree.query(q.reshape(-1, 2), k=1, distance_upper_bound=upper_bound + self.radius)
         return (np.asarray(d) - self.radius).reshape(shape)
 
+    def arc_distance(
+        self, state: RobotState, v: np.ndarray, w: np.ndarray, duration: float, limit: float = math.inf
+    ) -> np.ndarray:
+        """Exact distance [m] from each constant-``(v, w)`` path over ``[0, duration]`` to the nearest obstacle surface.
+
+        The path of a unicycle under constant ``(v, w)`` is a circular arc (a segment when ``w = 0``), so the
+        distance from an obstacle point to the whole continuous path is closed-form: the distance to the circle
+        when the point lies in the arc's angular wedge, else to the nearer end. Cost is candidates x nearby
+        points, independent of the time resolution. Only points within ``max|v| * duration + limit`` of the start
+        are looked at: farther ones are reported as ``inf`` (callers cap at ``limit`` anyway).
+
+        Args:
+            state: Start pose (world frame).
+            v, w: ``(N,)`` commands [m/s], [rad/s]; every ``|w| * duration`` must stay below pi (one wedge).
+            duration: Length of the path in time [s].
+            limit: Distances beyond this need not be exact [m].
+
+        Returns:
+            ``(N,)`` distances; ``inf`` when no obstacle is within reach.
+        """
+        v = np.asarray(v, dtype=float)
+        w = np.asarray(w, dtype=float)
+        if np.any(np.abs(w) * duration >= math.pi):
+            raise ParameterError("Obstacles.arc_distance: a sweep |w| * duration reaches pi (use distance())")
+        n = v.size
+        out = np.full(v.shape, math.inf)
+        if self._tree is None or n == 0:
+            return out
+        reach = float(np.abs(v).max()) * duration + limit + self.radius
+        rel = self.points - (state.x, state.y)
+        if len(rel) > 4096:
+            near = np.sort(np.asarray(self._tree.query_ball_point((state.x, state.y), reach), dtype=np.intp))
+            q = rel[near]
+        else:
+            q = rel[(rel * rel).sum(axis=1) <= reach * reach]
+        if len(q) == 0:
+            return out
+        qq = (q * q).sum(axis=1)  # (M,) |q|^2, q relative to the start
+        d_start = math.sqrt(float(qq.min()))
+        s0, c0 = math.sin(state.yaw), math.cos(state.yaw)
+        th = w * duration
+        curved = np.abs(w) > 1e-6
+        rad = v / np.where(
+            curved, w, 1.0
+        )  # signed turning radius (huge values never reach the straight ones)
+        rad[~curved] = 0.0
+        cx, cy = -rad * s0, rad * c0  # circle centre, relative to the start
+        ex = cx + rad * np.sin(state.yaw + th)  # arc end, relative to the start
+        ey = cy - rad * np.cos(state.yaw + th)
+        sg = np.where(th < 0, -1.0, 1.0)
+        bx, by = ex - cx, ey - cy  # centre -> end
+        # Every pairwise term is linear in (qx, qy, 1, |q|^2): one float32 matrix product gives, per candidate,
+        #   wedge at the start  sg * ((s - c) x (q - c)) = sg * (q x c)              (>= 0 inside)
+        #   wedge at the end    sg * ((q - c) x b) = sg * (q x b - c x b)            (>= 0 inside)
+        #   num = |q - c|^2 - rad^2 = |q|^2 - 2 c.q    (no cancellation for huge radii)
+        #   |q - e|^2 = |q|^2 - 2 e.q + |e|^2
+        # float32 keeps these relative errors near 1e-7: sub-micrometre distances at the robot's scale.
+        lin = np.zeros((4, n, 4))
+        lin[0, :, 0], lin[0, :, 1] = sg * cy, -sg * cx
+        lin[1, :, 0], lin[1, :, 1], lin[1, :, 2] = sg * by, -sg * bx, -sg * (cx * by - cy * bx)
+        lin[2, :, 0], lin[2, :, 1], lin[2, :, 3] = -2.0 * cx, -2.0 * cy, 1.0
+        lin[3, :, 0], lin[3, :, 1], lin[3, :, 2], lin[3, :, 3] = -2.0 * ex, -2.0 * ey, ex * ex + ey * ey, 1.0
+        qa = np.empty((4, len(q)), dtype=np.float32)
+        qa[0], qa[1], qa[2], qa[3] = q[:, 0], q[:, 1], 1.0, qq
+        g = lin.reshape(4 * n, 4).astype(np.float32) @ qa  # (4N, M)
+        w_in = (g[:n] >= 0.0) & (g[n : 2 * n] >= 0.0)
+        num = g[2 * n : 3 * n]
+        ar = np.abs(rad).astype(np.float32)[:, None]
+        den = np.sqrt(np.maximum(num + ar * ar, 0.0)) + ar + np.float32(1e-30)
+        d_arc2 = num * num / (den * den)  # (| |q - c| - |rad| |)^2
+        d = np.sqrt(np.maximum(np.where(w_in, d_arc2, g[3 * n :]).min(axis=1), 0.0)).astype(float)
+        straight = ~curved
+        if straight.any():
+            ux, uy = np.sign(v[straight])[:, None] * c0, np.sign(v[straight])[:, None] * s0
+            length = (np.abs(v[straight]) * duration)[:, None]
+            qx, qy = q[:, 0][None, :], q[:, 1][None, :]
+            t = np.clip(qx * ux + qy * uy, 0.0, length)
+            d[straight] = np.sqrt((qx - t * ux) ** 2 + (qy - t * uy) ** 2).min(axis=1)
+        return np.minimum(d, d_start) - self.radius
+
     def nearest_distance(self, x: float, y: float) -> float:
         """Distance [m] from one world point to the nearest obstacle surface (``inf`` if there is none)."""
         return float(self.distance(np.array([x, y]))[()])
@@ -294,9 +376,27 @@ def rollout(state: RobotState, v: np.ndarray, w: np.ndarray, params: DWAParams) 
     Returns:
         ``(N, T, 3)`` world ``(x, y, yaw)`` [m, m, rad] (yaw not wrapped).
     """
+    return _arcs(state, v, w, params.dt * np.arange(1, params.steps + 1))
+
+
+def _end_poses(state: RobotState, v: np.ndarray, w: np.ndarray, t: float) -> np.ndarray:
+    """``(N, 3)`` poses of constant ``(v, w)`` arcs at time ``t`` [s] (the same arcs as :func:`rollout`)."""
+    yaw = state.yaw + w * t
+    straight = np.abs(w) < _STRAIGHT
+    k = np.where(straight, 0.0, v / np.where(straight, 1.0, w))
+    s0, c0 = math.sin(state.yaw), math.cos(state.yaw)
+    out = np.empty((v.size, 3))
+    out[:, 0] = np.where(straight, state.x + v * t * c0, state.x + k * (np.sin(yaw) - s0))
+    out[:, 1] = np.where(straight, state.y + v * t * s0, state.y - k * (np.cos(yaw) - c0))
+    out[:, 2] = yaw
+    return out
+
+
+def _arcs(state: RobotState, v: np.ndarray, w: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """``(N, len(times), 3)`` poses of constant ``(v, w)`` arcs at ``times`` [s]."""
     v = np.asarray(v, dtype=float)[:, None]
     w = np.asarray(w, dtype=float)[:, None]
-    t = params.dt * np.arange(1, params.steps + 1)[None, :]
+    t = np.asarray(times, dtype=float)[None, :]
     yaw = state.yaw + w * t
     straight = np.abs(w) < _STRAIGHT
     w_safe = np.where(straight, 1.0, w)
@@ -316,18 +416,20 @@ class CriticContext:
         state: The robot now.
         goal: ``(2,)`` world goal [m].
         v, w: ``(N,)`` candidate commands (as driven) [m/s], [rad/s].
-        trajectories: ``(N, T, 3)`` predicted poses.
+        end_poses: ``(N, 3)`` predicted ``(x, y, yaw)`` at the end of the horizon.
         clearance: ``(N,)`` smallest predicted clearance robot surface to obstacle surface [m] (``inf``: none).
         params: The planner's parameters.
+        trajectories: ``(N, T, 3)`` predicted poses when they were rolled out (logging, sampled clearance).
     """
 
     state: RobotState
     goal: np.ndarray
     v: np.ndarray
     w: np.ndarray
-    trajectories: np.ndarray
+    end_poses: np.ndarray
     clearance: np.ndarray
     params: DWAParams
+    trajectories: np.ndarray | None = None
 
 
 class Critic(Protocol):
@@ -354,7 +456,7 @@ class HeadingCritic:
     name: str = "heading"
 
     def score(self, ctx: CriticContext) -> np.ndarray:
-        end = ctx.trajectories[:, -1, :]
+        end = ctx.end_poses
         bearing = np.arctan2(ctx.goal[1] - end[:, 1], ctx.goal[0] - end[:, 0])
         return math.pi - np.abs(wrap_angle(bearing - end[:, 2]))
 
@@ -486,13 +588,74 @@ class DWAPlanner:
         p = self.params
         goal = np.asarray(goal_xy, dtype=float).reshape(2)
         v, w = candidates(state, p, angular_correction)
-        traj = rollout(state, v, w, p)
+        r = p.robot_radius
+        traj = rollout(state, v, w, p) if keep_trajectories else None
+        if np.abs(w).max() * p.horizon < math.pi:
+            # Exact clearance of the continuous arcs: no sampling error, cost independent of dt.
+            clearance = obstacles.arc_distance(state, v, w, p.horizon, limit=r + p.clearance_cap) - r
+            collision = clearance <= 0.0
+        else:
+            traj = rollout(state, v, w, p) if traj is None else traj
+            clearance, collision = self._sampled_clearance(traj, v, w, obstacles)
+        # Fox et al.'s braking condition: the robot must be able to stop within the checked free distance.
+        cannot_brake = v * v / (2.0 * p.accel_v) > np.abs(v) * p.horizon
+        mask = ~collision & ~cannot_brake
+        end = _end_poses(state, v, w, p.steps * p.dt)
+        ctx = CriticContext(state, goal, v, w, end, clearance, p, traj)
+        scores = []
+        total = np.zeros(v.size)
+        for critic, wt in zip(self.critics, (weights.alpha, weights.beta, weights.gamma), strict=True):
+            raw = critic.score(ctx)
+            norm = _normalise(raw, mask, p.normalisation)
+            scores.append(CriticScore(critic.name, float(wt), np.where(mask, raw, np.nan), norm))
+            total += wt * norm
+        total[~mask] = -np.inf
+        cand = np.stack([v, w], axis=1)
+        if mask.any():
+            i = int(np.argmax(total))
+            chosen = traj[i] if traj is not None else rollout(state, v[i : i + 1], w[i : i + 1], p)[0]
+            return DWADecision(
+                float(v[i]),
+                float(w[i]),
+                True,
+                "ok",
+                chosen,
+                cand,
+                mask,
+                clearance,
+                tuple(scores),
+                total,
+                i,
+                traj if keep_trajectories else None,
+            )
+        w_rot = self._rotate_in_place(state, goal)
+        stop = rollout(state, np.zeros(1), np.array([w_rot]), p)[0]
+        reason = "no admissible candidate (all collide or cannot brake): stop and turn in place"
+        return DWADecision(
+            0.0,
+            w_rot,
+            False,
+            reason,
+            stop,
+            cand,
+            mask,
+            clearance,
+            tuple(scores),
+            total,
+            -1,
+            traj if keep_trajectories else None,
+        )
+
+    def _sampled_clearance(
+        self, traj: np.ndarray, v: np.ndarray, w: np.ndarray, obstacles: Obstacles
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Clearance at every ``clearance_stride``-th rollout sample (KD-tree), for sweeps of pi or more."""
+        p = self.params
         r = p.robot_radius
         pts = traj[:, p.clearance_stride - 1 :: p.clearance_stride, :2]
         if p.clearance_stride > 1 and (p.steps % p.clearance_stride):
             pts = np.concatenate([pts, traj[:, -1:, :2]], axis=1)
-        dmin = obstacles.distance(pts, upper_bound=r + p.clearance_cap).min(axis=1)
-        clearance = dmin - r
+        clearance = obstacles.distance(pts, upper_bound=r + p.clearance_cap).min(axis=1) - r
         # Between two checked samples the path can come closer than both: a chord of length L dips up to
         # L^2 / (8 r) towards a point at distance r, and the arc of radius |v / w| bulges up to its sagitta
         # L |w| h / 8 (h = sample spacing in time) off the chord. Require that much more, so the whole swept path
@@ -500,44 +663,7 @@ class DWAPlanner:
         h = p.dt * p.clearance_stride
         chord = np.abs(v) * h
         margin = chord * chord / (8.0 * max(r, 1e-3)) + chord * np.abs(w) * h / 8.0
-        collision = clearance <= margin
-        # Fox et al.'s braking condition: the robot must be able to stop within the checked free distance.
-        cannot_brake = v * v / (2.0 * p.accel_v) > np.abs(v) * p.horizon
-        mask = ~collision & ~cannot_brake
-        ctx = CriticContext(state, goal, v, w, traj, clearance, p)
-        wts = (weights.alpha, weights.beta, weights.gamma)
-        scores = []
-        total = np.zeros(v.size)
-        for critic, wt in zip(self.critics, wts, strict=True):
-            raw = np.where(mask, critic.score(ctx), np.nan)
-            norm = _normalise(np.nan_to_num(raw), mask, p.normalisation)
-            scores.append(CriticScore(critic.name, float(wt), raw, norm))
-            total += wt * norm
-        total = np.where(mask, total, -np.inf)
-        cand = np.stack([v, w], axis=1)
-        keep = traj if keep_trajectories else None
-        if mask.any():
-            i = int(np.argmax(total))
-            return DWADecision(
-                float(v[i]),
-                float(w[i]),
-                True,
-                "ok",
-                traj[i],
-                cand,
-                mask,
-                clearance,
-                tuple(scores),
-                total,
-                i,
-                keep,
-            )
-        w_rot = self._rotate_in_place(state, goal)
-        stop = rollout(state, np.zeros(1), np.array([w_rot]), p)[0]
-        reason = "no admissible candidate (all collide or cannot brake): stop and turn in place"
-        return DWADecision(
-            0.0, w_rot, False, reason, stop, cand, mask, clearance, tuple(scores), total, -1, keep
-        )
+        return clearance, clearance <= margin
 
     def _rotate_in_place(self, state: RobotState, goal: np.ndarray) -> float:
         """Turn towards the goal (counter-clockwise when it is straight ahead or behind), within the window."""

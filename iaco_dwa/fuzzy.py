@@ -151,15 +151,10 @@ class FuzzyOutput:
     c: float
 
 
-def _table_masks(table: tuple[str, ...]) -> np.ndarray:
-    """``(3, 9)`` one-hot: entry ``[k, 3*i + j]`` is 1 if rule (i, j) concludes output term k."""
+def _check_table(table: tuple[str, ...]) -> None:
+    """Raise :class:`ParameterError` unless ``table`` is 3 rows of 3 terms from :data:`TERMS`."""
     if len(table) != 3 or any(len(r) != 3 or set(r) - set(TERMS) for r in table):
         raise ParameterError(f"a rule table needs 3 rows of 3 terms from {TERMS}, got {table!r}")
-    m = np.zeros((3, 9))
-    for i, row in enumerate(table):
-        for j, term in enumerate(row):
-            m[TERMS.index(term), 3 * i + j] = 1.0
-    return m
 
 
 @dataclass(frozen=True)
@@ -187,48 +182,59 @@ class FuzzyWeights:
             curves = ms.curves(name)
             if (curves.max(axis=0) <= 0).any():
                 raise ParameterError(f"FuzzyWeights: the {name} terms leave part of the universe uncovered")
-            inputs[name] = (curves, float(ms.universe(name)[-1]), float(getattr(ms, f"{name}_step")))
+            rows = tuple(tuple(float(x) for x in row) for row in curves)
+            inputs[name] = (rows, float(ms.universe(name)[-1]), float(getattr(ms, f"{name}_step")))
         object.__setattr__(self, "_inputs", inputs)
-        # Outputs in this order: alpha1, gamma1 (F1), beta2, gamma2 (F2), c (F3).
-        masks = np.stack([_table_masks(t) for t in self._tables()])  # (5, 3, 9)
-        object.__setattr__(self, "_masks", masks)
+        # Outputs in this order: alpha1, gamma1 (F1), beta2, gamma2 (F2), c (F3); for each output term the rules
+        # (i, j) that conclude it.
+        for t in self._tables():
+            _check_table(t)
+        rules = tuple(
+            tuple(tuple((i, j) for i in range(3) for j in range(3) if t[i][j] == term) for term in TERMS)
+            for t in self._tables()
+        )
+        object.__setattr__(self, "_rules", rules)
         out_u = ms.universe("out")
-        object.__setattr__(self, "_out_u", out_u)
-        object.__setattr__(self, "_out_curves", ms.curves("out"))  # (3, U)
+        object.__setattr__(self, "_out_curves", ms.curves("out")[None])  # (1, 3, U)
         dx = np.diff(out_u)
-        object.__setattr__(self, "_c_area", 0.5 * dx)
-        object.__setattr__(self, "_c_x1", 0.5 * dx * out_u[:-1])
-        object.__setattr__(self, "_c_dx2", dx * dx / 6.0)
+        moment = np.zeros_like(out_u)
+        area = np.zeros_like(out_u)
+        # Segment [x_i, x_i+1]: area dx (y_i + y_i+1) / 2, moment x_i * area + dx^2 (y_i + 2 y_i+1) / 6.
+        moment[:-1] += 0.5 * dx * out_u[:-1] + dx * dx / 6.0
+        moment[1:] += 0.5 * dx * out_u[:-1] + dx * dx / 3.0
+        area[:-1] += 0.5 * dx
+        area[1:] += 0.5 * dx
+        object.__setattr__(self, "_centroid_w", np.stack([moment, area], axis=1))  # (U, 2)
 
     def _tables(self) -> tuple[tuple[str, ...], ...]:
         return (self.f1_alpha1, self.f1_gamma1, self.f2_beta2, self.f2_gamma2, self.f3_c)
 
-    def _mu(self, name: str, x: float) -> np.ndarray:
-        """``(3,)`` memberships of a crisp input (clamped to its universe), by linear interpolation."""
-        curves, top, step = self._inputs[name]  # type: ignore[attr-defined]
+    def _mu(self, name: str, x: float) -> tuple[float, float, float]:
+        """Memberships (S, M, L) of a crisp input (clamped to its universe), by linear interpolation."""
+        rows, top, step = self._inputs[name]  # type: ignore[attr-defined]
         x = min(max(x, 0.0), top)
         s = x / step
-        i = min(int(s), curves.shape[1] - 2)
+        i = min(int(s), len(rows[0]) - 2)
         f = s - i
-        return curves[:, i] * (1.0 - f) + curves[:, i + 1] * f
+        return tuple(r[i] + (r[i + 1] - r[i]) * f for r in rows)
 
     def raw_outputs(self, gd: float, hd: float, od: float) -> np.ndarray:
         """``(5,)`` defuzzified ``alpha1, gamma1, beta2, gamma2, c`` (see :meth:`evaluate` for the inputs)."""
         g = self._mu("gd", gd)
         h = self._mu("hd", math.degrees(abs(hd)))
         o = self._mu("od", od)
-        acts = np.stack(
-            [np.minimum.outer(g, h).ravel(), np.minimum.outer(g, o).ravel(), np.minimum.outer(h, o).ravel()]
-        )
-        a = acts[[0, 0, 1, 1, 2]]  # (5, 9): each output's controller
-        term_act = (self._masks * a[:, None, :]).max(axis=2)  # type: ignore[attr-defined]  # (5, 3)
-        agg = np.minimum(term_act[:, :, None], self._out_curves[None]).max(axis=1)  # type: ignore[attr-defined]
-        # Centroid of the piecewise-linear aggregate, as skfuzzy.defuzzify.centroid integrates it.
-        y1 = agg[:, :-1]
-        y2 = agg[:, 1:]
-        area = (self._c_area * (y1 + y2)).sum(axis=1)  # type: ignore[attr-defined]
-        moment = (self._c_x1 * (y1 + y2) + self._c_dx2 * (y1 + 2.0 * y2)).sum(axis=1)  # type: ignore[attr-defined]
-        return moment / np.maximum(area, np.finfo(float).eps)
+        pairs = ((g, h), (g, h), (g, o), (g, o), (h, o))
+        # Rule strength = min of the two memberships (AND); each output term takes the max over its rules.
+        term_act = [
+            [max([min(a[i], b[j]) for i, j in rules]) if rules else 0.0 for rules in out_rules]
+            for (a, b), out_rules in zip(pairs, self._rules, strict=True)  # type: ignore[attr-defined]
+        ]
+        # Implication = min (clip each output term), aggregation = max over terms.
+        agg = np.minimum(np.array(term_act)[:, :, None], self._out_curves).max(axis=1)  # type: ignore[attr-defined]
+        # Centroid of the piecewise-linear aggregate as skfuzzy.defuzzify.centroid integrates it: moment and area
+        # are linear in the samples, so both are one product with precomputed weights.
+        ma = agg @ self._centroid_w  # type: ignore[attr-defined]  # (5, 2)
+        return ma[:, 0] / np.maximum(ma[:, 1], np.finfo(float).eps)
 
     def evaluate(self, gd: float, hd: float, od: float) -> FuzzyOutput:
         """One weight update: F1, F2, F3 and the combination.
@@ -287,7 +293,7 @@ def build_skfuzzy_controllers(fw: FuzzyWeights | None = None) -> dict[str, Any]:
         for i, ti in enumerate(TERMS):
             for j, tj in enumerate(TERMS):
                 rules.append(ctrl.Rule(a[ti] & b[tj], [cons[n][t[i][j]] for n, t in outs.items()]))
-        return ctrl.ControlSystemSimulation(ctrl.ControlSystem(rules))
+        return ctrl.ControlSystemSimulation(ctrl.ControlSystem(rules), cache=False)
 
     return {
         "F1": system("gd", "hd", {"alpha1": fw.f1_alpha1, "gamma1": fw.f1_gamma1}),

@@ -102,7 +102,9 @@ def test_rollout_straight_and_arc() -> None:
 
 
 def _ctx(traj: np.ndarray, goal: tuple[float, float], v: np.ndarray, clearance: np.ndarray) -> CriticContext:
-    return CriticContext(RobotState(0, 0, 0), np.array(goal, float), v, np.zeros_like(v), traj, clearance, P)
+    return CriticContext(
+        RobotState(0, 0, 0), np.array(goal, float), v, np.zeros_like(v), traj[:, -1], clearance, P
+    )
 
 
 def test_heading_critic_exact() -> None:
@@ -250,3 +252,31 @@ def test_obstacles_from_points_and_grid() -> None:
     assert g.nearest_distance(4.5, 2.5) == pytest.approx(2.0 - 1 / math.sqrt(2))  # <= true 1.5
     ge = Obstacles.from_grid(grid, edges=True)
     assert ge.nearest_distance(0.5, 2.5) == pytest.approx(1.0 - 1 / math.sqrt(2))  # the west wall ring
+
+
+@given(seed=st.integers(0, 10_000), v_min=st.sampled_from([0.0, -0.2]), corr=st.booleans())
+def test_arc_distance_equals_finely_sampled_path(seed: int, v_min: float, corr: bool) -> None:
+    rng = np.random.default_rng(seed)
+    obs = Obstacles.from_points(
+        rng.uniform(-3, 3, (int(rng.integers(1, 80)), 2)), radius=float(rng.choice([0, 0.2]))
+    )
+    p = DWAParams(v_min=v_min)
+    s = RobotState(0.3, -0.2, rng.uniform(-3, 3), rng.uniform(v_min, 0.5), rng.uniform(-0.3, 0.3))
+    v, w = candidates(s, p, corr)
+    exact = obs.arc_distance(s, v, w, p.horizon, limit=10.0)
+    fine = rollout(s, v, w, DWAParams(dt=0.0005, horizon=p.horizon))
+    sampled = np.minimum(obs.distance(fine[:, :, :2]).min(axis=1), obs.nearest_distance(s.x, s.y))
+    np.testing.assert_allclose(exact, sampled, atol=2e-4)  # 0.25 mm samples; float32 pairwise terms
+    # Where decisions are made (around the robot radius) it is never more optimistic than the path's own samples;
+    # float32 expansion only blurs distances near 0 (deep inside an obstacle, rejected anyway).
+    far = sampled >= 0.05
+    assert np.all(exact[far] <= sampled[far] + 1e-5)
+
+
+def test_arc_distance_nearly_straight_arcs() -> None:
+    obs = Obstacles.from_points([[1.0, 0.3], [2.0, -0.25], [0.5, 0.0001]])
+    v = np.array([0.5, 0.5, 0.5, 0.5, 0.2])
+    w = np.array([2e-6, -2e-6, 1e-5, 0.0, 1e-4])  # turning radii up to 250 km
+    d = obs.arc_distance(RobotState(0, 0, 0), v, w, 3.0)
+    # At x = 0.5 m the arc has risen v * w * t^2 / 2 (t = 0.5 m / v): 0.0001 m minus that.
+    np.testing.assert_allclose(d, [9.95e-5, 1.005e-4, 9.75e-5, 1e-4, 3.75e-5], atol=1e-8)
