@@ -9,8 +9,18 @@ The obstacle field is ours (the paper's is only drawn in Figure 11): ten pillars
 surround the target, which sits 0.6 m from the nearest pillar's surface (the paper's "obstacles near the target
 point"). The straight line to the target is blocked by the pillars at (1.5, 1.5), (4, 4) and (6.4, 6.4).
 
-Weights: Table 2's values are used as given. With the sum normalisation of Eq (9) (``delta``) only their ratios
-matter (scaling all three by any factor picks the same command), so "tiny" absolute values are harmless.
+Weights: Table 2's values are used as given. The paper does not say what ``delta`` in Eq (9) is; we read it as
+the classic normalisation of the MATLAB DWA code that Table 3's parameters come from: each critic's raw score
+divided by its sum over the admissible candidates. Then only the ratios of alpha, beta, gamma matter (scaling
+all three picks the same command), so the small absolute values of Table 2 are harmless, but each normalised
+term varies only by its relative spread over the window, so a weight ratio of 2 (Case1) or 3 (Case2) is a
+strong preference.
+
+What the fixed weights do in this field (see the figures): Case1 (heading-heavy) drives into the gap between
+the pillars at (5.4, 4.6) and (4.6, 5.4), creeps along a pillar at zero clearance and stalls (timeout); Case2
+(clearance- and speed-heavy) keeps away from the pillars around the target and circles it before it gets in;
+Case3 reaches it. Our DWA rejects every candidate that would touch an obstacle, so no run can collide here:
+the paper's "unsafe" shows here as zero minimum clearance or a timeout.
 """
 
 from __future__ import annotations
@@ -173,6 +183,7 @@ def _figures(rows: list[Table4Row]) -> dict[str, object]:
         ax.grid(alpha=0.3)
     axes[1, 0].set_xlabel("time [s]")
     fig.set_size_inches(8, 6)
+    fig.tight_layout()
     figs["fig12_weights.png"] = fig
 
     fig, axes = new_axes(1, 2, size=4.0)
@@ -188,6 +199,7 @@ def _figures(rows: list[Table4Row]) -> dict[str, object]:
         ax.legend(fontsize=7)
         ax.grid(alpha=0.3)
     fig.set_size_inches(8, 6)
+    fig.tight_layout()
     figs["fig13_velocities.png"] = fig
     return figs
 
@@ -219,6 +231,14 @@ def run(args: argparse.Namespace) -> int:
         "`paper` columns: the paper's Table 4 (its field differs: only drawn in its Figure 11).",
         "",
         to_markdown(table, COLUMNS),
+        "Reading of the paper: `delta` of Eq (9) = each critic divided by its sum over the admissible candidates "
+        "(only weight ratios matter); Dist = smallest clearance along the continuous arc, capped at 1 m; "
+        "candidates whose arc touches an obstacle are rejected, so collisions cannot occur and the paper's "
+        "'unsafe' appears as zero minimum clearance or a timeout. Fuzzy rules: `docs/fuzzy_rules.md`.",
+        "",
+        "Figures: `fig11_paths.png` (paths), `fig12_weights.png` (fuzzy weights over time), "
+        "`fig13_velocities.png` (v and w over time).",
+        "",
     ]
     write_text(out / "table4.md", "\n".join(md), force=True)
     write_text(out / "table4.csv", to_csv(table, COLUMNS), force=True)

@@ -15,6 +15,9 @@ from iaco_dwa.fuzzy import FuzzyWeights, MembershipSet, build_skfuzzy_controller
 
 FW = FuzzyWeights()
 
+# skfuzzy.control 0.5.0 calls np.maximum with three positional arguments (deprecated in numpy 2).
+pytestmark = pytest.mark.filterwarnings("ignore:Passing more than 2 positional:DeprecationWarning")
+
 
 @given(
     gd=st.floats(0.0, 20.0),
