@@ -58,7 +58,7 @@ __all__ = [
     "wrap_angle",
 ]
 
-_STRAIGHT = 1e-9  # [rad/s] below this |w| a trajectory is a straight line
+_STRAIGHT = 1e-6  # [rad/s] below this |w| a path is a segment (3 s at 0.5 m/s: < 1 um off the arc)
 
 
 def wrap_angle(a: np.ndarray | float) -> np.ndarray:
@@ -258,6 +258,17 @@ class Obstacles:
         w = np.asarray(w, dtype=float)
         if np.any(np.abs(w) * duration >= math.pi):
             raise ParameterError("Obstacles.arc_distance: a sweep |w| * duration reaches pi (use distance())")
+        return self._arc_distance(state, v, w, duration, limit, _arc_geometry(state, v, w, duration))
+
+    def _arc_distance(
+        self,
+        state: RobotState,
+        v: np.ndarray,
+        w: np.ndarray,
+        duration: float,
+        limit: float,
+        geo: tuple[np.ndarray, ...],
+    ) -> np.ndarray:
         n = v.size
         out = np.full(v.shape, math.inf)
         if self._tree is None or n == 0:
@@ -274,16 +285,8 @@ class Obstacles:
         qq = (q * q).sum(axis=1)  # (M,) |q|^2, q relative to the start
         d_start = math.sqrt(float(qq.min()))
         s0, c0 = math.sin(state.yaw), math.cos(state.yaw)
-        th = w * duration
-        curved = np.abs(w) > 1e-6
-        rad = v / np.where(
-            curved, w, 1.0
-        )  # signed turning radius (huge values never reach the straight ones)
-        rad[~curved] = 0.0
-        cx, cy = -rad * s0, rad * c0  # circle centre, relative to the start
-        ex = cx + rad * np.sin(state.yaw + th)  # arc end, relative to the start
-        ey = cy - rad * np.cos(state.yaw + th)
-        sg = np.where(th < 0, -1.0, 1.0)
+        curved, rad, cx, cy, ex, ey = geo
+        sg = np.where(w < 0, -1.0, 1.0)
         bx, by = ex - cx, ey - cy  # centre -> end
         # Every pairwise term is linear in (qx, qy, 1, |q|^2): one float32 matrix product gives, per candidate,
         #   wedge at the start  sg * ((s - c) x (q - c)) = sg * (q x c)              (>= 0 inside)
@@ -379,17 +382,21 @@ def rollout(state: RobotState, v: np.ndarray, w: np.ndarray, params: DWAParams) 
     return _arcs(state, v, w, params.dt * np.arange(1, params.steps + 1))
 
 
-def _end_poses(state: RobotState, v: np.ndarray, w: np.ndarray, t: float) -> np.ndarray:
-    """``(N, 3)`` poses of constant ``(v, w)`` arcs at time ``t`` [s] (the same arcs as :func:`rollout`)."""
-    yaw = state.yaw + w * t
-    straight = np.abs(w) < _STRAIGHT
-    k = np.where(straight, 0.0, v / np.where(straight, 1.0, w))
+def _arc_geometry(state: RobotState, v: np.ndarray, w: np.ndarray, t: float) -> tuple[np.ndarray, ...]:
+    """Arcs of constant ``(v, w)`` over ``[0, t]``, relative to the start position (the arcs of :func:`rollout`).
+
+    Returns:
+        ``(curved, rad, cx, cy, ex, ey)``, each ``(N,)``: True where ``|w|`` is not negligible, the signed
+        turning radius ``v / w`` (0 on segments), the circle centre and the end point [m].
+    """
     s0, c0 = math.sin(state.yaw), math.cos(state.yaw)
-    out = np.empty((v.size, 3))
-    out[:, 0] = np.where(straight, state.x + v * t * c0, state.x + k * (np.sin(yaw) - s0))
-    out[:, 1] = np.where(straight, state.y + v * t * s0, state.y - k * (np.cos(yaw) - c0))
-    out[:, 2] = yaw
-    return out
+    curved = np.abs(w) >= _STRAIGHT
+    rad = np.where(curved, v / np.where(curved, w, 1.0), 0.0)
+    cx, cy = -rad * s0, rad * c0
+    yaw = state.yaw + w * t
+    ex = np.where(curved, cx + rad * np.sin(yaw), v * t * c0)
+    ey = np.where(curved, cy - rad * np.cos(yaw), v * t * s0)
+    return curved, rad, cx, cy, ex, ey
 
 
 def _arcs(state: RobotState, v: np.ndarray, w: np.ndarray, times: np.ndarray) -> np.ndarray:
@@ -399,7 +406,7 @@ def _arcs(state: RobotState, v: np.ndarray, w: np.ndarray, times: np.ndarray) ->
     t = np.asarray(times, dtype=float)[None, :]
     yaw = state.yaw + w * t
     straight = np.abs(w) < _STRAIGHT
-    w_safe = np.where(straight, 1.0, w)
+    w_safe = np.where(straight, 1.0, w)  # same split as _arc_geometry
     s0, c0 = math.sin(state.yaw), math.cos(state.yaw)
     sy, cy = np.sin(yaw), np.cos(yaw)
     x = np.where(straight, state.x + v * t * c0, state.x + v / w_safe * (sy - s0))
@@ -590,9 +597,11 @@ class DWAPlanner:
         v, w = candidates(state, p, angular_correction)
         r = p.robot_radius
         traj = rollout(state, v, w, p) if keep_trajectories else None
-        if np.abs(w).max() * p.horizon < math.pi:
+        horizon = p.steps * p.dt
+        geo = _arc_geometry(state, v, w, horizon)
+        if np.abs(w).max() * horizon < math.pi:
             # Exact clearance of the continuous arcs: no sampling error, cost independent of dt.
-            clearance = obstacles.arc_distance(state, v, w, p.horizon, limit=r + p.clearance_cap) - r
+            clearance = obstacles._arc_distance(state, v, w, horizon, r + p.clearance_cap, geo) - r
             collision = clearance <= 0.0
         else:
             traj = rollout(state, v, w, p) if traj is None else traj
@@ -600,7 +609,7 @@ class DWAPlanner:
         # Fox et al.'s braking condition: the robot must be able to stop within the checked free distance.
         cannot_brake = v * v / (2.0 * p.accel_v) > np.abs(v) * p.horizon
         mask = ~collision & ~cannot_brake
-        end = _end_poses(state, v, w, p.steps * p.dt)
+        end = np.stack([state.x + geo[4], state.y + geo[5], state.yaw + w * horizon], axis=1)
         ctx = CriticContext(state, goal, v, w, end, clearance, p, traj)
         scores = []
         total = np.zeros(v.size)
