@@ -293,7 +293,8 @@ class Obstacles:
         #   wedge at the end    sg * ((q - c) x b) = sg * (q x b - c x b)            (>= 0 inside)
         #   num = |q - c|^2 - rad^2 = |q|^2 - 2 c.q    (no cancellation for huge radii)
         #   |q - e|^2 = |q|^2 - 2 e.q + |e|^2
-        # float32 keeps these relative errors near 1e-7: sub-micrometre distances at the robot's scale.
+        # float32 keeps the relative errors near 1e-7: about 1e-6 m at distances near the robot radius (the
+        # expansion of |q - e|^2 blurs distances near 0, deep inside an obstacle, to ~0.5 mm: rejected anyway).
         lin = np.zeros((4, n, 4))
         lin[0, :, 0], lin[0, :, 1] = sg * cy, -sg * cx
         lin[1, :, 0], lin[1, :, 1], lin[1, :, 2] = sg * by, -sg * bx, -sg * (cx * by - cy * bx)
