@@ -191,15 +191,21 @@ def test_cannot_brake_within_horizon_rejected() -> None:
     w0=st.floats(-0.3, 0.3),
     corr=st.booleans(),
     stride=st.sampled_from([1, 3]),
+    fast_turns=st.booleans(),
 )
 def test_chosen_trajectory_never_within_robot_radius(
-    seed: int, v0: float, w0: float, corr: bool, stride: int
+    seed: int, v0: float, w0: float, corr: bool, stride: int, fast_turns: bool
 ) -> None:
     rng = np.random.default_rng(seed)
     pts = rng.uniform(-2.5, 2.5, (60, 2))
     pts = pts[np.hypot(pts[:, 0], pts[:, 1]) > 0.3]
     obs = Obstacles.from_points(pts)
-    p = DWAParams(clearance_stride=stride)
+    # fast_turns: arcs sweep more than pi over the horizon, so the sampled (KD-tree) clearance is used.
+    if fast_turns:
+        p = DWAParams(clearance_stride=stride, w_max=1.5, accel_w=3.0)
+        w0 *= 5
+    else:
+        p = DWAParams(clearance_stride=stride)
     d = DWAPlanner(p).plan(RobotState(0, 0, rng.uniform(-3, 3), v0, w0), (3.0, 3.0), obs, W, corr)
     if d.admissible:
         fine = rollout(
@@ -280,3 +286,19 @@ def test_arc_distance_nearly_straight_arcs() -> None:
     d = obs.arc_distance(RobotState(0, 0, 0), v, w, 3.0)
     # At x = 0.5 m the arc has risen v * w * t^2 / 2 (t = 0.5 m / v): 0.0001 m minus that.
     np.testing.assert_allclose(d, [9.95e-5, 1.005e-4, 9.75e-5, 1e-4, 3.75e-5], atol=1e-8)
+
+
+def test_grid_obstacles_keep_the_robot_off_the_cells() -> None:
+    rows = ["........", "........", "...@@...", "...@@...", "........", "........"]
+    grid = GridMap.from_strings(rows, resolution=0.25)  # 2 m x 1.5 m, a 0.5 m block in the middle
+    obs = Obstacles.from_grid(grid)
+    planner = DWAPlanner()
+    admissible = 0
+    for yaw in np.linspace(-np.pi, np.pi, 13):
+        s = RobotState(0.4, 0.4, float(yaw), 0.2, 0.0)
+        d = planner.plan(s, (1.6, 1.1), obs, W)
+        if d.admissible:
+            admissible += 1
+            path = np.vstack([[s.x, s.y], d.trajectory[:, :2]])
+            assert grid.path_clearance(path) > P.robot_radius  # exact distance to the squares and map edges
+    assert admissible > 0
