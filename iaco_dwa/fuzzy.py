@@ -13,8 +13,9 @@ Figure 5 (membership functions and rule tables) is not in the text. The membersh
 as tables with the reasoning. Inference is Mamdani: AND = min, implication = min (clipping), aggregation = max,
 centroid defuzzification over a sampled output universe: exactly what ``skfuzzy.control`` does. The membership
 functions are built with scikit-fuzzy (``trimf``/``trapmf``) on sampled universes; the rule base is evaluated
-in plain numpy (the fast path, :meth:`FuzzyWeights.evaluate`), and :func:`build_skfuzzy_controllers` builds the
-same rule base with ``skfuzzy.control`` for the cross-check tests. Every breakpoint lies on its universe's
+without ``skfuzzy.control`` (the fast path, :meth:`FuzzyWeights.evaluate`: rule strengths as Python floats,
+clipping, aggregation and the centroid as three numpy operations on all five outputs at once), and
+:func:`build_skfuzzy_controllers` builds the same rule base with ``skfuzzy.control`` for the cross-check tests. Every breakpoint lies on its universe's
 grid, so interpolating the sampled memberships is exact and both paths agree to rounding.
 """
 
@@ -174,6 +175,14 @@ class FuzzyWeights:
     f2_beta2: tuple[str, ...] = F2_BETA2
     f2_gamma2: tuple[str, ...] = F2_GAMMA2
     f3_c: tuple[str, ...] = F3_C
+    # Precomputed at construction (not part of the value): sampled input memberships, the rules that conclude
+    # each output term, the output memberships and the centroid weights.
+    _inputs: dict[str, tuple[tuple[tuple[float, ...], ...], float, float]] = field(
+        init=False, repr=False, compare=False
+    )
+    _rules: tuple[tuple[tuple[tuple[int, int], ...], ...], ...] = field(init=False, repr=False, compare=False)
+    _out_curves: np.ndarray = field(init=False, repr=False, compare=False)
+    _centroid_w: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         ms = self.memberships
@@ -209,9 +218,9 @@ class FuzzyWeights:
     def _tables(self) -> tuple[tuple[str, ...], ...]:
         return (self.f1_alpha1, self.f1_gamma1, self.f2_beta2, self.f2_gamma2, self.f3_c)
 
-    def _mu(self, name: str, x: float) -> tuple[float, float, float]:
+    def _mu(self, name: str, x: float) -> tuple[float, ...]:
         """Memberships (S, M, L) of a crisp input (clamped to its universe), by linear interpolation."""
-        rows, top, step = self._inputs[name]  # type: ignore[attr-defined]
+        rows, top, step = self._inputs[name]
         x = min(max(x, 0.0), top)
         s = x / step
         i = min(int(s), len(rows[0]) - 2)
@@ -227,13 +236,13 @@ class FuzzyWeights:
         # Rule strength = min of the two memberships (AND); each output term takes the max over its rules.
         term_act = [
             [max([min(a[i], b[j]) for i, j in rules]) if rules else 0.0 for rules in out_rules]
-            for (a, b), out_rules in zip(pairs, self._rules, strict=True)  # type: ignore[attr-defined]
+            for (a, b), out_rules in zip(pairs, self._rules, strict=True)
         ]
         # Implication = min (clip each output term), aggregation = max over terms.
-        agg = np.minimum(np.array(term_act)[:, :, None], self._out_curves).max(axis=1)  # type: ignore[attr-defined]
+        agg = np.minimum(np.array(term_act)[:, :, None], self._out_curves).max(axis=1)
         # Centroid of the piecewise-linear aggregate as skfuzzy.defuzzify.centroid integrates it: moment and area
         # are linear in the samples, so both are one product with precomputed weights.
-        ma = agg @ self._centroid_w  # type: ignore[attr-defined]  # (5, 2)
+        ma = agg @ self._centroid_w  # (5, 2)
         return ma[:, 0] / np.maximum(ma[:, 1], np.finfo(float).eps)
 
     def evaluate(self, gd: float, hd: float, od: float) -> FuzzyOutput:
