@@ -242,8 +242,8 @@ class Obstacles:
         The path of a unicycle under constant ``(v, w)`` is a circular arc (a segment when ``w = 0``), so the
         distance from an obstacle point to the whole continuous path is closed-form: the distance to the circle
         when the point lies in the arc's angular wedge, else to the nearer end. Cost is candidates x nearby
-        points, independent of the time resolution. Only points within ``max|v| * duration + limit`` of the start
-        are looked at: farther ones are reported as ``inf`` (callers cap at ``limit`` anyway).
+        points, independent of the time resolution. Only points within ``limit`` of the box around all arcs are
+        looked at: when none is, the result is ``inf`` (callers cap at ``limit`` anyway).
 
         Args:
             state: Start pose (world frame).
@@ -273,19 +273,28 @@ class Obstacles:
         out = np.full(v.shape, math.inf)
         if self._tree is None or n == 0:
             return out
-        reach = float(np.abs(v).max()) * duration + limit + self.radius
-        rel = self.points - (state.x, state.y)
-        if len(rel) > 4096:
+        s0, c0 = math.sin(state.yaw), math.cos(state.yaw)
+        curved, rad, cx, cy, ex, ey = geo
+        # Broad phase: an arc sweeping less than pi lies in the triangle of its ends and the crossing of its end
+        # tangents, at rad * tan(sweep / 2) along the start heading; only points within ``limit`` (plus the
+        # obstacle radius) of the box around all these triangles can matter.
+        tl = np.where(curved, rad * np.tan(0.5 * w * duration), 0.0)
+        xs = np.concatenate(([0.0], ex, tl * c0))
+        ys = np.concatenate(([0.0], ey, tl * s0))
+        m = limit + self.radius
+        lo_x, hi_x, lo_y, hi_y = xs.min() - m, xs.max() + m, ys.min() - m, ys.max() + m
+        if len(self.points) > 4096:
+            reach = math.hypot(max(-lo_x, hi_x), max(-lo_y, hi_y))
             near = np.sort(np.asarray(self._tree.query_ball_point((state.x, state.y), reach), dtype=np.intp))
-            q = rel[near]
+            rel = self.points[near] - (state.x, state.y)
         else:
-            q = rel[(rel * rel).sum(axis=1) <= reach * reach]
+            rel = self.points - (state.x, state.y)
+        inside = (rel[:, 0] >= lo_x) & (rel[:, 0] <= hi_x) & (rel[:, 1] >= lo_y) & (rel[:, 1] <= hi_y)
+        q = rel[inside]
         if len(q) == 0:
             return out
         qq = (q * q).sum(axis=1)  # (M,) |q|^2, q relative to the start
         d_start = math.sqrt(float(qq.min()))
-        s0, c0 = math.sin(state.yaw), math.cos(state.yaw)
-        curved, rad, cx, cy, ex, ey = geo
         sg = np.where(w < 0, -1.0, 1.0)
         bx, by = ex - cx, ey - cy  # centre -> end
         # Every pairwise term is linear in (qx, qy, 1, |q|^2): one float32 matrix product gives, per candidate,
@@ -295,20 +304,23 @@ class Obstacles:
         #   |q - e|^2 = |q|^2 - 2 e.q + |e|^2
         # float32 keeps the relative errors near 1e-7: about 1e-6 m at distances near the robot radius (the
         # expansion of |q - e|^2 blurs distances near 0, deep inside an obstacle, to ~0.5 mm: rejected anyway).
-        lin = np.zeros((4, n, 4))
-        lin[0, :, 0], lin[0, :, 1] = sg * cy, -sg * cx
-        lin[1, :, 0], lin[1, :, 1], lin[1, :, 2] = sg * by, -sg * bx, -sg * (cx * by - cy * bx)
-        lin[2, :, 0], lin[2, :, 1], lin[2, :, 3] = -2.0 * cx, -2.0 * cy, 1.0
-        lin[3, :, 0], lin[3, :, 1], lin[3, :, 2], lin[3, :, 3] = -2.0 * ex, -2.0 * ey, ex * ex + ey * ey, 1.0
+        #   |q - c|^2 = num + rad^2
+        feats = np.stack([sg * cy, sg * cx, sg * by, sg * bx, sg * (cx * by - cy * bx), cx, cy, ex, ey])
+        lin = np.empty((5, 4, n))
+        lin[0, 0], lin[0, 1], lin[0, 2:] = feats[0], -feats[1], 0.0
+        lin[1, 0], lin[1, 1], lin[1, 2], lin[1, 3] = feats[2], -feats[3], -feats[4], 0.0
+        lin[2:, :2] = -2.0 * feats[[5, 6, 7, 8, 5, 6]].reshape(3, 2, n)
+        lin[2, 2], lin[3, 2], lin[4, 2], lin[2:, 3] = 0.0, ex * ex + ey * ey, rad * rad, 1.0
+        lin = lin.transpose(0, 2, 1)
         qa = np.empty((4, len(q)), dtype=np.float32)
         qa[0], qa[1], qa[2], qa[3] = q[:, 0], q[:, 1], 1.0, qq
-        g = lin.reshape(4 * n, 4).astype(np.float32) @ qa  # (4N, M)
+        g = lin.reshape(5 * n, 4).astype(np.float32) @ qa  # (5N, M)
         w_in = (g[:n] >= 0.0) & (g[n : 2 * n] >= 0.0)
-        num = g[2 * n : 3 * n]
-        ar = np.abs(rad).astype(np.float32)[:, None]
-        den = np.sqrt(np.maximum(num + ar * ar, 0.0)) + ar + np.float32(1e-30)
-        d_arc2 = num * num / (den * den)  # (| |q - c| - |rad| |)^2
-        d = np.sqrt(np.maximum(np.where(w_in, d_arc2, g[3 * n :]).min(axis=1), 0.0)).astype(float)
+        ar = (np.abs(rad) + 1e-30).astype(np.float32)[:, None]
+        # | |q - c| - |rad| | = |num| / (|q - c| + |rad|); the square drops the sign.
+        d_arc = g[2 * n : 3 * n] / (np.sqrt(np.maximum(g[4 * n :], 0.0)) + ar)
+        d_arc *= d_arc
+        d = np.sqrt(np.maximum(np.where(w_in, d_arc, g[3 * n : 4 * n]).min(axis=1), 0.0)).astype(float)
         straight = ~curved
         if straight.any():
             ux, uy = np.sign(v[straight])[:, None] * c0, np.sign(v[straight])[:, None] * s0
@@ -398,6 +410,24 @@ def _arc_geometry(state: RobotState, v: np.ndarray, w: np.ndarray, t: float) -> 
     ex = np.where(curved, cx + rad * np.sin(yaw), v * t * c0)
     ey = np.where(curved, cy - rad * np.cos(yaw), v * t * s0)
     return curved, rad, cx, cy, ex, ey
+
+
+def _single_arc(state: RobotState, v: float, w: float, params: DWAParams) -> np.ndarray:
+    """``(T, 3)`` poses of one constant ``(v, w)`` command: :func:`rollout` for a single candidate."""
+    t = params.dt * np.arange(1, params.steps + 1)
+    out = np.empty((t.size, 3))
+    yaw = out[:, 2]
+    np.multiply(t, w, out=yaw)
+    yaw += state.yaw
+    s0, c0 = math.sin(state.yaw), math.cos(state.yaw)
+    if abs(w) < _STRAIGHT:
+        out[:, 0] = state.x + v * c0 * t
+        out[:, 1] = state.y + v * s0 * t
+    else:
+        k = v / w
+        out[:, 0] = state.x + k * (np.sin(yaw) - s0)
+        out[:, 1] = state.y - k * (np.cos(yaw) - c0)
+    return out
 
 
 def _arcs(state: RobotState, v: np.ndarray, w: np.ndarray, times: np.ndarray) -> np.ndarray:
@@ -608,8 +638,8 @@ class DWAPlanner:
             traj = rollout(state, v, w, p) if traj is None else traj
             clearance, collision = self._sampled_clearance(traj, v, w, obstacles)
         # Fox et al.'s braking condition: the robot must be able to stop within the checked free distance.
-        cannot_brake = v * v / (2.0 * p.accel_v) > np.abs(v) * p.horizon
-        mask = ~collision & ~cannot_brake
+        # v^2 / (2 a) > |v| T  <=>  |v| > 2 a T
+        mask = ~(collision | (np.abs(v) > 2.0 * p.accel_v * horizon))
         end = np.stack([state.x + geo[4], state.y + geo[5], state.yaw + w * horizon], axis=1)
         ctx = CriticContext(state, goal, v, w, end, clearance, p, traj)
         scores = []
@@ -623,7 +653,7 @@ class DWAPlanner:
         cand = np.stack([v, w], axis=1)
         if mask.any():
             i = int(np.argmax(total))
-            chosen = traj[i] if traj is not None else rollout(state, v[i : i + 1], w[i : i + 1], p)[0]
+            chosen = traj[i] if traj is not None else _single_arc(state, float(v[i]), float(w[i]), p)
             return DWADecision(
                 float(v[i]),
                 float(w[i]),
@@ -639,7 +669,7 @@ class DWAPlanner:
                 traj if keep_trajectories else None,
             )
         w_rot = self._rotate_in_place(state, goal)
-        stop = rollout(state, np.zeros(1), np.array([w_rot]), p)[0]
+        stop = _single_arc(state, 0.0, w_rot, p)
         reason = "no admissible candidate (all collide or cannot brake): stop and turn in place"
         return DWADecision(
             0.0,

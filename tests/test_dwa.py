@@ -269,13 +269,16 @@ def test_arc_distance_equals_finely_sampled_path(seed: int, v_min: float, corr: 
     p = DWAParams(v_min=v_min)
     s = RobotState(0.3, -0.2, rng.uniform(-3, 3), rng.uniform(v_min, 0.5), rng.uniform(-0.3, 0.3))
     v, w = candidates(s, p, corr)
-    exact = obs.arc_distance(s, v, w, p.horizon, limit=10.0)
+    limit = float(rng.choice([0.3, 0.6, 10.0]))  # the broad phase drops points beyond the limit
+    exact = obs.arc_distance(s, v, w, p.horizon, limit=limit)
     fine = rollout(s, v, w, DWAParams(dt=0.0005, horizon=p.horizon))
     sampled = np.minimum(obs.distance(fine[:, :, :2]).min(axis=1), obs.nearest_distance(s.x, s.y))
-    np.testing.assert_allclose(exact, sampled, atol=2e-4)  # 0.25 mm samples; float32 pairwise terms
+    near = sampled < limit
+    np.testing.assert_allclose(exact[near], sampled[near], atol=2e-4)  # 0.25 mm samples; float32 terms
+    assert np.all(exact[~near] >= limit - 2e-4)
     # Where decisions are made (around the robot radius) it is never more optimistic than the path's own samples;
     # float32 expansion only blurs distances near 0 (deep inside an obstacle, rejected anyway).
-    far = sampled >= 0.05
+    far = near & (sampled >= 0.05)
     assert np.all(exact[far] <= sampled[far] + 1e-5)
 
 
@@ -302,3 +305,14 @@ def test_grid_obstacles_keep_the_robot_off_the_cells() -> None:
             path = np.vstack([[s.x, s.y], d.trajectory[:, :2]])
             assert grid.path_clearance(path) > P.robot_radius  # exact distance to the squares and map edges
     assert admissible > 0
+
+
+@pytest.mark.parametrize("w0", [0.0, 0.05])
+def test_decision_trajectory_is_the_rollout_of_the_command(w0: float) -> None:
+    s = RobotState(0.5, -0.3, 0.4, 0.2, w0)
+    d = DWAPlanner().plan(s, (4.0, 0.0), Obstacles.from_points([[1.5, 0.4]]), W, keep_trajectories=False)
+    np.testing.assert_allclose(d.trajectory, rollout(s, np.array([d.v]), np.array([d.w]), P)[0], atol=1e-12)
+    full = DWAPlanner().plan(s, (4.0, 0.0), Obstacles.from_points([[1.5, 0.4]]), W, keep_trajectories=True)
+    assert full.trajectories is not None and full.trajectories.shape == (d.candidates.shape[0], 30, 3)
+    np.testing.assert_array_equal(full.trajectory, full.trajectories[full.chosen])
+    assert (full.v, full.w) == (d.v, d.w)
