@@ -577,19 +577,17 @@ class DWADecision:
 
 
 def _normalise(raw: np.ndarray, mask: np.ndarray, mode: str) -> np.ndarray:
-    """``delta`` of Eq (9) over the admissible candidates (0 for the others)."""
+    """``delta`` of Eq (9): every row of ``raw`` ``(K, N)`` over the admissible candidates (0 for the others)."""
     out = np.zeros_like(raw)
     if not mask.any():
         return out
-    r = raw[mask]
+    r = raw[:, mask]
     if mode == "sum":
-        s = r.sum()
-        if s > 0:
-            out[mask] = r / s
+        s = r.sum(axis=1, keepdims=True)
+        out[:, mask] = np.divide(r, s, out=np.zeros_like(r), where=s > 0)
     else:
-        lo, hi = r.min(), r.max()
-        if hi > lo:
-            out[mask] = (r - lo) / (hi - lo)
+        lo, hi = r.min(axis=1, keepdims=True), r.max(axis=1, keepdims=True)
+        out[:, mask] = np.divide(r - lo, hi - lo, out=np.zeros_like(r), where=hi > lo)
     return out
 
 
@@ -642,14 +640,16 @@ class DWAPlanner:
         mask = ~(collision | (np.abs(v) > 2.0 * p.accel_v * horizon))
         end = np.stack([state.x + geo[4], state.y + geo[5], state.yaw + w * horizon], axis=1)
         ctx = CriticContext(state, goal, v, w, end, clearance, p, traj)
-        scores = []
-        total = np.zeros(v.size)
-        for critic, wt in zip(self.critics, (weights.alpha, weights.beta, weights.gamma), strict=True):
-            raw = critic.score(ctx)
-            norm = _normalise(raw, mask, p.normalisation)
-            scores.append(CriticScore(critic.name, float(wt), np.where(mask, raw, np.nan), norm))
-            total += wt * norm
+        wts = (weights.alpha, weights.beta, weights.gamma)
+        raw = np.stack([critic.score(ctx) for critic in self.critics])  # (3, N)
+        norm = _normalise(raw, mask, p.normalisation)
+        total = np.asarray(wts) @ norm
         total[~mask] = -np.inf
+        raw[:, ~mask] = np.nan
+        scores = tuple(
+            CriticScore(c.name, float(wt), raw[k], norm[k])
+            for k, (c, wt) in enumerate(zip(self.critics, wts, strict=True))
+        )
         cand = np.stack([v, w], axis=1)
         if mask.any():
             i = int(np.argmax(total))
@@ -663,7 +663,7 @@ class DWAPlanner:
                 cand,
                 mask,
                 clearance,
-                tuple(scores),
+                scores,
                 total,
                 i,
                 traj if keep_trajectories else None,
@@ -680,7 +680,7 @@ class DWAPlanner:
             cand,
             mask,
             clearance,
-            tuple(scores),
+            scores,
             total,
             -1,
             traj if keep_trajectories else None,

@@ -316,3 +316,19 @@ def test_decision_trajectory_is_the_rollout_of_the_command(w0: float) -> None:
     assert full.trajectories is not None and full.trajectories.shape == (d.candidates.shape[0], 30, 3)
     np.testing.assert_array_equal(full.trajectory, full.trajectories[full.chosen])
     assert (full.v, full.w) == (d.v, d.w)
+
+
+def test_normalisation_over_admissible_only_and_minmax() -> None:
+    s = RobotState(0, 0, 0, 0.3, 0.0)
+    obs = Obstacles.from_points([[1.0, 0.2]])  # ahead, a little left: the left-turning candidates hit it
+    d = DWAPlanner().plan(s, (5.0, 0.0), obs, W)
+    m = d.admissible_mask
+    assert 0 < m.sum() < m.size
+    for c in d.critics:
+        assert c.normalised[m].sum() == pytest.approx(1.0)
+        assert np.all(c.normalised[~m] == 0.0)
+    mm = DWAPlanner(DWAParams(normalisation="minmax")).plan(s, (5.0, 0.0), obs, W)
+    h = mm.critic("heading")
+    r = h.raw[m]
+    np.testing.assert_allclose(h.normalised[m], (r - r.min()) / (r.max() - r.min()))
+    assert mm.critic("velocity").normalised[m].max() == pytest.approx(1.0)
