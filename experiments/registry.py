@@ -18,6 +18,7 @@ __all__ = ["EXPERIMENTS", "EXPERIMENT_MODULES", "Experiment", "all_experiments",
 #: Modules that define experiments (imported lazily, so ``iaco-dwa --help`` stays fast).
 EXPERIMENT_MODULES: list[str] = [
     "experiments.table1",
+    "experiments.table4",
 ]
 
 RunFn = Callable[[argparse.Namespace], int]
