@@ -7,6 +7,11 @@ stderr and exit code 2, never a traceback.
 
 from __future__ import annotations
 
+import os
+
+# MuJoCo reads MUJOCO_GL when it is imported: headless EGL unless the user asked for another backend.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
 import argparse
 import importlib
 import sys
@@ -22,6 +27,7 @@ COMMAND_MODULES: list[str] = [
     "experiments.cmd_scenarios",
     "experiments.cmd_plan",
     "experiments.cmd_inspect",
+    "experiments.cmd_run",
 ]
 
 

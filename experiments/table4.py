@@ -26,7 +26,6 @@ the paper's "unsafe" shows here as zero minimum clearance or a timeout.
 from __future__ import annotations
 
 import argparse
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -37,6 +36,7 @@ from experiments.registry import register
 from experiments.tables import Column, to_csv, to_markdown, to_terminal
 from iaco_dwa.dwa import IDWA, DWAParams, DWAWeights, Obstacles, RobotState
 from iaco_dwa.unicycle import UnicycleTrace, simulate
+from iaco_dwa.worlds import TABLE4_GOAL, TABLE4_PILLAR_RADIUS, TABLE4_PILLARS, TABLE4_START
 
 __all__ = [
     "GOAL",
@@ -51,24 +51,12 @@ __all__ = [
     "table4_obstacles",
 ]
 
-START = RobotState(0.0, 0.0, math.pi / 2)
-GOAL = (8.0, 8.0)
+START = RobotState(*TABLE4_START, 0.0, 0.0)
+GOAL = TABLE4_GOAL
 GOAL_TOLERANCE = 0.5  # [m]
 MAX_TIME = 120.0  # [s]
-PILLAR_RADIUS = 0.3  # [m]
-#: Pillar centres [m] of our Table 4 field.
-PILLARS: tuple[tuple[float, float], ...] = (
-    (1.5, 1.5),
-    (3.0, 2.2),
-    (2.2, 3.0),
-    (4.0, 4.0),
-    (5.4, 4.6),
-    (4.6, 5.4),
-    (6.4, 6.4),
-    (7.4, 8.6),
-    (8.6, 7.4),
-    (8.8, 8.8),
-)
+PILLAR_RADIUS = TABLE4_PILLAR_RADIUS  # [m]
+PILLARS = TABLE4_PILLARS  # [m]
 #: Table 2: (alpha, beta, gamma) of the DWA cases.
 TABLE2: dict[str, DWAWeights] = {
     "DWA Case1": DWAWeights(0.2, 0.1, 0.1),

@@ -778,10 +778,21 @@ class IDWA:
         goal_xy: Sequence[float] | np.ndarray,
         obstacles: Obstacles,
         keep_trajectories: bool = False,
+        goal_distance: float | None = None,
     ) -> IDWAStep:
-        """The command for this tick: fuzzy inputs, weights, one DWA step."""
+        """The command for this tick: fuzzy inputs, weights, one DWA step.
+
+        Args:
+            state: The robot's state.
+            goal_xy: The target the DWA heads for (in the hybrid: the current sub-goal).
+            obstacles: What the robot knows of its surroundings.
+            keep_trajectories: Keep every candidate's trajectory in the decision (for logs).
+            goal_distance: The fuzzy input Gd [m]; default the straight distance to ``goal_xy``. The hybrid
+                passes the remaining path length to the final goal, so that the robot does not slow down as
+                for a target at every intermediate sub-goal (section 3.2.1's phase 3 is about the target).
+        """
         gx, gy = float(goal_xy[0]), float(goal_xy[1])
-        gd = math.hypot(gx - state.x, gy - state.y)
+        gd = math.hypot(gx - state.x, gy - state.y) if goal_distance is None else float(goal_distance)
         hd = abs(float(wrap_angle(math.atan2(gy - state.y, gx - state.x) - state.yaw))) if gd > 0 else 0.0
         od = max(obstacles.nearest_distance(state.x, state.y) - self.params.robot_radius, 0.0)
         fz: FuzzyOutput | None = None

@@ -18,6 +18,7 @@ Readings where the paper is silent (section 3.3 names no rule for switching):
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -35,17 +36,22 @@ class SubgoalParams:
         switch_radius: Distance [m] to an intermediate sub-goal at which the next one becomes current.
         goal_tolerance: Distance [m] to the final goal at which it counts as reached.
         pass_by: Also switch when the robot has gone past an intermediate sub-goal (see module docstring).
+        lookahead: Distance [m] along the sub-goal path to the point the local planner aims at (see
+            :meth:`SubgoalTracker.target`); 0 aims at the current sub-goal itself, as the paper reads.
     """
 
     switch_radius: float = 0.4  # [m]
     goal_tolerance: float = 0.2  # [m]
     pass_by: bool = True
+    lookahead: float = 1.5  # [m]
 
     def __post_init__(self) -> None:
         for name in ("switch_radius", "goal_tolerance"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
                 raise ParameterError(f"SubgoalParams.{name} must be a positive number of metres, got {v!r}")
+        if not (math.isfinite(self.lookahead) and self.lookahead >= 0):
+            raise ParameterError(f"SubgoalParams.lookahead must be >= 0 m, got {self.lookahead!r}")
 
 
 @dataclass(frozen=True)
@@ -94,25 +100,86 @@ class SubgoalTracker:
         g = self.subgoals[-1]
         return (float(g[0]), float(g[1]))
 
+    def target(
+        self,
+        xy: tuple[float, float] | np.ndarray,
+        can_see: Callable[[np.ndarray, np.ndarray], bool] | None = None,
+        step: float = 0.1,
+    ) -> tuple[float, float]:
+        """The point the local planner aims at: ``lookahead`` metres along robot -> sub-goals -> goal.
+
+        A DWA whose heading critic scores the end of a 3 s rollout slows down for any target nearer than
+        that rollout (it would overshoot it), so aiming at each key node makes the robot crawl up to every
+        one of them. Aiming ``lookahead`` along the sub-goal path instead keeps it moving, and the point is
+        pulled back along the path (bisection to within ``step`` [m]) until ``can_see`` confirms a clear line to it, so
+        it never lies round a corner: at a key node that hides the next leg, the target is the key node
+        itself. The last point is the goal: the robot slows down for it as the paper's phase 3 intends.
+        """
+        p = np.asarray(xy, dtype=float)
+        if self.params.lookahead <= 0:
+            return self.current
+        pts = np.vstack([p, self.subgoals[self.index :]])
+        seg = np.hypot(*np.diff(pts, axis=0).T)
+        cum = np.concatenate([[0.0], np.cumsum(seg)])
+        s = min(self.params.lookahead, float(cum[-1]))
+        first = float(cum[1])  # arc length at the current sub-goal
+
+        def point(at: float) -> np.ndarray:
+            k = int(np.clip(np.searchsorted(cum, at, side="right") - 1, 0, len(seg) - 1))
+            t = (at - cum[k]) / seg[k] if seg[k] > 0 else 0.0
+            return pts[k] + min(max(t, 0.0), 1.0) * (pts[k + 1] - pts[k])
+
+        if s > first and can_see is not None and not can_see(p, point(s)):
+            # bisect for the furthest visible point between the sub-goal (assumed visible) and s
+            lo, hi = first, s
+            while hi - lo > step:
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if can_see(p, point(mid)) else (lo, mid)
+            s = lo
+        q = point(s) if s > first else self.subgoals[self.index]
+        return (float(q[0]), float(q[1]))
+
+    def remaining(self, xy: tuple[float, float] | np.ndarray) -> float:
+        """Distance [m] from ``xy`` to the current sub-goal, then along the path to the goal."""
+        p = np.asarray(xy, dtype=float)
+        rest = self.subgoals[self.index :]
+        d = float(np.hypot(*(rest[0] - p)))
+        if len(rest) > 1:
+            d += float(np.hypot(*np.diff(rest, axis=0).T).sum())
+        return d
+
     @property
     def current(self) -> tuple[float, float]:
         """The current sub-goal ``(x, y)`` [m]."""
         g = self.subgoals[self.index]
         return (float(g[0]), float(g[1]))
 
-    def update(self, xy: tuple[float, float] | np.ndarray) -> SubgoalUpdate:
-        """Advance past every sub-goal the robot at ``xy`` (world [m]) has reached; return the current one."""
+    def update(
+        self,
+        xy: tuple[float, float] | np.ndarray,
+        can_see: Callable[[np.ndarray, np.ndarray], bool] | None = None,
+    ) -> SubgoalUpdate:
+        """Advance past every sub-goal the robot at ``xy`` (world [m]) has reached; return the current one.
+
+        Args:
+            xy: The robot's position [m].
+            can_see: Optional test ``can_see(xy, subgoal)``: the robot switches inside the switching radius only
+                if it can see the next sub-goal (a clear straight line for its body), so that it never cuts a
+                corner into the obstacle the key node goes round. Within a quarter of the radius it switches
+                regardless.
+        """
         p = np.asarray(xy, dtype=float)
         start = self.index
         last = len(self.subgoals) - 1
         while self.index < last:
             g = self.subgoals[self.index]
             d = float(np.hypot(*(p - g)))
-            if d <= self.params.switch_radius:
+            nxt = self.subgoals[self.index + 1]
+            visible = can_see is None or d <= self.params.switch_radius / 4 or can_see(p, nxt)
+            if d <= self.params.switch_radius and visible:
                 self.index += 1
                 continue
-            if self.params.pass_by:
-                nxt = self.subgoals[self.index + 1]
+            if self.params.pass_by and visible:
                 seg = nxt - g
                 # past g along the next segment, and nearer the next sub-goal than g is
                 beyond = float((p - g) @ seg) > 0.0

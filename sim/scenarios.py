@@ -323,3 +323,37 @@ def _u_trap() -> Scenario:
         goal_tolerance=0.2,
         time_limit=60.0,
     )
+
+
+@scenario(
+    "carton_room", "the paper's section 5 room: four 0.5 x 0.5 x 1 m cartons, 4 x 3 m, start west, goal east"
+)
+def _carton_room() -> Scenario:
+    from sim.scene import carton_room_grid, carton_room_layout
+
+    room = carton_room_layout()
+    return Scenario(
+        name="carton_room",
+        description=SCENARIOS["carton_room"][0],
+        grid=carton_room_grid(0.05),
+        start=room.start_pose,
+        goal=room.goal,
+        goal_tolerance=0.15,
+        time_limit=60.0,
+        walls=False,  # the grid holds the room's walls
+    )
+
+
+@scenario("table4_field", "our Table 4 pillar field (section 4.2) in MuJoCo: start (0, 0), target (8, 8)")
+def _table4_field() -> Scenario:
+    from iaco_dwa.worlds import TABLE4_GOAL, TABLE4_START, table4_grid
+
+    return Scenario(
+        name="table4_field",
+        description=SCENARIOS["table4_field"][0],
+        grid=table4_grid(0.05),
+        start=TABLE4_START,
+        goal=TABLE4_GOAL,
+        goal_tolerance=0.5,
+        time_limit=120.0,
+    )

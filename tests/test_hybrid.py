@@ -49,3 +49,30 @@ def test_bad_parameters() -> None:
         SubgoalParams(goal_tolerance=float("nan"))
     with pytest.raises(ParameterError, match="waypoint"):
         SubgoalTracker(np.zeros((0, 2)))
+
+
+def test_switch_waits_until_the_next_subgoal_is_in_sight() -> None:
+    tr = SubgoalTracker(PATH, SubgoalParams(switch_radius=0.4, goal_tolerance=0.1, pass_by=False))
+    blind = lambda p, g: False  # noqa: E731
+    assert tr.update((1.7, 0.0), can_see=blind).index == 0  # inside the radius but the corner hides (2, 2)
+    assert tr.update((1.95, 0.0), can_see=blind).index == 1  # within a quarter of the radius: switch anyway
+    seen = SubgoalTracker(PATH, SubgoalParams(switch_radius=0.4, goal_tolerance=0.1, pass_by=False))
+    assert seen.update((1.7, 0.0), can_see=lambda p, g: True).index == 1
+
+
+def test_remaining_distance_follows_the_path() -> None:
+    tr = SubgoalTracker(PATH, SubgoalParams(switch_radius=0.3, goal_tolerance=0.1))
+    assert tr.remaining((0.0, 0.0)) == pytest.approx(6.0)
+    tr.update((1.9, 0.0))
+    assert tr.remaining((2.0, 1.0)) == pytest.approx(1.0 + 2.0)
+
+
+def test_target_looks_ahead_but_not_round_a_hidden_corner() -> None:
+    tr = SubgoalTracker(PATH, SubgoalParams(switch_radius=0.3, goal_tolerance=0.1, lookahead=1.5))
+    assert tr.target((0.0, 0.0)) == (2.0, 0.0)  # on the first leg: the sub-goal itself lies further
+    assert tr.target((1.0, 0.0)) == pytest.approx((2.0, 0.5))  # past the corner: 1.0 + 0.5 along
+    # the corner hides the next leg: the target is pulled back to the key node itself
+    hidden = lambda p, g: g[1] <= 0.0  # noqa: E731
+    assert tr.target((1.0, 0.0), can_see=hidden) == pytest.approx((2.0, 0.0))
+    off = SubgoalTracker(PATH, SubgoalParams(lookahead=0.0))
+    assert off.target((0.0, 0.0)) == (2.0, 0.0)

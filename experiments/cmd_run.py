@@ -1,0 +1,94 @@
+"""``iaco-dwa run SCENARIO``: one closed-loop episode in MuJoCo, with a progress bar and a table of metrics."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from tqdm import tqdm
+
+from experiments.figures import save_episode_figure
+from experiments.io import check_writable, write_text
+from experiments.tables import Column, to_terminal
+from sim.agents import AGENTS
+from sim.scenarios import get_scenario
+
+__all__ = ["METRIC_COLUMNS", "register", "run"]
+
+METRIC_COLUMNS = [
+    Column("planner"),
+    Column("outcome"),
+    Column("time_s", "time [s]", ".1f"),
+    Column("path_length_m", "driven [m]", ".3f"),
+    Column("plan_length_m", "plan [m]", ".3f"),
+    Column("turns"),
+    Column("min_clearance_m", "clearance [m]", ".3f"),
+    Column("heading_change_per_m", "turn [rad/m]", ".2f"),
+    Column("max_angular_acceleration", "max dw/dt [rad/s2]", ".2f"),
+    Column("real_time_factor", "RTF", ".0f"),
+]
+
+
+def register(sub: Any) -> None:
+    p = sub.add_parser("run", help="run one closed-loop episode in MuJoCo")
+    p.add_argument("scenario", help="a registered scenario (iaco-dwa scenarios) or a .toml file")
+    p.add_argument("--planner", choices=sorted(AGENTS), default=None, help="default: the scenario's")
+    p.add_argument("--seed", type=int, default=None, help="default: the scenario's")
+    p.add_argument("--log", type=Path, default=None, help="write an MCAP log (open it in Foxglove)")
+    p.add_argument("--video", type=Path, default=None, help="write an H.264 mp4 (needs EGL or OSMesa)")
+    p.add_argument("--camera", default="top", help="video camera: top or chase (default top)")
+    p.add_argument("--plot", type=Path, default=None, help="write a PNG of the map, plan and driven path")
+    p.add_argument("--summary", type=Path, default=None, help="write the metrics as JSON")
+    p.add_argument("--force", action="store_true", help="overwrite existing output files")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    scenario = get_scenario(args.scenario)
+    for out in (args.log, args.video, args.plot, args.summary):
+        if out is not None:
+            check_writable(out, force=args.force)
+    result = run_and_report(scenario, args.planner, args.seed, args.log, args.video, args.camera, args.quiet)
+    if args.plot is not None:
+        save_episode_figure(
+            args.plot, scenario.grid, [(result.planner, result.trajectory[:, 1:3])], plan=result.plan,
+            start=scenario.start, goal=scenario.goal, robot_radius=0.175,
+            title=f"{scenario.name}: {result.planner}, {result.outcome} in {result.time:.1f} s",
+        )  # fmt: skip
+        print(f"plot:    {args.plot}")
+    if args.summary is not None:
+        write_text(args.summary, json.dumps(result.summary(), indent=2) + "\n")
+        print(f"summary: {args.summary}")
+    return 0 if result.reached else 1
+
+
+def run_and_report(
+    scenario: Any, planner: str | None, seed: int | None, log: Path | None, video: Path | None, camera: str,
+    quiet: bool = False,
+) -> Any:  # fmt: skip
+    """Run with a progress bar over simulated time, print the metrics table and output paths."""
+    from sim.episode import run_episode
+
+    name = planner or scenario.planner
+    bar = tqdm(total=scenario.time_limit, unit="sim s", desc=f"{scenario.name} [{name}]", disable=quiet,
+               bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.0f} sim s [{elapsed}]")  # fmt: skip
+
+    def progress(t: float, limit: float) -> None:
+        bar.update(t - bar.n)
+
+    try:
+        result = run_episode(scenario, planner=planner, seed=seed, log=log, video=video, camera=camera,
+                             progress=progress)  # fmt: skip
+    finally:
+        bar.close()
+    print(to_terminal([result.summary()], METRIC_COLUMNS, title=f"\n{scenario.name} (seed {result.seed})"))
+    if result.log_path:
+        print(f"log:     {result.log_path}")
+    if result.video_path:
+        print(f"video:   {result.video_path}")
+    elif video is not None:
+        print(f"video:   none ({result.video_error})")
+    return result

@@ -1,0 +1,363 @@
+"""Agents (policies) that drive the robot in an episode: IACO-DWA and its baselines.
+
+An agent gets the scenario and the planning grid once (:meth:`Agent.reset`) and then, at every control tick,
+an :class:`Observation` (pose, velocity, range scan); it returns an :class:`Action` with the command and what
+it wants logged. The local planner sees obstacles only through the scan, unless the scenario asks for ground
+truth.
+
+| name        | global path                | local motion                                   |
+|-------------|----------------------------|------------------------------------------------|
+| `iaco-dwa`  | IACO (key nodes)           | IDWA (fuzzy weights + Eq 10) through sub-goals |
+| `astar-dwa` | A* grid path, key nodes    | the same IDWA through sub-goals                |
+| `iaco-pid`  | IACO (key nodes)           | pure path follower with a heading PID          |
+| `dwa`       | none                       | the same IDWA, aimed at the final goal only    |
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any, Protocol
+
+import numpy as np
+
+from iaco_dwa.aco import ACOParams
+from iaco_dwa.dwa import IDWA, DWAParams, Obstacles, RobotState
+from iaco_dwa.errors import ParameterError, ScenarioError
+from iaco_dwa.follower import FollowerParams, PathFollower
+from iaco_dwa.grid import GridMap
+from iaco_dwa.hybrid import SubgoalParams, SubgoalTracker
+from iaco_dwa.metrics import count_turns, path_length
+from iaco_dwa.params import replace_checked
+from iaco_dwa.plan import PlanResult, get_planner
+from iaco_dwa.smoothing import optimise_path
+
+__all__ = ["AGENTS", "Action", "Agent", "AgentConfig", "Observation", "make_agent"]
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What the agent sees at a control tick.
+
+    Attributes:
+        t: Simulated time [s].
+        pose: ``(x, y, yaw)`` world [m, rad].
+        velocity: ``(v, w)`` body frame [m/s, rad/s].
+        scan_points: ``(K, 2)`` world hit points of the range scan [m].
+    """
+
+    t: float
+    pose: tuple[float, float, float]
+    velocity: tuple[float, float]
+    scan_points: np.ndarray
+
+
+@dataclass(frozen=True)
+class Action:
+    """The agent's command and what it chose it from.
+
+    Attributes:
+        v: Linear speed command [m/s].
+        w: Turn-rate command [rad/s].
+        subgoal: Current sub-goal ``(x, y)`` [m] (the goal for agents without sub-goals).
+        switched: True if the sub-goal changed at this tick.
+        weights: ``(alpha, beta, gamma)`` used by the DWA, or None.
+        fuzzy: Extra fuzzy quantities to log (inputs and intermediate outputs), possibly empty.
+        chosen: ``(T, 2)`` predicted trajectory of the chosen command, or None.
+        candidates: ``(K, T, 2)`` predicted candidate trajectories (subsampled), or None.
+        admissible: False if the local planner found no admissible command this tick.
+    """
+
+    v: float
+    w: float
+    subgoal: tuple[float, float]
+    switched: bool = False
+    weights: tuple[float, float, float] | None = None
+    fuzzy: dict[str, float] = field(default_factory=dict)
+    chosen: np.ndarray | None = None
+    candidates: np.ndarray | None = None
+    admissible: bool = True
+
+
+#: The DWA limits used on the simulated QBot 2e: Table 3's, but for the turn rate. With Table 3's
+#: w_max = 20 deg/s, Eq (10) (w' = v / v_max * w) makes every turn at least v_max / w_max = 1.43 m in radius,
+#: wider than the carton room's passages; the Kobuki base turns at up to 180 deg/s. 90 deg/s and
+#: 180 deg/s^2 give a tightest turn of 0.32 m and keep the candidate set small (5 x 37).
+QBOT_DWA = DWAParams(w_max=math.radians(90.0), accel_w=math.radians(180.0))
+
+
+@dataclass(frozen=True)
+class AgentConfig:
+    """Parameters of every agent (overridable from a scenario as ``group.field``).
+
+    Attributes:
+        aco: Overrides of :class:`iaco_dwa.aco.ACOParams` (a mapping, applied by the planner).
+        dwa: Local planner limits and resolutions.
+        subgoal: Sub-goal switching.
+        follower: The pure follower's gains.
+        robot_radius: Radius [m] the global planner inflates obstacles by.
+        safety_margin: Extra inflation [m] on top of the radius for the global path.
+        max_candidates_logged: Candidate trajectories kept per tick for the log.
+        memory_s: How long scan hits are remembered [s] (see :class:`ObstacleMemory`).
+        recovery_after: Standing still this long [s] away from the goal starts a rotate-in-place recovery.
+        recovery_heading: The recovery turns until the sub-goal lies within this angle [rad] of the heading.
+    """
+
+    aco: dict[str, Any] = field(default_factory=dict)
+    dwa: DWAParams = field(default_factory=lambda: QBOT_DWA)
+    subgoal: SubgoalParams = field(default_factory=SubgoalParams)
+    follower: FollowerParams = field(default_factory=FollowerParams)
+    robot_radius: float = 0.175  # [m]
+    safety_margin: float = 0.05  # [m]
+    max_candidates_logged: int = 40
+    memory_s: float = 30.0  # [s]
+    recovery_after: float = 1.5  # [s]
+    recovery_heading: float = math.radians(15.0)  # [rad]
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.robot_radius) and self.robot_radius > 0):
+            raise ParameterError(f"robot_radius must be positive, got {self.robot_radius!r}")
+        if not (math.isfinite(self.safety_margin) and self.safety_margin >= 0):
+            raise ParameterError(f"safety_margin must be >= 0, got {self.safety_margin!r}")
+
+
+class Agent(Protocol):
+    """A policy for :func:`sim.episode.run_episode`."""
+
+    name: str
+    plan: PlanResult | None
+
+    def reset(
+        self,
+        grid: GridMap,
+        start: tuple[float, float, float],
+        goal: tuple[float, float],
+        goal_tolerance: float,
+        rng: np.random.Generator,
+        truth: Obstacles | None,
+    ) -> None: ...
+
+    def act(self, obs: Observation) -> Action: ...
+
+
+def _plan_global(
+    algo: str, grid: GridMap, start: tuple[float, float], goal: tuple[float, float], cfg: AgentConfig,
+    rng: np.random.Generator,
+) -> PlanResult:  # fmt: skip
+    """Plan a grid path on the map inflated by the robot radius plus margin, then key-node optimise it.
+
+    The grid search needs free *cells* (the inflated map); the key-node optimisation then checks every
+    shortcut against the true map with the exact clearance ``radius + margin`` (section 3.1.3 with the robot's
+    size). With no path at the full margin, the radius alone is tried.
+    """
+    planner = get_planner(algo)
+    result: PlanResult | None = None
+    for margin in (cfg.safety_margin, 0.0):
+        clearance = cfg.robot_radius + margin
+        inflated = grid.inflate(clearance)
+        sc = tuple(int(v) for v in inflated.world_to_cell(start))
+        gc = tuple(int(v) for v in inflated.world_to_cell(goal))
+        if not (inflated.in_bounds(sc) and inflated.in_bounds(gc)):
+            break
+        # the start and goal cells may lie within the margin of an obstacle: free them for the search
+        occ = inflated.occupancy.copy()
+        occ[sc] = occ[gc] = False
+        inflated = inflated.with_occupancy(occ)
+        params: Any = None
+        if algo in ("iaco", "aco", "sim1"):
+            base = {"iaco": ACOParams.iaco, "aco": ACOParams.classic, "sim1": ACOParams.simulation1}[algo]()
+            params = replace_checked(base, {**cfg.aco, "optimise_path": False}, where="aco")
+        result = planner(inflated, (sc[0], sc[1]), (gc[0], gc[1]), params, rng)
+        if result.success:
+            optimise = algo in ("iaco", "astar") and (algo != "iaco" or cfg.aco.get("optimise_path", True))
+            wp = (
+                optimise_path(grid, result.cells, clearance=clearance)
+                if optimise
+                else grid.cell_to_world(result.cells)
+            )
+            return replace(result, waypoints=wp, length=path_length(wp), turns=count_turns(wp))
+    if result is None:
+        raise ScenarioError("the start or the goal lies outside the map: no room to plan")
+    return result
+
+
+@dataclass
+class IdwaAgent:
+    """IDWA through the key nodes of a global path (``iaco-dwa``, ``astar-dwa``) or to the goal (``dwa``)."""
+
+    name: str
+    global_algo: str | None
+    cfg: AgentConfig = field(default_factory=AgentConfig)
+    plan: PlanResult | None = field(default=None, init=False)
+
+    def reset(
+        self,
+        grid: GridMap,
+        start: tuple[float, float, float],
+        goal: tuple[float, float],
+        goal_tolerance: float,
+        rng: np.random.Generator,
+        truth: Obstacles | None,
+    ) -> None:
+        self._truth = truth
+        self._grid = grid
+        self._memory = ObstacleMemory(keep_s=self.cfg.memory_s)
+        self._still_since: float | None = None
+        self._idwa = IDWA(self.cfg.dwa)
+        sub = replace(self.cfg.subgoal, goal_tolerance=goal_tolerance)
+        if self.global_algo is None:
+            self.plan = None
+            waypoints = np.array([start[:2], goal])
+        else:
+            self.plan = _plan_global(self.global_algo, grid, start[:2], goal, self.cfg, rng)
+            if not self.plan.success:
+                waypoints = np.array([start[:2], goal])
+            else:
+                waypoints = self.plan.waypoints
+                # the path begins at the start cell's centre and ends at the goal cell's: use the true ends
+                waypoints = np.vstack([start[:2], waypoints[1:-1], goal])
+        self._tracker = SubgoalTracker(waypoints, sub)
+
+    def _can_see(self, p: np.ndarray, g: np.ndarray) -> bool:
+        return self._grid.line_of_sight(p, g, clearance=self.cfg.robot_radius)
+
+    def act(self, obs: Observation) -> Action:
+        x, y, yaw = obs.pose
+        upd = self._tracker.update((x, y), can_see=self._can_see)
+        if self._truth is not None:
+            obstacles = self._truth
+        else:
+            obstacles = Obstacles.from_points(self._memory.update(obs.t, obs.scan_points, (x, y)))
+        state = RobotState(x, y, yaw, obs.velocity[0], obs.velocity[1])
+        aim = self._tracker.target((x, y), can_see=self._can_see)
+        step = self._idwa.command(
+            state, aim, obstacles, keep_trajectories=self.cfg.max_candidates_logged > 0,
+            goal_distance=self._tracker.remaining((x, y)),
+        )  # fmt: skip
+        d = step.decision
+        v_cmd, w_cmd = float(d.v), float(d.w)
+        # Recovery: Eq (10) scales w with v, so a robot that has come to a stop facing away from its sub-goal
+        # can never turn back by DWA alone. After standing still for a while, rotate in place towards the
+        # sub-goal (a disc cannot hit anything by turning on the spot), then hand back to the DWA.
+        still = abs(obs.velocity[0]) < 0.02 and abs(v_cmd) < 0.02
+        self._still_since = (self._still_since if self._still_since is not None else obs.t) if still else None
+        heading_err = math.atan2(upd.subgoal[1] - y, upd.subgoal[0] - x) - yaw
+        heading_err = (heading_err + math.pi) % (2 * math.pi) - math.pi
+        recovering = self._still_since is not None and obs.t - self._still_since >= self.cfg.recovery_after
+        if recovering and abs(heading_err) > self.cfg.recovery_heading:
+            v_cmd = 0.0
+            w_cmd = math.copysign(min(self.cfg.dwa.w_max, 2.0 * abs(heading_err)), heading_err)
+        cands = None
+        if d.trajectories is not None:
+            ok = np.flatnonzero(d.admissible_mask)
+            if ok.size:
+                idx = ok[
+                    np.linspace(0, ok.size - 1, min(ok.size, self.cfg.max_candidates_logged)).astype(int)
+                ]
+                cands = d.trajectories[idx, :, :2]
+        fuzzy = {"gd": step.gd, "hd": step.hd, "od": step.od}
+        if step.fuzzy is not None:
+            fz = step.fuzzy
+            fuzzy.update(alpha1=fz.alpha1, gamma1=fz.gamma1, beta2=fz.beta2, gamma2=fz.gamma2, c=fz.c)
+        return Action(
+            v=v_cmd,
+            w=w_cmd,
+            subgoal=upd.subgoal,
+            switched=upd.switched,
+            weights=(float(step.weights.alpha), float(step.weights.beta), float(step.weights.gamma)),
+            fuzzy={k: float(v) for k, v in fuzzy.items()},
+            chosen=np.asarray(d.trajectory)[:, :2],
+            candidates=cands,
+            admissible=bool(d.admissible),
+        )
+
+
+@dataclass
+class ObstacleMemory:
+    """Scan hits remembered in the world frame, so obstacles inside the sensor's minimum range stay known.
+
+    The QBot's depth sensor sees nothing nearer than 0.5 m: an obstacle the robot passes closely would vanish
+    from a single scan just when it matters. Hits are kept on a grid of ``voxel`` [m] cells (the newest per
+    cell), forgotten after ``keep_s`` seconds or beyond ``keep_range`` of the robot.
+    """
+
+    voxel: float = 0.05  # [m]
+    keep_s: float = 30.0  # [s]
+    keep_range: float = 4.0  # [m]
+    _pts: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    _t: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    def update(self, t: float, points: np.ndarray, robot_xy: tuple[float, float]) -> np.ndarray:
+        """Add a scan's hits at time ``t`` [s]; return the remembered points ``(K, 2)``."""
+        new = np.asarray(points, dtype=float).reshape(-1, 2)
+        pts = np.concatenate([new, self._pts])
+        ts = np.concatenate([np.full(len(new), t), self._t])
+        keep = (ts >= t - self.keep_s) & (
+            np.hypot(pts[:, 0] - robot_xy[0], pts[:, 1] - robot_xy[1]) <= self.keep_range
+        )
+        pts, ts = pts[keep], ts[keep]
+        if len(pts):
+            ij = np.floor(pts / self.voxel).astype(np.int64)
+            keys = ij[:, 0] * 1_000_003 + ij[:, 1]  # one int per voxel (maps up to ~50 km at 5 cm)
+            _, first = np.unique(keys, return_index=True)  # the first occurrence is the newest
+            first.sort()
+            pts, ts = pts[first], ts[first]
+        self._pts, self._t = pts, ts
+        return pts
+
+
+@dataclass
+class FollowerAgent:
+    """IACO's key-node path followed by the pure path follower (``iaco-pid``); blind to obstacles."""
+
+    name: str = "iaco-pid"
+    cfg: AgentConfig = field(default_factory=AgentConfig)
+    plan: PlanResult | None = field(default=None, init=False)
+
+    def reset(
+        self,
+        grid: GridMap,
+        start: tuple[float, float, float],
+        goal: tuple[float, float],
+        goal_tolerance: float,
+        rng: np.random.Generator,
+        truth: Obstacles | None,
+    ) -> None:
+        self.plan = _plan_global("iaco", grid, start[:2], goal, self.cfg, rng)
+        wp = self.plan.waypoints if self.plan.success else np.array([start[:2], goal])
+        wp = np.vstack([start[:2], wp[1:-1], goal])
+        fp = self.cfg.follower
+        self._goal = goal
+        self._follower = PathFollower(
+            wp,
+            FollowerParams(
+                fp.lookahead, min(fp.v_max, self.cfg.dwa.v_max), fp.w_max, fp.kp, fp.ki, fp.kd, fp.slow_angle,
+                min(fp.goal_tolerance, goal_tolerance), fp.dt,
+            ),
+        )  # fmt: skip
+
+    def act(self, obs: Observation) -> Action:
+        v, w, _ = self._follower.command(*obs.pose)
+        return Action(v=v, w=w, subgoal=self._goal)
+
+
+AGENTS: dict[str, str] = {
+    "iaco-dwa": "IACO global path, IDWA through its key nodes (the paper's IACO-DWA)",
+    "astar-dwa": "A* grid path reduced to key nodes, the same IDWA (a fusion like the paper's references)",
+    "iaco-pid": "IACO global path, pure path follower with a heading PID (the paper's QBot step 3)",
+    "dwa": "IDWA alone, aimed at the final goal (no global path)",
+}
+
+
+def make_agent(name: str, cfg: AgentConfig | None = None) -> Agent:
+    """The agent called ``name`` (one of :data:`AGENTS`)."""
+    c = cfg or AgentConfig()
+    if name == "iaco-dwa":
+        return IdwaAgent("iaco-dwa", "iaco", c)
+    if name == "astar-dwa":
+        return IdwaAgent("astar-dwa", "astar", c)
+    if name == "dwa":
+        return IdwaAgent("dwa", None, c)
+    if name == "iaco-pid":
+        return FollowerAgent(cfg=c)
+    raise ScenarioError(f"unknown planner {name!r} (known: {', '.join(AGENTS)})")
