@@ -19,6 +19,7 @@ __all__ = ["EXPERIMENTS", "EXPERIMENT_MODULES", "Experiment", "all_experiments",
 EXPERIMENT_MODULES: list[str] = [
     "experiments.table1",
     "experiments.table4",
+    "experiments.table56",
 ]
 
 RunFn = Callable[[argparse.Namespace], int]

@@ -21,13 +21,22 @@ from tqdm import tqdm
 from experiments.io import check_writable, write_figure, write_text
 from experiments.registry import register
 from experiments.tables import Column, to_csv, to_markdown, to_terminal
+from iaco_dwa.aco import ACOParams
 from iaco_dwa.benchmarks import CLASSIC_GOAL, CLASSIC_START, classic_20x20
 from iaco_dwa.errors import ParameterError
 from iaco_dwa.plan import PlanResult, get_planner
 
 __all__ = ["PAPER_TABLE1", "Table1", "run", "run_table1"]
 
-COLONIES: tuple[tuple[str, str], ...] = (("aco", "ACO"), ("sim1", "Simulation 1"), ("iaco", "IACO"))
+COLONIES: tuple[tuple[str, str], ...] = (
+    ("aco", "ACO"),
+    ("sim1", "Simulation 1"),
+    ("iaco", "IACO"),
+    ("iaco", "IACO (mu: line)"),
+)
+#: Parameters of a row other than its planner's defaults. "IACO (mu: line)" reads Eq (1)'s angle factor as the
+#: alignment of j -> T with S -> T (Figure 2's ideal line L_ST) instead of the angle to the x-axis as printed.
+ROW_PARAMS: dict[str, ACOParams] = {"IACO (mu: line)": ACOParams.iaco(mu_mode="line")}
 
 #: The paper's Table 1 (its own 20x20 map, not this one): best, worst, mean of length [m], turns, iterations.
 PAPER_TABLE1: dict[str, tuple[float, ...]] = {
@@ -103,10 +112,11 @@ def run_table1(runs: int = 20, seed: int = 0, progress: bool = True) -> Table1:
     with tqdm(total=runs * len(COLONIES) + 1, desc="table1", unit="run", disable=not progress) as bar:
         for name, label in COLONIES:
             planner = get_planner(name)
-            planner(grid, CLASSIC_START, CLASSIC_GOAL, rng=seed)  # compile/warm up: not timed
+            params = ROW_PARAMS.get(label)
+            planner(grid, CLASSIC_START, CLASSIC_GOAL, params, rng=seed)  # compile/warm up: not timed
             results[label] = []
             for k in range(runs):
-                results[label].append(planner(grid, CLASSIC_START, CLASSIC_GOAL, rng=seed + k))
+                results[label].append(planner(grid, CLASSIC_START, CLASSIC_GOAL, params, rng=seed + k))
                 bar.update()
         results["A*"] = [astar]
         results["any-angle optimum"] = [get_planner("anyangle")(grid, CLASSIC_START, CLASSIC_GOAL)]
@@ -146,7 +156,8 @@ def _markdown(t: Table1, runs: int, seed: int) -> str:
             "after one untimed warm-up run (numba compilation). Readings of the paper where it is silent "
             "(eta = 1/distance to the goal, mu of Eq (1) as written, pheromone bounds, dead ends) are listed "
             "in `iaco_dwa/aco.py`; Simulation 1 and IACO share their colony runs (same seeds), so their "
-            "iterations agree.",
+            "iterations agree. The row `IACO (mu: line)` reads Eq (1)'s mu as the alignment of the move with "
+            "the ideal line S-T of Figure 2 rather than the angle to the x-axis as printed (`ACOParams.mu_mode`).",
             "",
             "## Ours",
             "",

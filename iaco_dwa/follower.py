@@ -37,6 +37,8 @@ class FollowerParams:
         slow_angle: Heading error [rad] at which the speed has fallen to zero (cosine law in between).
         goal_tolerance: Stop within this distance [m] of the path's end.
         dt: Control period [s].
+        accel_v: Largest change of the speed command [m/s^2] (Table 3's v_a, as the DWA's window).
+        accel_w: Largest change of the turn-rate command [rad/s^2].
     """
 
     lookahead: float = 0.3  # [m]
@@ -48,9 +50,20 @@ class FollowerParams:
     slow_angle: float = math.radians(60.0)  # [rad]
     goal_tolerance: float = 0.05  # [m]
     dt: float = 0.1  # [s]
+    accel_v: float = 0.2  # [m/s^2]
+    accel_w: float = math.radians(180.0)  # [rad/s^2]
 
     def __post_init__(self) -> None:
-        for name in ("lookahead", "v_max", "w_max", "slow_angle", "goal_tolerance", "dt"):
+        for name in (
+            "lookahead",
+            "v_max",
+            "w_max",
+            "slow_angle",
+            "goal_tolerance",
+            "dt",
+            "accel_v",
+            "accel_w",
+        ):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ParameterError(f"FollowerParams.{name} must be positive, got {v!r}")
@@ -78,6 +91,7 @@ class PathFollower:
         self._integral = 0.0
         self._prev_err: float | None = None
         self._progress = 0.0  # arc length reached so far: never goes backwards
+        self._last = (0.0, 0.0)  # the previous command, for the acceleration limits
 
     def _project(self, xy: np.ndarray) -> float:
         """Arc length of the nearest point of the path to ``xy`` (not behind earlier progress)."""
@@ -108,6 +122,7 @@ class PathFollower:
         xy = np.array([x, y])
         end = self.path[-1]
         if float(np.hypot(*(end - xy))) <= p.goal_tolerance:
+            self._last = (0.0, 0.0)
             return 0.0, 0.0, True
         self._progress = max(self._progress, self._project(xy))
         aim = self._point_at(self._progress + p.lookahead)
@@ -123,4 +138,9 @@ class PathFollower:
             np.hypot(*(self._point_at(self._progress) - xy))
         )
         v = min(p.v_max * scale, max(remaining, 0.0) / max(p.dt, 1e-9) * 0.5, p.v_max)
+        # the same acceleration limits as the dynamic window, so the comparison with the DWA is fair
+        v0, w0 = self._last
+        v = min(max(v, v0 - p.accel_v * p.dt), v0 + p.accel_v * p.dt)
+        w = min(max(w, w0 - p.accel_w * p.dt), w0 + p.accel_w * p.dt)
+        self._last = (v, w)
         return v, w, False

@@ -82,8 +82,9 @@ class Action:
 #: The DWA limits used on the simulated QBot 2e: Table 3's, but for the turn rate. With Table 3's
 #: w_max = 20 deg/s, Eq (10) (w' = v / v_max * w) makes every turn at least v_max / w_max = 1.43 m in radius,
 #: wider than the carton room's passages; the Kobuki base turns at up to 180 deg/s. 90 deg/s and
-#: 180 deg/s^2 give a tightest turn of 0.32 m and keep the candidate set small (5 x 37).
-QBOT_DWA = DWAParams(w_max=math.radians(90.0), accel_w=math.radians(180.0))
+#: 180 deg/s^2 give a tightest turn of 0.32 m and keep the candidate set small (5 x 37). The DWA's collision
+#: radius is the body's 0.175 m plus 0.04 m, because the scan samples surfaces only every 5 degrees.
+QBOT_DWA = DWAParams(w_max=math.radians(90.0), accel_w=math.radians(180.0), robot_radius=0.175 + 0.04)
 
 
 @dataclass(frozen=True)
@@ -108,7 +109,7 @@ class AgentConfig:
     subgoal: SubgoalParams = field(default_factory=SubgoalParams)
     follower: FollowerParams = field(default_factory=FollowerParams)
     robot_radius: float = 0.175  # [m]
-    safety_margin: float = 0.05  # [m]
+    safety_margin: float = 0.10  # [m]
     max_candidates_logged: int = 40
     memory_s: float = 30.0  # [s]
     recovery_after: float = 1.5  # [s]
@@ -330,10 +331,7 @@ class FollowerAgent:
         self._goal = goal
         self._follower = PathFollower(
             wp,
-            FollowerParams(
-                fp.lookahead, min(fp.v_max, self.cfg.dwa.v_max), fp.w_max, fp.kp, fp.ki, fp.kd, fp.slow_angle,
-                min(fp.goal_tolerance, goal_tolerance), fp.dt,
-            ),
+            replace(fp, v_max=min(fp.v_max, self.cfg.dwa.v_max), goal_tolerance=min(fp.goal_tolerance, goal_tolerance)),
         )  # fmt: skip
 
     def act(self, obs: Observation) -> Action:

@@ -50,6 +50,10 @@ __all__ = [
 ]
 
 OUTCOMES = ("reached", "collision", "stuck", "timeout", "no_path")
+#: The range ring an episode casts (mj_multiRay at control rate): 180 rays, every 2 degrees, 0.5-6 m. Denser
+#: than the model's 72 rangefinders (every 5 degrees) so that box corners are seen within about 2 cm at 0.5 m;
+#: the Kinect it stands in for resolves 640 columns over 58.5 degrees.
+EPISODE_SCAN = RangeRingParams(count=180)
 PARAM_GROUPS = frozenset({"aco", "dwa", "subgoal", "follower", "robot", "scan", "agent", "episode"})
 
 
@@ -282,7 +286,7 @@ def _configs(scenario: Scenario) -> tuple[AgentConfig, RobotParams, RangeRingPar
         where,
     )
     robot = replace_checked(RobotParams(), groups["robot"], where)
-    scan = replace_checked(RangeRingParams(), groups["scan"], where)
+    scan = replace_checked(EPISODE_SCAN, groups["scan"], where)
     opts = replace_checked(EpisodeOptions(), groups["episode"], where)
     cfg = replace_checked(cfg, {"robot_radius": robot.radius}, where)
     return cfg, robot, scan, opts

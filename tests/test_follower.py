@@ -44,7 +44,17 @@ def test_follows_an_l_shaped_path_closely() -> None:
 def test_turns_on_the_spot_when_facing_away() -> None:
     f = PathFollower(np.array([[0.0, 0.0], [2.0, 0.0]]))
     v, w, done = f.command(0.0, 0.0, math.pi)
-    assert not done and v == pytest.approx(0.0, abs=1e-9) and abs(w) == pytest.approx(f.params.w_max)
+    assert not done and v == pytest.approx(0.0, abs=1e-9)
+    # full turn rate, reached within the acceleration limit of one control period
+    assert abs(w) == pytest.approx(min(f.params.w_max, f.params.accel_w * f.params.dt))
+
+
+def test_commands_respect_the_acceleration_limits() -> None:
+    f = PathFollower(np.array([[0.0, 0.0], [5.0, 0.0]]))
+    v1, _, _ = f.command(0.0, 0.0, 0.0)
+    v2, _, _ = f.command(0.0, 0.0, 0.0)
+    assert v1 == pytest.approx(f.params.accel_v * f.params.dt)
+    assert v2 == pytest.approx(2 * f.params.accel_v * f.params.dt)
 
 
 def test_done_at_the_end_and_bad_params() -> None:

@@ -16,8 +16,15 @@ def test_table1_writes_files_and_refuses_to_overwrite(tmp_path: Path, capsys) ->
     for ext in ("md", "csv", "png"):
         assert (out / f"table1.{ext}").stat().st_size > 0
     rows = list(csv.DictReader((out / "table1.csv").open()))
-    assert [r["algorithm"] for r in rows] == ["ACO", "Simulation 1", "IACO", "A*", "any-angle optimum"]
-    assert rows[3]["len_best"].startswith("37.8994949")
+    assert [r["algorithm"] for r in rows] == [
+        "ACO",
+        "Simulation 1",
+        "IACO",
+        "IACO (mu: line)",
+        "A*",
+        "any-angle optimum",
+    ]
+    assert rows[4]["len_best"].startswith("37.8994949")
     assert all(r["runs"] == "2" for r in rows[:3])
     md = (out / "table1.md").read_text()
     assert "28.1854" in md and "not this one" in md  # the paper's values beside ours, with the caveat
