@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 from scipy import ndimage
 
+from iaco_dwa._kernels import HAVE_NUMBA, segment_box_min
 from iaco_dwa.errors import MapError
 
 __all__ = [
@@ -261,23 +262,40 @@ class GridMap:
                 best = min(best, max(0.0, min(pt[0] - x0, x1 - pt[0], pt[1] - y0, y1 - pt[1])))
             if best <= 0.0:
                 return 0.0
-        res = self.resolution
-        span = best if math.isfinite(best) else max(self.width, self.height) * res
-        lo = np.minimum(p, q) - span
-        hi = np.maximum(p, q) + span
-        c0 = max(int(math.floor((lo[0] - self.origin[0]) / res)), 0)
-        c1 = min(int(math.floor((hi[0] - self.origin[0]) / res)), self.width - 1)
-        r0 = max(self.height - 1 - int(math.floor((hi[1] - self.origin[1]) / res)), 0)
-        r1 = min(self.height - 1 - int(math.floor((lo[1] - self.origin[1]) / res)), self.height - 1)
-        if c0 > c1 or r0 > r1:
+        lo_b, hi_b, _ = self._boundary_boxes()
+        if lo_b.shape[0] == 0:
             return float(best)
-        sub = self.occupancy[r0 : r1 + 1, c0 : c1 + 1]
-        rr, cc = np.nonzero(sub)
-        if rr.size == 0:
-            return float(best)
-        centres = self.cell_to_world(np.stack([rr + r0, cc + c0], axis=1))
-        dist = _segment_box_distance(p, q, centres - res / 2.0, centres + res / 2.0)
-        return float(min(best, dist.min()))
+        # An endpoint inside an obstacle touches it (interior cells are not in the index).
+        for pt in (p, q):
+            c = math.floor((pt[0] - self.origin[0]) / self.resolution)
+            r = self.height - 1 - math.floor((pt[1] - self.origin[1]) / self.resolution)
+            if 0 <= r < self.height and 0 <= c < self.width and self.occupancy[r, c]:
+                return 0.0
+        if not HAVE_NUMBA:
+            return float(min(best, _segment_box_distance(p, q, lo_b, hi_b).min()))
+        cap = best if math.isfinite(best) else 1e300
+        return float(
+            min(best, segment_box_min(float(p[0]), float(p[1]), float(q[0]), float(q[1]), lo_b, hi_b, cap))
+        )
+
+    def _boundary_boxes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(lo, hi, centre)`` ``(K, 2)`` of the occupied cells that touch a free cell or the map edge (cached).
+
+        Only these can be nearest to a segment whose ends lie outside the obstacles.
+        """
+        cache = self.__dict__.get("_boundary_cache")
+        if cache is None:
+            occ = self.occupancy
+            padded = np.pad(occ, 1, constant_values=False)
+            inner = (
+                padded[:-2, 1:-1] & padded[2:, 1:-1] & padded[1:-1, :-2] & padded[1:-1, 2:]
+            )  # all four neighbours occupied (outside the map counts as free)
+            cells = np.argwhere(occ & ~inner)
+            centres = self.cell_to_world(cells).reshape(-1, 2)
+            h = self.resolution / 2.0
+            cache = (np.ascontiguousarray(centres - h), np.ascontiguousarray(centres + h), centres)
+            object.__setattr__(self, "_boundary_cache", cache)
+        return cache
 
     def line_of_sight(
         self,

@@ -76,3 +76,55 @@ def test_same_seed_same_episode() -> None:
     assert a.outcome == b.outcome
     np.testing.assert_array_equal(a.trajectory, b.trajectory)
     np.testing.assert_array_equal(a.commands, b.commands)
+
+
+def test_a_log_cut_mid_way_recovers_all_but_the_last_chunk(carton_run, tmp_path) -> None:
+    from sim.log import LogError, recover
+
+    r, log = carton_run
+    raw = log.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(raw[: len(raw) * 2 // 3])
+    with pytest.raises(LogError, match="--recover"):
+        read_log(cut)
+    rep = recover(cut, tmp_path / "back.mcap")
+    back = read_log(tmp_path / "back.mcap")
+    n = back.poses.shape[0]
+    # chunks are flushed every simulated second: at most ~1 s of poses (10 ticks) plus the cut chunk is lost
+    assert rep.messages > 0 and n > 0.5 * r.trajectory.shape[0]
+    np.testing.assert_allclose(back.poses[:, :4], r.trajectory[:n, :4], atol=1e-6)
+
+
+def test_same_seed_same_log(tmp_path) -> None:
+    s = get_scenario("u_trap").with_(params={"scan.noise_std": 0.01, "scan.dropout": 0.05})
+    a = run_episode(s, seed=5, log=tmp_path / "a.mcap")
+    b = run_episode(s, seed=5, log=tmp_path / "b.mcap")
+    c = run_episode(s, seed=6)
+    np.testing.assert_array_equal(read_log(tmp_path / "a.mcap").poses, read_log(tmp_path / "b.mcap").poses)
+    assert a.summary()["path_length_m"] == b.summary()["path_length_m"]
+    assert not np.array_equal(a.trajectory, c.trajectory)  # the noise does depend on the seed
+
+
+def test_mapping_steps_plan_on_the_scanned_grid() -> None:
+    s = get_scenario("carton_room").with_(mapping=True)
+    r = run_episode(s)
+    assert r.outcome == "reached" and r.collisions == 0
+
+
+@pytest.mark.render
+def test_short_episode_video_has_one_frame_per_20th_second(tmp_path) -> None:
+    import imageio_ffmpeg
+
+    from sim.render import probe_gl
+
+    if not probe_gl().available:
+        pytest.skip("no offscreen GL backend")
+    s = get_scenario("carton_room").with_(time_limit=2.0)
+    r = run_episode(s, video=tmp_path / "v.mp4")
+    assert r.video_path is not None, r.video_error
+    reader = imageio_ffmpeg.read_frames(str(tmp_path / "v.mp4"))
+    meta = next(reader)
+    frames = [np.frombuffer(f, np.uint8) for f in reader]
+    assert meta["codec"] == "h264"
+    assert len(frames) == round(r.time * 20)
+    assert all(f.std() > 5 for f in frames)  # not blank

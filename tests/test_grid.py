@@ -146,3 +146,23 @@ def test_segment_clearance_agrees_with_dense_sampling(rows, pts) -> None:
     step = np.linalg.norm(q - p) / 2000
     assert exact <= sampled + 1e-9
     assert exact >= sampled - step - 1e-9
+
+
+def test_compiled_kernel_equals_the_numpy_distance() -> None:
+    from iaco_dwa._kernels import _segment_box_min_py, segment_box_min
+    from iaco_dwa.grid import _segment_box_distance
+
+    rng = np.random.default_rng(7)
+    lo = rng.uniform(0, 10, (300, 2))
+    hi = lo + rng.uniform(0.05, 0.5, (300, 2))
+    for _ in range(200):
+        p, q = rng.uniform(0, 10, 2), rng.uniform(0, 10, 2)
+        ref = float(_segment_box_distance(p, q, lo, hi).min())
+        assert segment_box_min(p[0], p[1], q[0], q[1], lo, hi, 1e300) == pytest.approx(ref, abs=1e-12)
+        assert _segment_box_min_py(p[0], p[1], q[0], q[1], lo, hi, 1e300) == pytest.approx(ref, abs=1e-12)
+
+
+def test_segment_inside_an_obstacle_block_has_zero_clearance() -> None:
+    g = GridMap.from_strings([".....", ".@@@.", ".@@@.", ".@@@.", "....."])
+    # both ends inside the block: interior cells are not in the boundary index, the end test catches it
+    assert g.segment_clearance((2.4, 2.4), (2.6, 2.6), edges=False) == 0.0

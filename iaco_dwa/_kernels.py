@@ -1,0 +1,86 @@
+"""Compiled inner loops (numba, when installed) for the exact clearance tests.
+
+``segment_box_min`` returns the smallest distance between one segment and a set of axis-aligned boxes. The
+numpy version in :mod:`iaco_dwa.grid` costs about 80 us a call on the carton room, almost all of it numpy call
+overhead on a few hundred boxes; the compiled loop does the same arithmetic in a few microseconds and stops
+at the first box it touches. Both give the same numbers (tests compare them).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+__all__ = ["HAVE_NUMBA", "segment_box_min"]
+
+_numba: Any
+try:  # pragma: no cover - exercised where numba is installed (it is a dependency)
+    import numba as _numba
+except ImportError:  # pragma: no cover
+    _numba = None
+
+HAVE_NUMBA = _numba is not None
+
+
+def _segment_box_min_py(
+    px: float, py: float, qx: float, qy: float, lo: np.ndarray, hi: np.ndarray, best: float
+) -> float:
+    dx, dy = qx - px, qy - py
+    dd = dx * dx + dy * dy
+    sx0, sx1 = min(px, qx), max(px, qx)
+    sy0, sy1 = min(py, qy), max(py, qy)
+    for k in range(lo.shape[0]):
+        bx0, by0, bx1, by1 = lo[k, 0], lo[k, 1], hi[k, 0], hi[k, 1]
+        # the gap between the segment's bounding box and the box bounds the distance from below
+        gx = max(bx0 - sx1, sx0 - bx1, 0.0)
+        gy = max(by0 - sy1, sy0 - by1, 0.0)
+        if gx * gx + gy * gy >= best * best:
+            continue
+        # slab test: does the segment meet the box?
+        t0, t1 = 0.0, 1.0
+        hit = True
+        for a in range(2):
+            o = px if a == 0 else py
+            v = dx if a == 0 else dy
+            lo_a = bx0 if a == 0 else by0
+            hi_a = bx1 if a == 0 else by1
+            if abs(v) <= 1e-15:
+                if o < lo_a or o > hi_a:
+                    hit = False
+                    break
+            else:
+                ta = (lo_a - o) / v
+                tb = (hi_a - o) / v
+                if ta > tb:
+                    ta, tb = tb, ta
+                t0 = max(t0, ta)
+                t1 = min(t1, tb)
+                if t0 > t1:
+                    hit = False
+                    break
+        if hit:
+            return 0.0
+        # ends to the box
+        for ex, ey in ((px, py), (qx, qy)):
+            ux = max(bx0 - ex, ex - bx1, 0.0)
+            uy = max(by0 - ey, ey - by1, 0.0)
+            d = math.sqrt(ux * ux + uy * uy)
+            if d < best:
+                best = d
+        # the box's corners to the segment
+        if dd > 0.0:
+            for cx, cy in ((bx0, by0), (bx1, by1), (bx0, by1), (bx1, by0)):
+                t = ((cx - px) * dx + (cy - py) * dy) / dd
+                t = min(max(t, 0.0), 1.0)
+                fx, fy = px + t * dx - cx, py + t * dy - cy
+                d = math.sqrt(fx * fx + fy * fy)
+                if d < best:
+                    best = d
+    return best
+
+
+segment_box_min: Any = (
+    _numba.njit(cache=True, nogil=True)(_segment_box_min_py) if _numba is not None else _segment_box_min_py
+)
