@@ -35,6 +35,7 @@ __all__ = [
     "GridMap",
     "load_map",
     "parse_map_text",
+    "segment_box_distances",
 ]
 
 Cell = tuple[int, int]
@@ -262,7 +263,7 @@ class GridMap:
                 best = min(best, max(0.0, min(pt[0] - x0, x1 - pt[0], pt[1] - y0, y1 - pt[1])))
             if best <= 0.0:
                 return 0.0
-        lo_b, hi_b, _ = self._boundary_boxes()
+        lo_b, hi_b, _ = self.boundary_boxes()
         if lo_b.shape[0] == 0:
             return float(best)
         # An endpoint inside an obstacle touches it (interior cells are not in the index).
@@ -278,7 +279,7 @@ class GridMap:
             min(best, segment_box_min(float(p[0]), float(p[1]), float(q[0]), float(q[1]), lo_b, hi_b, cap))
         )
 
-    def _boundary_boxes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def boundary_boxes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(lo, hi, centre)`` ``(K, 2)`` of the occupied cells that touch a free cell or the map edge (cached).
 
         Only these can be nearest to a segment whose ends lie outside the obstacles.
@@ -330,26 +331,24 @@ class GridMap:
         return "\n".join(lines) + "\n"
 
 
-def _segment_box_distance(p: np.ndarray, q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """Distances from segment ``p``-``q`` to ``K`` axis-aligned boxes ``[lo, hi]`` (``(K, 2)`` each).
+def segment_box_distances(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Distance between segment ``a[i]``-``b[i]`` and box ``[lo[i], hi[i]]``, ``(P,)`` (0 where they meet).
 
-    Zero where the segment meets a box (slab test); otherwise the smaller of the distances from the segment's
-    ends to the box and from the box's corners to the segment, which is exact for convex polygons in 2-D.
+    Zero where the segment meets the box (slab test); otherwise the smaller of the distances from the
+    segment's ends to the box and from the box's corners to the segment, which is exact for convex polygons
+    in 2-D. All arguments ``(P, 2)``.
     """
-    d = q - p
-    # slab intersection test for every box at once
+    d = b - a
     with np.errstate(divide="ignore", invalid="ignore"):
-        inv = np.where(np.abs(d) > 1e-15, 1.0 / np.where(np.abs(d) > 1e-15, d, 1.0), np.inf)
-        t1 = (lo - p) * inv
-        t2 = (hi - p) * inv
+        small = np.abs(d) <= 1e-15
+        inv = np.where(small, np.inf, 1.0 / np.where(small, 1.0, d))
+        t1 = (lo - a) * inv
+        t2 = (hi - a) * inv
     tmin = np.minimum(t1, t2)
     tmax = np.maximum(t1, t2)
-    # a zero direction component: inside the slab or never
-    for a in (0, 1):
-        if abs(d[a]) <= 1e-15:
-            inside = (p[a] >= lo[:, a]) & (p[a] <= hi[:, a])
-            tmin[:, a] = np.where(inside, -np.inf, np.inf)
-            tmax[:, a] = np.where(inside, np.inf, -np.inf)
+    inside = (a >= lo) & (a <= hi)
+    tmin = np.where(small, np.where(inside, -np.inf, np.inf), tmin)
+    tmax = np.where(small, np.where(inside, np.inf, -np.inf), tmax)
     enter = np.maximum(np.maximum(tmin[:, 0], tmin[:, 1]), 0.0)
     leave = np.minimum(np.minimum(tmax[:, 0], tmax[:, 1]), 1.0)
     hit = enter <= leave
@@ -358,20 +357,24 @@ def _segment_box_distance(p: np.ndarray, q: np.ndarray, lo: np.ndarray, hi: np.n
         gap = np.maximum(np.maximum(lo - pt, pt - hi), 0.0)
         return np.hypot(gap[:, 0], gap[:, 1])
 
-    ends = np.minimum(point_box(p), point_box(q))
-    corners = np.stack(
-        [lo, hi, np.stack([lo[:, 0], hi[:, 1]], 1), np.stack([hi[:, 0], lo[:, 1]], 1)], axis=1
-    )  # (K, 4, 2)
-    dd = float(d @ d)
-    if dd > 0.0:
-        t = np.clip(((corners - p) @ d) / dd, 0.0, 1.0)
-        foot = p + t[..., None] * d
-        corner_d = np.linalg.norm(corners - foot, axis=-1).min(axis=1)
-    else:
-        corner_d = np.full(lo.shape[0], np.inf)
-    out = np.minimum(ends, corner_d)
-    out[hit] = 0.0
-    return out
+    ends = np.minimum(point_box(a), point_box(b))
+    corners = np.stack([lo, hi, np.stack([lo[:, 0], hi[:, 1]], 1), np.stack([hi[:, 0], lo[:, 1]], 1)], 1)
+    rel = corners - a[:, None, :]  # (P, 4, 2)
+    dd = np.einsum("ij,ij->i", d, d)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.clip(np.einsum("icj,ij->ic", rel, d) / dd[:, None], 0.0, 1.0)
+    t = np.where(dd[:, None] > 0, t, 0.0)
+    foot = t[..., None] * d[:, None, :]
+    cd = np.hypot(rel[..., 0] - foot[..., 0], rel[..., 1] - foot[..., 1]).min(axis=1)
+    dist = np.minimum(ends, cd)
+    dist[hit] = 0.0
+    return dist
+
+
+def _segment_box_distance(p: np.ndarray, q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Distances from one segment ``p``-``q`` to ``K`` boxes (``(K, 2)`` each)."""
+    k = lo.shape[0]
+    return segment_box_distances(np.broadcast_to(p, (k, 2)), np.broadcast_to(q, (k, 2)), lo, hi)
 
 
 # ---------------------------------------------------------------------- loaders

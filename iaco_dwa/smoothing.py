@@ -32,18 +32,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from iaco_dwa.grid import GridMap
+from iaco_dwa.grid import GridMap, segment_box_distances
 
 __all__ = ["METHODS", "key_node_indices", "optimise_path", "segments_clearance", "segments_visible"]
 
 METHODS: tuple[str, ...] = ("paper", "greedy", "shortest")
-
-
-def _boxes(grid: GridMap) -> tuple[np.ndarray, np.ndarray]:
-    rr, cc = np.nonzero(grid.occupancy)
-    centres = grid.cell_to_world(np.stack([rr, cc], axis=1)) if rr.size else np.zeros((0, 2))
-    h = grid.resolution / 2.0
-    return centres - h, centres + h
 
 
 def segments_clearance(
@@ -62,7 +55,7 @@ def segments_clearance(
     for pt in (p, q):
         edge = np.minimum(np.minimum(pt[:, 0] - x0, x1 - pt[:, 0]), np.minimum(pt[:, 1] - y0, y1 - pt[:, 1]))
         out = np.minimum(out, np.maximum(edge, 0.0))
-    lo, hi = _boxes(grid)
+    lo, hi, _ = grid.boundary_boxes()  # segment ends are free cells: interior squares are never nearest
     if lo.shape[0] == 0 or p.shape[0] == 0:
         return out
     span = float(limit) if math.isfinite(limit) else math.inf
@@ -80,44 +73,9 @@ def segments_clearance(
         if si.size == 0:
             continue
         si_g = si + s0
-        dist = _pair_distance(p[si_g], q[si_g], lo[bi], hi[bi])
+        dist = segment_box_distances(p[si_g], q[si_g], lo[bi], hi[bi])
         np.minimum.at(out, si_g, dist)
     return out
-
-
-def _pair_distance(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """Distance between segment ``a[i]``-``b[i]`` and box ``[lo[i], hi[i]]``, ``(P,)`` (0 where they meet)."""
-    d = b - a
-    with np.errstate(divide="ignore", invalid="ignore"):
-        small = np.abs(d) <= 1e-15
-        inv = np.where(small, np.inf, 1.0 / np.where(small, 1.0, d))
-        t1 = (lo - a) * inv
-        t2 = (hi - a) * inv
-    tmin = np.minimum(t1, t2)
-    tmax = np.maximum(t1, t2)
-    inside = (a >= lo) & (a <= hi)
-    tmin = np.where(small, np.where(inside, -np.inf, np.inf), tmin)
-    tmax = np.where(small, np.where(inside, np.inf, -np.inf), tmax)
-    enter = np.maximum(np.maximum(tmin[:, 0], tmin[:, 1]), 0.0)
-    leave = np.minimum(np.minimum(tmax[:, 0], tmax[:, 1]), 1.0)
-    hit = enter <= leave
-
-    def point_box(pt: np.ndarray) -> np.ndarray:
-        gap = np.maximum(np.maximum(lo - pt, pt - hi), 0.0)
-        return np.hypot(gap[:, 0], gap[:, 1])
-
-    ends = np.minimum(point_box(a), point_box(b))
-    corners = np.stack([lo, hi, np.stack([lo[:, 0], hi[:, 1]], 1), np.stack([hi[:, 0], lo[:, 1]], 1)], 1)
-    rel = corners - a[:, None, :]  # (P, 4, 2)
-    dd = np.einsum("ij,ij->i", d, d)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.clip(np.einsum("icj,ij->ic", rel, d) / dd[:, None], 0.0, 1.0)
-    t = np.where(dd[:, None] > 0, t, 0.0)
-    foot = t[..., None] * d[:, None, :]
-    cd = np.hypot(rel[..., 0] - foot[..., 0], rel[..., 1] - foot[..., 1]).min(axis=1)
-    dist = np.minimum(ends, cd)
-    dist[hit] = 0.0
-    return dist
 
 
 def segments_visible(
