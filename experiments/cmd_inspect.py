@@ -84,8 +84,13 @@ def driven_metrics(log: LogData) -> dict[str, object]:
     }
 
 
-def _kv(d: dict[str, object], title: str) -> str:
-    rows = [{"key": k, "value": v} for k, v in d.items()]
+def _kv(d: dict[str, object], title: str, width: int = 100) -> str:
+    """Key/value table; values longer than ``width`` characters are cut (the log keeps them whole)."""
+
+    def cut(v: object) -> object:
+        return v if not isinstance(v, str) or len(v) <= width else v[: width - 1] + "…"
+
+    rows = [{"key": k, "value": cut(v)} for k, v in d.items()]
     return to_terminal(rows, [Column("key", ""), Column("value", "", ".4g")], title=title)
 
 
