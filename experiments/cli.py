@@ -28,6 +28,7 @@ COMMAND_MODULES: list[str] = [
     "experiments.cmd_plan",
     "experiments.cmd_inspect",
     "experiments.cmd_run",
+    "experiments.report",
 ]
 
 

@@ -214,7 +214,7 @@ def run(args: argparse.Namespace) -> int:
     md = [
         "# Table 4: DWA and IDWA in our pillar field",
         "",
-        f"Start {tuple(START.as_array()[:2])} facing +y, target {GOAL}, reached within {GOAL_TOLERANCE} m, "
+        f"Start ({START.x:g}, {START.y:g}) facing +y, target {GOAL}, reached within {GOAL_TOLERANCE} m, "
         "Table 3 limits, robot radius 0.175 m, pillars of radius 0.3 m (see `experiments/table4.py`). "
         "`paper` columns: the paper's Table 4 (its field differs: only drawn in its Figure 11).",
         "",
