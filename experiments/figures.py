@@ -12,7 +12,22 @@ from experiments.io import write_figure
 from experiments.plots import draw_grid, new_axes
 from iaco_dwa.grid import GridMap
 
-__all__ = ["episode_figure", "save_episode_figure"]
+__all__ = ["PLANNER_STYLE", "episode_figure", "planner_style", "save_episode_figure"]
+
+#: One look per planner in every figure (the paper's method drawn thickest, on top).
+PLANNER_STYLE: dict[str, dict[str, Any]] = {
+    "iaco-dwa": {"color": "tab:red", "lw": 2.4, "zorder": 5},
+    "astar-dwa": {"color": "tab:green", "lw": 1.6, "ls": "--", "zorder": 4},
+    "iaco-pid": {"color": "tab:orange", "lw": 1.4, "zorder": 3},
+    "dwa": {"color": "tab:purple", "lw": 1.4, "zorder": 3},
+    "dwa-table2": {"color": "tab:brown", "lw": 1.4, "zorder": 3},
+}
+_FALLBACK = ["tab:cyan", "tab:olive", "tab:pink", "tab:gray"]
+
+
+def planner_style(label: str, k: int = 0) -> dict[str, Any]:
+    """Line style of a planner (falls back to a colour cycle for other labels)."""
+    return dict(PLANNER_STYLE.get(label, {"color": _FALLBACK[k % len(_FALLBACK)], "lw": 1.6}))
 
 
 def episode_figure(
@@ -36,12 +51,20 @@ def episode_figure(
     inflated = grid.inflate(robot_radius) if robot_radius else None
     draw_grid(ax, grid, inflated)
     if plan is not None and len(plan) > 1:
-        ax.plot(plan[:, 0], plan[:, 1], "--o", color="tab:blue", lw=1.2, ms=3, label="global plan")
-    colours = ["tab:red", "tab:green", "tab:orange", "tab:purple", "tab:brown"]
+        ax.plot(
+            plan[:, 0],
+            plan[:, 1],
+            ":o",
+            color="tab:blue",
+            lw=1.2,
+            ms=4,
+            label="global plan (key nodes)",
+            zorder=6,
+        )
     for k, (label, xy) in enumerate(runs):
         xy = np.asarray(xy, float)
         if len(xy):
-            ax.plot(xy[:, 0], xy[:, 1], "-", color=colours[k % len(colours)], lw=1.8, label=label)
+            ax.plot(xy[:, 0], xy[:, 1], label=label, **planner_style(label, k))
     if start is not None:
         ax.plot(start[0], start[1], "o", color="red", ms=8, label="start")
     if goal is not None:

@@ -29,7 +29,7 @@ from typing import Any
 
 from tqdm import tqdm
 
-from experiments.figures import episode_figure
+from experiments.figures import episode_figure, planner_style
 from experiments.io import check_writable, write_figure, write_text
 from experiments.plots import new_axes
 from experiments.registry import register
@@ -94,10 +94,10 @@ def _figure(scenario: Scenario, results: list[Any], title: str) -> Any:
     plan = next((r.plan for r in results if r.planner == "iaco-dwa" and len(r.plan)), None)
     episode_figure(scenario.grid, runs, plan=plan, start=scenario.start, goal=scenario.goal, robot_radius=0.175,
                    title=title, ax=axes[0, 0])  # fmt: skip
-    for r in results:
+    for k, r in enumerate(results):
         t = r.trajectory[:, 0]
-        axes[0, 1].plot(t, r.trajectory[:, 4], label=r.planner)
-        axes[0, 2].plot(t, r.trajectory[:, 5], label=r.planner)
+        axes[0, 1].plot(t, r.trajectory[:, 4], label=r.planner, **planner_style(r.planner, k))
+        axes[0, 2].plot(t, r.trajectory[:, 5], label=r.planner, **planner_style(r.planner, k))
     axes[0, 1].set(xlabel="t [s]", ylabel="v [m/s]", title="linear velocity (Figure 16a)")
     axes[0, 2].set(xlabel="t [s]", ylabel="w [rad/s]", title="angular velocity (Figure 16b)")
     for ax in axes[0, 1:]:

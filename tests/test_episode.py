@@ -128,3 +128,8 @@ def test_short_episode_video_has_one_frame_per_20th_second(tmp_path) -> None:
     assert meta["codec"] == "h264"
     assert len(frames) == round(r.time * 20)
     assert all(f.std() > 5 for f in frames)  # not blank
+
+
+def test_ground_truth_option_drives_on_the_true_map() -> None:
+    r = run_episode(get_scenario("carton_room").with_(ground_truth=True))
+    assert r.outcome == "reached" and r.collisions == 0
