@@ -190,6 +190,7 @@ class IdwaAgent:
     global_algo: str | None
     cfg: AgentConfig = field(default_factory=AgentConfig)
     plan: PlanResult | None = field(default=None, init=False)
+    log_candidates: bool = field(default=False, init=False)  # set by the episode when it logs
 
     def reset(
         self,
@@ -232,7 +233,7 @@ class IdwaAgent:
         state = RobotState(x, y, yaw, obs.velocity[0], obs.velocity[1])
         aim = self._tracker.target((x, y), can_see=self._can_see)
         step = self._idwa.command(
-            state, aim, obstacles, keep_trajectories=self.cfg.max_candidates_logged > 0,
+            state, aim, obstacles, keep_trajectories=self.log_candidates and self.cfg.max_candidates_logged > 0,
             goal_distance=self._tracker.remaining((x, y)),
         )  # fmt: skip
         d = step.decision

@@ -350,6 +350,8 @@ def run_episode(
             pts = task.scanner.scan().points_world
             plan_grid = grid_from_points(pts, scenario.grid, name=f"{scenario.name} (scanned)")
         truth = Obstacles.from_grid(scenario.grid) if scenario.ground_truth else None
+        if hasattr(ag, "log_candidates"):
+            ag.log_candidates = log is not None  # candidate trajectories are only kept for the log
         ag.reset(plan_grid, scenario.start, scenario.goal, scenario.goal_tolerance, rng, truth)
         plan = ag.plan
 
