@@ -628,13 +628,27 @@ class DWAPlanner:
         traj = rollout(state, v, w, p) if keep_trajectories else None
         horizon = p.steps * p.dt
         geo = _arc_geometry(state, v, w, horizon)
-        if np.abs(w).max() * horizon < math.pi:
+        small = np.abs(w) * horizon < math.pi
+        if small.all():
             # Exact clearance of the continuous arcs: no sampling error, cost independent of dt.
             clearance = obstacles._arc_distance(state, v, w, horizon, r + p.clearance_cap, geo) - r
             collision = clearance <= 0.0
-        else:
+        elif not small.any():
             traj = rollout(state, v, w, p) if traj is None else traj
             clearance, collision = self._sampled_clearance(traj, v, w, obstacles)
+        else:
+            # Mixed window (fast turns on a long horizon): exact arcs where they sweep less than pi, sampled
+            # rollouts only for the others.
+            clearance = np.empty(v.shape[0])
+            collision = np.empty(v.shape[0], dtype=bool)
+            geo_s = tuple(g[small] for g in geo)
+            clearance[small] = (
+                obstacles._arc_distance(state, v[small], w[small], horizon, r + p.clearance_cap, geo_s) - r
+            )
+            collision[small] = clearance[small] <= 0.0
+            big = ~small
+            tr_b = traj[big] if traj is not None else rollout(state, v[big], w[big], p)
+            clearance[big], collision[big] = self._sampled_clearance(tr_b, v[big], w[big], obstacles)
         # Fox et al.'s braking condition: the robot must be able to stop within the checked free distance.
         # v^2 / (2 a) > |v| T  <=>  |v| > 2 a T
         mask = ~(collision | (np.abs(v) > 2.0 * p.accel_v * horizon))
