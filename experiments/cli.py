@@ -28,6 +28,8 @@ COMMAND_MODULES: list[str] = [
     "experiments.cmd_plan",
     "experiments.cmd_inspect",
     "experiments.cmd_run",
+    "experiments.cmd_bench",
+    "experiments.cmd_sweep",
 ]
 
 

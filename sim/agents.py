@@ -22,7 +22,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from iaco_dwa.aco import ACOParams
-from iaco_dwa.dwa import IDWA, DWAParams, Obstacles, RobotState
+from iaco_dwa.dwa import IDWA, DWAParams, DWAWeights, Obstacles, RobotState
 from iaco_dwa.errors import ParameterError, ScenarioError
 from iaco_dwa.follower import FollowerParams, PathFollower
 from iaco_dwa.grid import GridMap
@@ -346,6 +346,7 @@ AGENTS: dict[str, str] = {
     "astar-dwa": "A* grid path reduced to key nodes, the same IDWA (a fusion like the paper's references)",
     "iaco-pid": "IACO global path, pure path follower with a heading PID (the paper's QBot step 3)",
     "dwa": "IDWA alone, aimed at the final goal (no global path)",
+    "dwa-fixed": "classic DWA, Table 2's Case3 weights, no Eq (10), aimed at the final goal (no global path)",
 }
 
 
@@ -360,4 +361,30 @@ def make_agent(name: str, cfg: AgentConfig | None = None) -> Agent:
         return IdwaAgent("dwa", None, c)
     if name == "iaco-pid":
         return FollowerAgent(cfg=c)
+    if name == "dwa-fixed":
+        return FixedWeightDwaAgent("dwa-fixed", None, c)
     raise ScenarioError(f"unknown planner {name!r} (known: {', '.join(AGENTS)})")
+
+
+#: Table 2's Case3 weights (alpha, beta, gamma): the only fixed-weight case that reaches the target in
+#: Table 4 (``experiments/table4.py``).
+TABLE2_CASE3 = DWAWeights(0.1, 0.1, 0.1)
+
+
+@dataclass
+class FixedWeightDwaAgent(IdwaAgent):
+    """Classic DWA (``dwa-fixed``): constant weights, no fuzzy controllers, no Eq (10); else as ``dwa``."""
+
+    weights: DWAWeights = TABLE2_CASE3
+
+    def reset(
+        self,
+        grid: GridMap,
+        start: tuple[float, float, float],
+        goal: tuple[float, float],
+        goal_tolerance: float,
+        rng: np.random.Generator,
+        truth: Obstacles | None,
+    ) -> None:
+        super().reset(grid, start, goal, goal_tolerance, rng, truth)
+        self._idwa = IDWA.dwa(self.weights, self.cfg.dwa)

@@ -52,7 +52,7 @@ __all__ = [
     "scenario_names",
 ]
 
-PLANNER_NAMES: tuple[str, ...] = ("iaco-dwa", "astar-dwa", "iaco-pid", "dwa")
+PLANNER_NAMES: tuple[str, ...] = ("iaco-dwa", "astar-dwa", "iaco-pid", "dwa", "dwa-fixed")
 
 
 @dataclass(frozen=True, eq=False)
@@ -356,4 +356,42 @@ def _table4_field() -> Scenario:
         goal=TABLE4_GOAL,
         goal_tolerance=0.5,
         time_limit=120.0,
+    )
+
+
+# ---------------------------------------------------------------------- BARN worlds
+#: Overrides every BARN scenario starts with (see :func:`barn_scenario`).
+BARN_PARAMS: dict[str, Any] = {"agent.safety_margin": 0.15, "dwa.robot_radius": 0.2, "scan.count": 360}
+
+
+def barn_scenario(world: Any, time_limit: float = 100.0, planner: str = "iaco-dwa") -> Scenario:
+    """One BARN world (:class:`iaco_dwa.benchmarks.BarnWorld`) as a scenario, by the BARN challenge's rules.
+
+    The robot starts at the challenge's start pose (facing north) and must come within 1 m of the goal in
+    ``time_limit`` simulated seconds (100 s in the challenge). ``walls=False``: the map's own walls (columns 0
+    and 29 of the obstacle field and the start box, row 89) are in the grid, and beyond the map edge the
+    Gazebo world is open ground, so no wall is added around the map; the global planner still treats the
+    map edge as a wall (it plans on the grid). Each BARN cylinder (radius 0.075 m) becomes a 0.15 m box on
+    its cell, slightly larger than the cylinder: diagonal neighbours touch instead of leaving a 6 cm gap,
+    which a 0.35 m robot cannot use anyway.
+
+    Parameters (:data:`BARN_PARAMS`, overridable): BARN's generator keeps two free cells around its
+    reference path, 0.375 m from the path's centre line to the nearest obstacle, so the global plan may keep
+    ``agent.safety_margin = 0.15`` m beyond the robot radius (0.325 m in all) and the DWA a 0.025 m margin
+    (``dwa.robot_radius = 0.2``); and a 0.15 m obstacle slips between the default ring's 72 rays (5 deg:
+    0.17 m apart at 2 m), so the ring has 360 rays (``scan.count``). With the defaults (0.05 m margin,
+    72 rays) IACO-DWA reached 42 of the 50 worlds; see ``experiments/bench_barn.py``.
+    """
+    return Scenario(
+        name=f"barn_{world.id:03d}",
+        description=f"BARN world {world.id}: start {world.start_xy} facing north, goal {world.goal_xy}",
+        grid=world.grid,
+        start=(world.start_xy[0], world.start_xy[1], world.start_yaw),
+        goal=world.goal_xy,
+        goal_tolerance=1.0,
+        time_limit=time_limit,
+        planner=planner,
+        walls=False,
+        params=BARN_PARAMS,
+        source=f"barn world {world.id}",
     )

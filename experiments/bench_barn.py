@@ -1,0 +1,359 @@
+"""BARN benchmark: closed-loop episodes in MuJoCo on the BARN worlds, scored by the BARN challenge's rules.
+
+Each world (:func:`iaco_dwa.benchmarks.load_barn`) becomes a scenario (:func:`sim.scenarios.barn_scenario`):
+the QBot 2e starts at the challenge's start pose facing north and must come within 1 m of the goal, without
+collision, within 100 simulated seconds. Per run (Perille et al. 2020; the challenge's ``run.py``)::
+
+    score = success * T_opt / clip(T, 2 T_opt, 8 T_opt),   T_opt = L_ref / v_top
+
+with ``L_ref`` the length of the polyline start -> BARN reference path (cell centres) -> goal, as ``run.py``
+builds it, and ``T`` the simulated time at the end. The challenge takes ``v_top`` = 2 m/s (its Jackal's top
+speed); here it is a parameter defaulting to the QBot 2e's top speed, 0.7 m/s (``FACTS.md``), so the best
+possible score of 0.5 is reached at twice the QBot's optimal time. Scores are therefore not comparable with
+the challenge's tables, nor is success: the challenge's published DWA baseline (move_base DWA on a Jackal in
+Gazebo) reaches 0.88 success; quote it as context only.
+
+Outcomes: ``reached`` (success), ``collision`` (any contact: the episode ends at once), ``timeout`` (100 s), and
+``stuck`` (no 0.1 m of progress in 15 s, which ends the episode early; in the challenge it would run on to a
+timeout) and ``no_path``. A failure is never a success, whatever its category.
+
+Planners: ``iaco-dwa`` (the paper's), ``astar-dwa`` (A* key nodes, the same IDWA), ``dwa-fixed`` (classic DWA
+with Table 2's Case3 weights, no global path, no Eq (10)).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import multiprocessing as mp
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from experiments.io import check_writable, write_figure, write_text
+from experiments.tables import Column, to_csv, to_markdown, to_terminal
+from iaco_dwa.benchmarks import BarnWorld, benchmarks_dir, load_barn
+from iaco_dwa.errors import ParameterError, ScenarioError
+
+__all__ = [
+    "BARN_DWA_BASELINE_SUCCESS",
+    "QBOT_TOP_SPEED",
+    "BarnRun",
+    "barn_score",
+    "reference_length",
+    "run_barn",
+    "summarise",
+]
+
+#: The QBot 2e's top speed [m/s] (Quanser datasheet; Kobuki 0.70 m/s).
+QBOT_TOP_SPEED = 0.7
+#: The BARN challenge's published DWA baseline success rate (Jackal, Gazebo): context, not like-for-like.
+BARN_DWA_BASELINE_SUCCESS = 0.88
+DEFAULT_PLANNERS: tuple[str, ...] = ("iaco-dwa", "astar-dwa", "dwa-fixed")
+
+
+def reference_length(world: BarnWorld) -> float:
+    """Length [m] of start -> reference path cell centres -> goal (the challenge's ``run.py`` path length)."""
+    cells = world.grid.cell_to_world(world.reference_path)
+    pts = np.vstack([world.start_xy, cells, world.goal_xy])
+    return float(np.hypot(*np.diff(pts, axis=0).T).sum())
+
+
+def barn_score(success: bool, t: float, t_opt: float) -> float:
+    """``success * T_opt / clip(T, 2 T_opt, 8 T_opt)`` (0 for a failure), times in seconds."""
+    if not success:
+        return 0.0
+    return t_opt / float(np.clip(t, 2.0 * t_opt, 8.0 * t_opt))
+
+
+@dataclass(frozen=True, eq=False)
+class BarnRun:
+    """One planner on one BARN world.
+
+    Attributes:
+        world: BARN world id.
+        planner: Agent name.
+        outcome: Episode outcome (``reached``, ``collision``, ``timeout``, ``stuck``, ``no_path``).
+        success: Reached within 1 m, no collision, under the time limit.
+        time_s: Simulated time at the end [s].
+        t_opt_s: ``L_ref / v_top`` [s].
+        score: The challenge's per-run score [-].
+        path_length_m: Driven length [m].
+        min_clearance_m: Smallest robot-obstacle distance [m].
+        wall_s: Wall-clock time of the episode [s].
+        trajectory: ``(N, 2)`` driven world path [m].
+        plan: ``(M, 2)`` global plan waypoints [m] (empty without one).
+    """
+
+    world: int
+    planner: str
+    outcome: str
+    success: bool
+    time_s: float
+    t_opt_s: float
+    score: float
+    path_length_m: float
+    min_clearance_m: float
+    wall_s: float
+    trajectory: np.ndarray
+    plan: np.ndarray
+
+    def as_dict(self) -> dict[str, object]:
+        return {
+            "world": self.world,
+            "planner": self.planner,
+            "outcome": self.outcome,
+            "success": self.success,
+            "time_s": round(self.time_s, 3),
+            "t_opt_s": round(self.t_opt_s, 4),
+            "score": round(self.score, 5),
+            "path_length_m": round(self.path_length_m, 4),
+            "min_clearance_m": round(self.min_clearance_m, 4),
+            "wall_s": round(self.wall_s, 2),
+        }
+
+
+_WORLDS: dict[str, dict[int, BarnWorld]] = {}
+
+
+def _world(folder: str, wid: int) -> BarnWorld:
+    if folder not in _WORLDS:
+        _WORLDS[folder] = {w.id: w for w in load_barn(folder)}
+    return _WORLDS[folder][wid]
+
+
+def _job(job: tuple[str, int, str, int, float, float, tuple[tuple[str, Any], ...]]) -> BarnRun:
+    """Run one episode (a top-level function, so a spawned worker can import it)."""
+    from sim.episode import run_episode
+    from sim.scenarios import barn_scenario
+
+    folder, wid, planner, seed, v_top, time_limit, params = job
+    world = _world(folder, wid)
+    sc = barn_scenario(world, time_limit=time_limit, planner=planner)
+    if params:
+        sc = sc.with_(params={**dict(sc.params), **dict(params)})
+    r = run_episode(sc, seed=seed)
+    t_opt = reference_length(world) / v_top
+    ok = r.outcome == "reached" and r.collisions == 0 and r.time <= time_limit
+    return BarnRun(wid, planner, r.outcome, ok, r.time, t_opt, barn_score(ok, r.time, t_opt), r.path_length,
+                   r.min_clearance, r.wall_time, r.trajectory[:, 1:3].copy(), r.plan.copy())  # fmt: skip
+
+
+def run_barn(
+    folder: str | Path | None = None,
+    planners: Sequence[str] = DEFAULT_PLANNERS,
+    limit: int | None = None,
+    workers: int = 1,
+    seed: int = 0,
+    v_top: float = QBOT_TOP_SPEED,
+    time_limit: float = 100.0,
+    params: dict[str, Any] | None = None,
+    on_result: Callable[[BarnRun], None] | None = None,
+) -> list[BarnRun]:
+    """Every (world, planner) episode, on ``workers`` spawned processes; results sorted by world, planner.
+
+    Args:
+        folder: BARN folder (default ``<benchmarks>/barn``).
+        planners: Agent names (:data:`sim.agents.AGENTS`).
+        limit: Only the first ``limit`` worlds.
+        workers: Processes (1: in this process).
+        seed: Episode seed.
+        v_top: Top speed for ``T_opt`` [m/s].
+        time_limit: Simulated seconds per episode (the challenge: 100).
+        params: Scenario overrides ``{"group.field": value}`` for every episode, on top of
+            :data:`sim.scenarios.BARN_PARAMS`.
+        on_result: Called with each run as it finishes.
+
+    Raises:
+        ParameterError: for a bad ``workers``, ``limit`` or ``v_top``; ScenarioError for an unknown planner.
+    """
+    from sim.agents import AGENTS
+
+    for p in planners:
+        if p not in AGENTS:
+            raise ScenarioError(f"unknown planner {p!r} (known: {', '.join(AGENTS)})")
+    if workers < 1:
+        raise ParameterError(f"--workers must be >= 1, got {workers}")
+    if limit is not None and limit < 1:
+        raise ParameterError(f"--limit must be >= 1, got {limit}")
+    if not (math.isfinite(v_top) and v_top > 0):
+        raise ParameterError(f"--v-top must be a positive speed [m/s], got {v_top}")
+    base = str(Path(folder) if folder is not None else benchmarks_dir() / "barn")
+    worlds = load_barn(base)[:limit]
+    pt = tuple(sorted((params or {}).items()))
+    jobs = [(base, w.id, p, seed, v_top, time_limit, pt) for w in worlds for p in planners]
+    runs: list[BarnRun] = []
+    if workers == 1:
+        for j in jobs:
+            runs.append(_job(j))
+            if on_result is not None:
+                on_result(runs[-1])
+    else:
+        with mp.get_context("spawn").Pool(workers) as pool:
+            for r in pool.imap_unordered(_job, jobs):
+                runs.append(r)
+                if on_result is not None:
+                    on_result(r)
+    order = {p: k for k, p in enumerate(planners)}
+    return sorted(runs, key=lambda r: (r.world, order[r.planner]))
+
+
+SUMMARY_COLUMNS = [
+    Column("planner"),
+    Column("runs"),
+    Column("success", "success", ".3f"),
+    Column("collision", "collision", ".3f"),
+    Column("timeout", "timeout", ".3f"),
+    Column("stuck", "stuck", ".3f"),
+    Column("mean_time_s", "mean time [s] (successes)", ".1f"),
+    Column("mean_score", "mean score", ".4f"),
+]
+ROW_COLUMNS = [Column(k) for k in ("world", "planner", "outcome", "success", "time_s", "t_opt_s", "score",
+                                   "path_length_m", "min_clearance_m", "wall_s")]  # fmt: skip
+
+
+def summarise(runs: Sequence[BarnRun]) -> list[dict[str, object]]:
+    """Per planner: rates of each outcome, mean time of the successes, mean score."""
+    out: list[dict[str, object]] = []
+    for p in dict.fromkeys(r.planner for r in runs):
+        sel = [r for r in runs if r.planner == p]
+        n = len(sel)
+        ok = [r.time_s for r in sel if r.success]
+        out.append(
+            {
+                "planner": p,
+                "runs": n,
+                "success": sum(r.success for r in sel) / n,
+                "collision": sum(r.outcome == "collision" for r in sel) / n,
+                "timeout": sum(r.outcome == "timeout" for r in sel) / n,
+                "stuck": sum(r.outcome in ("stuck", "no_path") for r in sel) / n,
+                "mean_time_s": float(np.mean(ok)) if ok else math.nan,
+                "mean_score": float(np.mean([r.score for r in sel])),
+            }
+        )
+    return out
+
+
+def worst_worlds(runs: Sequence[BarnRun], n: int, planner: str | None = None) -> list[int]:
+    """The ``n`` worlds with the lowest score of ``planner`` (default: the first planner), ties broken by the
+    lowest total score over all planners, then by id."""
+    planners = list(dict.fromkeys(r.planner for r in runs))
+    key_p = planner or (planners[0] if planners else "")
+    ids = sorted({r.world for r in runs})
+    main = {r.world: r.score for r in runs if r.planner == key_p}
+    total = {w: sum(r.score for r in runs if r.world == w) for w in ids}
+    return sorted(ids, key=lambda w: (main.get(w, 0.0), total[w], w))[:n]
+
+
+def worst_figure(runs: Sequence[BarnRun], folder: str | Path | None, n: int) -> Any:
+    """A grid of the ``n`` worst worlds: the map, the first planner's plan and every planner's driven path."""
+    from experiments.figures import episode_figure
+    from experiments.plots import new_axes
+
+    base = Path(folder) if folder is not None else benchmarks_dir() / "barn"
+    worlds = {w.id: w for w in load_barn(base)}
+    ids = worst_worlds(runs, n)
+    cols = min(len(ids), 3) or 1
+    rows = max(1, math.ceil(len(ids) / cols))
+    fig, axes = new_axes(cols, rows, size=4.0)
+    fig.set_size_inches(3.2 * cols, 8.0 * rows)
+    planners = list(dict.fromkeys(r.planner for r in runs))
+    for k, ax in enumerate(axes.flat):
+        if k >= len(ids):
+            ax.set_axis_off()
+            continue
+        w = worlds[ids[k]]
+        sel = {r.planner: r for r in runs if r.world == w.id}
+        labels = [(f"{p}: {sel[p].outcome}", sel[p].trajectory) for p in planners if p in sel]
+        first = sel.get(planners[0])
+        episode_figure(w.grid, labels, plan=first.plan if first is not None else None,
+                       start=w.start_xy, goal=w.goal_xy, title=f"BARN {w.id}", robot_radius=0.175, ax=ax)  # fmt: skip
+    return fig
+
+
+def write_outputs(runs: Sequence[BarnRun], out: Path, folder: str | Path | None, worst: int, v_top: float,
+                  force: bool = False) -> dict[str, Path]:  # fmt: skip
+    """``barn.csv`` (per world and planner), ``barn_summary.csv``, ``barn.md`` and ``barn_worst.png``."""
+    paths = {k: out / f for k, f in (("csv", "barn.csv"), ("summary", "barn_summary.csv"), ("md", "barn.md"),
+                                     ("png", "barn_worst.png"))}  # fmt: skip
+    for p in paths.values():
+        check_writable(p, force)
+    summary = summarise(runs)
+    write_text(paths["csv"], to_csv([r.as_dict() for r in runs], ROW_COLUMNS))
+    write_text(paths["summary"], to_csv(summary, SUMMARY_COLUMNS))
+    md = [
+        "# BARN benchmark (closed loop in MuJoCo, QBot 2e)\n",
+        f"{len({r.world for r in runs})} BARN worlds. Success = within 1 m of the goal, no collision, under "
+        f"100 s. Score = success x T_opt / clip(T, 2 T_opt, 8 T_opt) with T_opt = reference path length / "
+        f"{v_top:g} m/s (the QBot 2e's top speed, not the Jackal's 2 m/s of the challenge).\n",
+        to_markdown(summary, SUMMARY_COLUMNS),
+        f"\nContext, not like-for-like: the BARN challenge's published DWA baseline (Jackal, Gazebo) reaches "
+        f"{BARN_DWA_BASELINE_SUCCESS} success.\n",
+        f"Worst worlds (lowest score of {runs[0].planner if runs else '-'}): "
+        f"{', '.join(str(w) for w in worst_worlds(runs, worst))}; see `barn_worst.png`.\n",
+        "## Per world\n",
+        to_markdown([r.as_dict() for r in runs], ROW_COLUMNS),
+    ]
+    write_text(paths["md"], "\n".join(md))
+    if runs and worst > 0:
+        write_figure(paths["png"], worst_figure(runs, folder, worst))
+    else:
+        paths.pop("png")
+    return paths
+
+
+def parse_sets(items: Sequence[str] | None) -> dict[str, Any]:
+    """``["group.field=value", ...]`` -> overrides; values are read as TOML (numbers, true/false, "text").
+
+    Raises:
+        ParameterError: naming the item that is not ``group.field=value``.
+    """
+    import tomllib
+
+    out: dict[str, Any] = {}
+    for item in items or []:
+        key, sep, value = item.partition("=")
+        if not sep or "." not in key:
+            raise ParameterError(f"--set needs group.field=value, got {item!r}")
+        try:
+            out[key.strip()] = tomllib.loads(f"v = {value.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            raise ParameterError(
+                f"--set {item!r}: the value is not a number, true/false or a quoted text"
+            ) from None
+    return out
+
+
+def run_barn_command(args: argparse.Namespace, planners: list[str]) -> int:
+    """``iaco-dwa bench barn``."""
+    from tqdm import tqdm
+
+    for f in ("barn.csv", "barn_summary.csv", "barn.md", "barn_worst.png"):
+        check_writable(args.out / f, args.force)
+    v_top = QBOT_TOP_SPEED if args.v_top is None else args.v_top
+    n_worlds = len(load_barn(args.maps))
+    total = min(n_worlds, args.limit or n_worlds) * len(planners)
+    bar = tqdm(total=total, unit="episode", desc="BARN", disable=args.quiet)
+    fails = 0
+
+    def done(r: BarnRun) -> None:
+        nonlocal fails
+        fails += not r.success
+        bar.update(1)
+        bar.set_postfix_str(f"failed {fails}")
+
+    try:
+        runs = run_barn(args.maps, planners, limit=args.limit, workers=args.workers, seed=args.seed,
+                        v_top=v_top, params=parse_sets(args.set), on_result=done)  # fmt: skip
+    finally:
+        bar.close()
+    print(to_terminal(summarise(runs), SUMMARY_COLUMNS, title="BARN (closed loop, MuJoCo)"))
+    print(
+        f"context: the BARN challenge's DWA baseline (Jackal, Gazebo) has {BARN_DWA_BASELINE_SUCCESS} success"
+    )
+    for path in write_outputs(runs, args.out, args.maps, args.worst, v_top, force=True).values():
+        print(f"wrote {path}")
+    return 0

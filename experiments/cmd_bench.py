@@ -1,0 +1,74 @@
+"""``iaco-dwa bench barn|movingai``: the public benchmarks (BARN closed loop in MuJoCo, MovingAI global plans)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from iaco_dwa.errors import ParameterError
+
+__all__ = ["register"]
+
+
+def _names(text: str) -> list[str]:
+    names = [s.strip() for s in text.split(",") if s.strip()]
+    if not names:
+        raise ParameterError(f"--planners needs a comma-separated list of names, got {text!r}")
+    return names
+
+
+def register(sub: Any) -> None:
+    p = sub.add_parser("bench", help="public benchmarks: BARN (closed loop) and MovingAI (global planners)")
+    bs = p.add_subparsers(dest="bench", metavar="BENCHMARK")
+
+    m = bs.add_parser("movingai", help="global planners on the MovingAI Dragon Age scenarios")
+    m.add_argument("--benchmarks", type=Path, default=None,
+                   help="MovingAI folder (default: <shared/benchmarks>/movingai)")  # fmt: skip
+    m.add_argument("--planners", default="iaco,aco,astar,anyangle", help="comma-separated planner names")
+    m.add_argument("--maps", default=None, help="only these map stems (comma-separated)")
+    m.add_argument("--seed", type=int, default=0, help="seed of the ant colonies (default 0)")
+    m.add_argument("--anyangle-max-free", type=int, default=2100,
+                   help="any-angle only on maps with at most this many free cells (default 2100)")  # fmt: skip
+    m.add_argument("--out", type=Path, default=Path("runs/movingai"), help="output folder")
+    m.add_argument("--force", action="store_true", help="overwrite earlier results")
+    m.set_defaults(func=_movingai)
+
+    b = bs.add_parser("barn", help="closed-loop BARN worlds in MuJoCo (the BARN challenge's score)")
+    b.add_argument("--maps", type=Path, default=None, help="BARN folder (default: <shared/benchmarks>/barn)")
+    b.add_argument("--planners", default="iaco-dwa,astar-dwa,dwa-fixed", help="comma-separated agent names")
+    b.add_argument("--limit", type=int, default=None, help="only the first N worlds")
+    b.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+    b.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
+    b.add_argument("--v-top", type=float, default=None,
+                   help="top speed for T_opt [m/s] (default: the QBot 2e's 0.7)")  # fmt: skip
+    b.add_argument("--set", action="append", default=[], metavar="GROUP.FIELD=VALUE",
+                   help="scenario override for every episode, on top of BARN_PARAMS (repeatable)")  # fmt: skip
+    b.add_argument("--worst", type=int, default=6, help="worst maps drawn in the PNG grid (default 6)")
+    b.add_argument("--out", type=Path, default=Path("runs/barn"), help="output folder")
+    b.add_argument("--force", action="store_true", help="overwrite earlier results")
+    b.add_argument("--quiet", action="store_true", help="no progress bar")
+    b.set_defaults(func=_barn)
+    p.set_defaults(func=lambda a: (p.print_help(), 2)[1])
+
+
+def _movingai(args: argparse.Namespace) -> int:
+    from experiments.bench_movingai import print_summary, run_movingai, write_outputs
+    from experiments.io import check_writable
+
+    planners = _names(args.planners)
+    for f in ("movingai.csv", "movingai_summary.csv", "movingai.md"):
+        check_writable(args.out / f, args.force)
+    maps = _names(args.maps) if args.maps else None
+    rows = run_movingai(args.benchmarks, planners, seed=args.seed, anyangle_max_free=args.anyangle_max_free,
+                        maps=maps, progress=lambda s: print(s, flush=True))  # fmt: skip
+    print(print_summary(rows))
+    for path in write_outputs(rows, args.out, force=True).values():
+        print(f"wrote {path}")
+    return 0
+
+
+def _barn(args: argparse.Namespace) -> int:
+    from experiments.bench_barn import run_barn_command
+
+    return run_barn_command(args, _names(args.planners))
