@@ -1,15 +1,18 @@
 """Sweep throughput on the local process pool: episodes per second at 1 and 2 workers (target: >= 1.8x).
 
-Run: ``python -m experiments.bench sweep`` (writes ``runs/bench/sweep.md``). The sweep is 12 whole
-carton-room episodes (IACO-DWA and DWA, 6 seeds, about 1 s of wall time each on one core), each time into a
+Run: ``python -m experiments.bench sweep`` (writes ``runs/bench/sweep.md``). The sweep is 24 whole
+carton-room episodes (IACO-DWA and DWA, 12 seeds, about 0.6 s of wall time each on one free core; the first
+episode of a process takes about 1 s more: imports and the numba cache), each time into a
 fresh ledger. Measured: wall time of :func:`experiments.sweep.run_sweep`, including the spawn of the workers
 (which import MuJoCo) and the ledger writes. One worker runs in this process, as ``iaco-dwa sweep`` does;
 "pool, 1 worker" is one spawned worker, the fair base of the pool's own speed-up. The machine is shared,
-so the figures are noisy: each is the best of ``repeats``.
+so the figures are noisy: each is the best of ``repeats``, and the 1-minute load average before each
+measurement is reported (with the load of other jobs at 2 or more, a second worker has no free core).
 """
 
 from __future__ import annotations
 
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -26,6 +29,7 @@ COLUMNS = [
     Column("wall_s", "wall [s]", ".2f"),
     Column("rate", "episodes/s", ".3f"),
     Column("speedup", "speed-up vs 1 worker", ".2f"),
+    Column("load", "load avg before", ".2f"),
 ]
 
 
@@ -69,16 +73,22 @@ def _pooled_one(cfg: SweepConfig, ledger: Path) -> SweepStats:
     return SweepStats(len(cfg.episodes), 0, n, 0, time.perf_counter() - t0)
 
 
-def main(out: Path, n_seeds: int = 6, repeats: int = 2) -> None:
+def main(out: Path, n_seeds: int = 12, repeats: int = 1) -> None:
     cfg = _config(n_seeds)
     n = len(cfg.episodes)
     rows: list[dict[str, object]] = []
+    load = os.getloadavg()[0]
     base = _time(cfg, 1, pool=False, repeats=repeats)
-    rows.append({"backend": "in process", "workers": 1, "episodes": n, "wall_s": base, "rate": n / base})
+    rows.append({"backend": "in process", "workers": 1, "episodes": n, "wall_s": base, "rate": n / base,
+                 "load": load})  # fmt: skip
+    load = os.getloadavg()[0]
     pool1 = _time(cfg, 1, pool=True, repeats=repeats)
-    rows.append({"backend": "spawn pool", "workers": 1, "episodes": n, "wall_s": pool1, "rate": n / pool1})
+    rows.append({"backend": "spawn pool", "workers": 1, "episodes": n, "wall_s": pool1, "rate": n / pool1,
+                 "load": load})  # fmt: skip
+    load = os.getloadavg()[0]
     pool2 = _time(cfg, 2, pool=True, repeats=repeats)
-    rows.append({"backend": "spawn pool", "workers": 2, "episodes": n, "wall_s": pool2, "rate": n / pool2})
+    rows.append({"backend": "spawn pool", "workers": 2, "episodes": n, "wall_s": pool2, "rate": n / pool2,
+                 "load": load})  # fmt: skip
     for r in rows:
         r["speedup"] = base / float(r["wall_s"])  # type: ignore[arg-type]
     title = f"Sweep throughput: {n} carton-room episodes, best of {repeats}"
