@@ -143,3 +143,10 @@ def test_cli_summary_of_a_ledger(tmp_path, capsys) -> None:
     out = capsys.readouterr().out
     assert "carton_room" in out and "iaco-dwa" in out and (tmp_path / "s.png").stat().st_size > 1000
     assert main(["sweep", "--summary", str(tmp_path / "none.sqlite")]) == 2
+
+
+def test_example_sweep_declares_barn_worlds(benchmarks) -> None:
+    cfg = load_sweep(ROOT / "experiments" / "sweeps" / "barn_margin.toml")
+    assert len(cfg.episodes) == 4 * 2 * 2 * 3
+    assert {e.scenario for e in cfg.episodes} == {"barn:138", "barn:192", "barn:258", "barn:30"}
+    assert {dict(e.params)["agent.safety_margin"] for e in cfg.episodes} == {0.05, 0.15}
