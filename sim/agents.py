@@ -11,6 +11,7 @@ truth.
 | `astar-dwa` | A* grid path, key nodes    | the same IDWA through sub-goals                |
 | `iaco-pid`  | IACO (key nodes)           | pure path follower with a heading PID          |
 | `dwa`       | none                       | the same IDWA, aimed at the final goal only    |
+| `dwa-fixed` | none                       | classic DWA, Table 2 Case3 weights, no Eq (10)  |
 """
 
 from __future__ import annotations
