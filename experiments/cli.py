@@ -29,6 +29,8 @@ COMMAND_MODULES: list[str] = [
     "experiments.cmd_inspect",
     "experiments.cmd_run",
     "experiments.report",
+    "experiments.cmd_bench",
+    "experiments.cmd_sweep",
 ]
 
 
