@@ -53,6 +53,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
+        from experiments.gl import load_mujoco
+
+        load_mujoco()  # a GL backend that cannot load must not stop what needs no GL (experiments/gl.py)
         return int(args.func(args) or 0)
     except IacoDwaError as e:
         print(f"iaco-dwa: error: {e}", file=sys.stderr)

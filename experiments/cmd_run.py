@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
 from tqdm import tqdm
 
 from experiments.figures import save_episode_figure
+from experiments.gl import gl_problem
 from experiments.io import check_writable, write_text
 from experiments.tables import Column, to_terminal
 from sim.agents import AGENTS
@@ -48,6 +50,9 @@ def register(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     scenario = get_scenario(args.scenario)
+    if args.video is not None and gl_problem():
+        print(f"iaco-dwa: notice: no video ({gl_problem()}); running without it", file=sys.stderr)
+        args.video = None
     for out in (args.log, args.video, args.plot, args.summary):
         if out is not None:
             check_writable(out, force=args.force)

@@ -40,7 +40,15 @@ def check_writable(path: str | Path, force: bool = False) -> Path:
         raise OutputError(f"{p}: is a folder, not a file")
     if p.exists() and not force:
         raise OutputError(f"{p}: exists already (pass --force to overwrite it)")
-    ensure_dir(p.parent if str(p.parent) else Path("."))
+    folder = ensure_dir(p.parent if str(p.parent) else Path("."))
+    # os.access says yes to root everywhere (and to folders on read-only or virtual file systems such as
+    # /proc): try to create a file there, the way write_bytes will
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".probe", dir=folder)
+    except OSError as e:
+        raise OutputError(f"{p}: cannot write in {folder} ({e.strerror or e})") from None
+    os.close(fd)
+    Path(tmp).unlink(missing_ok=True)
     return p
 
 
@@ -50,11 +58,17 @@ def write_bytes(path: str | Path, data: bytes, force: bool = True) -> Path:
     if p.exists() and not force:
         raise OutputError(f"{p}: exists already (pass --force to overwrite it)")
     folder = ensure_dir(p.parent if str(p.parent) else Path("."))
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=folder)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=folder)
+    except OSError as e:
+        raise OutputError(f"{p}: cannot write in {folder} ({e.strerror or e})") from None
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
         os.replace(tmp, p)
+    except OSError as e:
+        Path(tmp).unlink(missing_ok=True)
+        raise OutputError(f"{p}: cannot write the file ({e.strerror or e})") from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise

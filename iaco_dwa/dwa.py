@@ -100,6 +100,11 @@ class DWAParams:
                 raise ParameterError(f"DWAParams.{name} must be a finite number >= 0, got {v!r}")
         if not (math.isfinite(self.v_min) and -self.v_max <= self.v_min < self.v_max):
             raise ParameterError(f"DWAParams.v_min must lie in [-v_max, v_max), got {self.v_min!r}")
+        if self.v_min > 0.0:
+            # the robot starts at rest and must be able to stop: the velocity space must contain v = 0
+            raise ParameterError(
+                f"DWAParams.v_min must be <= 0 so the window contains v = 0 (stopping), got {self.v_min!r}"
+            )
         if self.horizon < self.dt:
             raise ParameterError(f"DWAParams.horizon ({self.horizon} s) is shorter than dt ({self.dt} s)")
         if not (isinstance(self.clearance_stride, int) and self.clearance_stride >= 1):

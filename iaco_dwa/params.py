@@ -58,7 +58,13 @@ def replace_checked(obj: T, overrides: Mapping[str, Any], where: str = "") -> T:
         elif isinstance(current, tuple) and isinstance(value, list):
             value = tuple(value)
         clean[key] = value
-    return dataclasses.replace(obj, **clean)
+    try:
+        return dataclasses.replace(obj, **clean)
+    except ParameterError as e:
+        # the dataclass's own validation does not know where the values came from: say so
+        if prefix and not str(e).startswith(prefix):
+            raise ParameterError(f"{prefix}{e}") from None
+        raise
 
 
 def split_overrides(

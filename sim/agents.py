@@ -66,6 +66,7 @@ class Action:
         chosen: ``(T, 2)`` predicted trajectory of the chosen command, or None.
         candidates: ``(K, T, 2)`` predicted candidate trajectories (subsampled), or None.
         admissible: False if the local planner found no admissible command this tick.
+        replanned: True if the global path was planned anew at this tick (``agent.replan_after``).
     """
 
     v: float
@@ -77,6 +78,7 @@ class Action:
     chosen: np.ndarray | None = None
     candidates: np.ndarray | None = None
     admissible: bool = True
+    replanned: bool = False
 
 
 #: The DWA limits used on the simulated QBot 2e: Table 3's, but for the turn rate. With Table 3's
@@ -101,6 +103,13 @@ class AgentConfig:
         memory_s: How long scan hits are remembered [s] (see :class:`ObstacleMemory`).
         recovery_after: Standing still this long [s] away from the goal starts a rotate-in-place recovery.
         recovery_heading: The recovery turns until the sub-goal lies within this angle [rad] of the heading.
+        replan_after: Re-plan the global path when the robot has come no nearer its goal along the path for
+            this long [s] and scan hits lie on the path ahead (0: never). The re-plan is on the grid plus the
+            remembered hits; see :meth:`IdwaAgent.act`.
+        replan_progress: Getting this much nearer [m] (path distance to the goal) counts as progress.
+        replan_near: Hits within robot radius plus this [m] of the path ahead block it.
+        predict_s: Predict where moving clusters of scan hits go this far ahead [s] and show the DWA the
+            strip they sweep (:class:`sim.moving.MotionPredictor`; 0: off).
     """
 
     aco: dict[str, Any] = field(default_factory=dict)
@@ -113,8 +122,16 @@ class AgentConfig:
     memory_s: float = 30.0  # [s]
     recovery_after: float = 1.5  # [s]
     recovery_heading: float = math.radians(15.0)  # [rad]
+    replan_after: float = 0.0  # [s]
+    replan_progress: float = 0.3  # [m]
+    replan_near: float = 0.1  # [m]
+    predict_s: float = 0.0  # [s]
 
     def __post_init__(self) -> None:
+        for name in ("memory_s", "replan_after", "replan_progress", "replan_near", "predict_s"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+                raise ParameterError(f"AgentConfig.{name} must be a finite number >= 0, got {v!r}")
         if not (math.isfinite(self.robot_radius) and self.robot_radius > 0):
             raise ParameterError(f"robot_radius must be positive, got {self.robot_radius!r}")
         if not (math.isfinite(self.safety_margin) and self.safety_margin >= 0):
@@ -201,6 +218,15 @@ class IdwaAgent:
     ) -> None:
         self._truth = truth
         self._grid = grid
+        self._rng = rng
+        self._goal = (float(goal[0]), float(goal[1]))
+        self._best: tuple[float, float] | None = None  # (time [s], path distance to the goal [m])
+        self._turn_to_path = False
+        self._predictor: Any = None
+        if self.cfg.predict_s > 0:
+            from sim.moving import MotionPredictor
+
+            self._predictor = MotionPredictor(horizon=self.cfg.predict_s)
         self._memory = ObstacleMemory(keep_s=self.cfg.memory_s)
         self._still_since: float | None = None
         self._idwa = IDWA(self.cfg.dwa)
@@ -224,10 +250,20 @@ class IdwaAgent:
     def act(self, obs: Observation) -> Action:
         x, y, yaw = obs.pose
         upd = self._tracker.update((x, y), can_see=self._can_see)
+        replanned = False
         if self._truth is not None:
             obstacles = self._truth
         else:
-            obstacles = Obstacles.from_points(self._memory.update(obs.t, obs.scan_points, (x, y)))
+            remembered = self._memory.update(obs.t, obs.scan_points, (x, y))
+            seen = remembered
+            if self._predictor is not None:
+                keep_out = self.cfg.robot_radius + 0.05
+                ahead = self._predictor.update(obs.t, obs.scan_points, (x, y), keep_out)
+                seen = np.concatenate([remembered, ahead]) if len(ahead) else remembered
+            obstacles = Obstacles.from_points(seen)
+            replanned = self._replan_if_blocked(obs.t, (x, y), remembered)
+            if replanned:
+                upd = replace(self._tracker.update((x, y), can_see=self._can_see), switched=True)
         state = RobotState(x, y, yaw, obs.velocity[0], obs.velocity[1])
         aim = self._tracker.target((x, y), can_see=self._can_see)
         step = self._idwa.command(
@@ -244,7 +280,9 @@ class IdwaAgent:
         heading_err = math.atan2(upd.subgoal[1] - y, upd.subgoal[0] - x) - yaw
         heading_err = (heading_err + math.pi) % (2 * math.pi) - math.pi
         recovering = self._still_since is not None and obs.t - self._still_since >= self.cfg.recovery_after
-        if recovering and abs(heading_err) > self.cfg.recovery_heading:
+        # after a re-plan, turn on the spot towards the new path first (it often leads back the way we came)
+        self._turn_to_path = self._turn_to_path and abs(heading_err) > self.cfg.recovery_heading
+        if (recovering or self._turn_to_path) and abs(heading_err) > self.cfg.recovery_heading:
             v_cmd = 0.0
             w_cmd = math.copysign(min(self.cfg.dwa.w_max, 2.0 * abs(heading_err)), heading_err)
         cands = None
@@ -269,7 +307,62 @@ class IdwaAgent:
             chosen=np.asarray(d.trajectory)[:, :2],
             candidates=cands,
             admissible=bool(d.admissible),
+            replanned=replanned,
         )
+
+    def _replan_if_blocked(self, t: float, xy: tuple[float, float], points: np.ndarray) -> bool:
+        """Re-plan when the path ahead is blocked by what the scan sees (``cfg.replan_after``).
+
+        No progress (the path distance to the goal has not dropped by ``replan_progress`` for
+        ``replan_after`` seconds) and remembered hits within ``robot_radius + replan_near`` of the path ahead
+        mean the path is blocked by something the map does not hold: those hits are added to the planning
+        grid (kept for later re-plans) and the global planner runs again from the robot's position.
+        """
+        cfg = self.cfg
+        if cfg.replan_after <= 0 or self.global_algo is None or self.plan is None or not self.plan.success:
+            return False
+        rem = self._tracker.remaining(xy)
+        if self._best is None or rem < self._best[1] - cfg.replan_progress:
+            self._best = (t, rem)
+            return False
+        if t - self._best[0] < cfg.replan_after:
+            return False
+        self._best = (t, rem)  # wait a full period before the next attempt
+        ahead = np.vstack([xy, self._tracker.subgoals[self._tracker.index :]])
+        near = _near_polyline(points, ahead, cfg.robot_radius + cfg.replan_near)
+        if not near.any():
+            return False
+        cells = self._grid.world_to_cell(points[near]).reshape(-1, 2)
+        h, w = self._grid.occupancy.shape
+        inside = (cells[:, 0] >= 0) & (cells[:, 0] < h) & (cells[:, 1] >= 0) & (cells[:, 1] < w)
+        occ = self._grid.occupancy.copy()
+        occ[cells[inside, 0], cells[inside, 1]] = True
+        grid = self._grid.with_occupancy(occ)
+        plan = _plan_global(self.global_algo, grid, xy, self._goal, cfg, self._rng)
+        if not plan.success:
+            return False
+        self._grid, self.plan = grid, plan
+        waypoints = np.vstack([xy, plan.waypoints[1:-1], self._goal])
+        self._tracker = SubgoalTracker(waypoints, self._tracker.params)
+        # the new path usually starts with a turn on the spot (recovery_after + up to pi / w_max): give it
+        # a second period before judging its progress
+        self._best = (t + cfg.replan_after, self._tracker.remaining(xy))
+        self._turn_to_path = True
+        return True
+
+
+def _near_polyline(points: np.ndarray, line: np.ndarray, radius: float) -> np.ndarray:
+    """``(K,)`` bool: which of ``points`` ``(K, 2)`` lie within ``radius`` [m] of the polyline ``(M, 2)``."""
+    p = np.asarray(points, dtype=float).reshape(-1, 2)
+    if len(p) == 0 or len(line) < 2:
+        return np.zeros(len(p), dtype=bool)
+    a, b = line[:-1], line[1:]
+    ab = b - a
+    L2 = np.maximum((ab**2).sum(axis=1), 1e-12)
+    s = np.clip(((p[:, None, :] - a[None]) * ab[None]).sum(axis=2) / L2[None], 0.0, 1.0)
+    closest = a[None] + s[..., None] * ab[None]
+    dist = np.hypot(p[:, None, 0] - closest[..., 0], p[:, None, 1] - closest[..., 1])
+    return np.asarray((dist <= radius).any(axis=1), dtype=bool)
 
 
 @dataclass

@@ -15,7 +15,7 @@ from __future__ import annotations
 import collections
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -34,6 +34,7 @@ from iaco_dwa.metrics import count_turns, path_length
 from iaco_dwa.params import replace_checked, split_overrides
 from sim.agents import Action, Agent, AgentConfig, Observation, make_agent
 from sim.control import WheelPID
+from sim.faults import EpisodeHook
 from sim.mapping import grid_from_points
 from sim.robot import QBot, RobotParams
 from sim.scenarios import Scenario
@@ -50,7 +51,9 @@ __all__ = [
 ]
 
 OUTCOMES = ("reached", "collision", "stuck", "timeout", "no_path")
-PARAM_GROUPS = frozenset({"aco", "dwa", "subgoal", "follower", "robot", "scan", "agent", "episode"})
+PARAM_GROUPS = frozenset(
+    {"aco", "dwa", "subgoal", "follower", "robot", "scan", "agent", "episode", "fault", "moving"}
+)
 
 
 @dataclass(frozen=True)
@@ -197,8 +200,10 @@ class NavigationTask(control.Task):
         scan: RangeRingParams,
         options: EpisodeOptions,
         rng: np.random.Generator,
+        hooks: Sequence[EpisodeHook] = (),
     ) -> None:
         self.scenario = scenario
+        self.hooks = tuple(hooks)
         self.robot_params = robot
         self.scan_params = scan
         self.options = options
@@ -221,10 +226,20 @@ class NavigationTask(control.Task):
         self.outcome = None
         self.collision_ticks = 0
         self._history.clear()
-        self.last_scan: Scan = self.scanner.scan()
+        for h in self.hooks:
+            h.attach(physics, self)
+        self.last_scan: Scan = self._scan()
+
+    def _scan(self) -> Scan:
+        scan = self.scanner.scan()
+        for h in self.hooks:
+            scan = h.filter_scan(scan)
+        return scan
 
     def before_step(self, action: np.ndarray, physics: dm_mujoco.Physics) -> None:
         self.wheels.set_target(float(action[0]), float(action[1]))
+        for h in self.hooks:
+            h.before_step(physics)
 
     def after_step(self, physics: dm_mujoco.Physics) -> None:
         t = float(physics.data.time)
@@ -243,7 +258,7 @@ class NavigationTask(control.Task):
                 moved = max(math.hypot(x - hx, y - hy) for _, hx, hy in h)
                 if moved < self.options.stuck_distance:
                     self.outcome = "stuck"
-        self.last_scan = self.scanner.scan()
+        self.last_scan = self._scan()
 
     def action_spec(self, physics: dm_mujoco.Physics) -> specs.BoundedArray:
         v, w = self.robot_params.max_speed, self.robot_params.max_yaw_rate
@@ -267,8 +282,11 @@ class NavigationTask(control.Task):
 
 
 def _configs(scenario: Scenario) -> tuple[AgentConfig, RobotParams, RangeRingParams, EpisodeOptions]:
-    groups = split_overrides(scenario.params, PARAM_GROUPS)
     where = f"scenario {scenario.name}"
+    try:
+        groups = split_overrides(scenario.params, PARAM_GROUPS)
+    except ParameterError as e:
+        raise ParameterError(f"{where}: {e}") from None
     cfg = AgentConfig()
     cfg = replace_checked(
         cfg,
@@ -286,6 +304,23 @@ def _configs(scenario: Scenario) -> tuple[AgentConfig, RobotParams, RangeRingPar
     opts = replace_checked(EpisodeOptions(), groups["episode"], where)
     cfg = replace_checked(cfg, {"robot_radius": robot.radius}, where)
     return cfg, robot, scan, opts
+
+
+def scenario_hooks(scenario: Scenario) -> list[Any]:
+    """The faults (``fault.*``, :mod:`sim.faults`) and moving obstacles (``moving.*``, :mod:`sim.moving`) a
+    scenario asks for, as task hooks (empty when it asks for none)."""
+    where = f"scenario {scenario.name}"
+    groups = split_overrides(scenario.params, PARAM_GROUPS)
+    hooks: list[Any] = []
+    if groups["fault"]:
+        from sim.faults import FaultParams, FaultSchedule
+
+        hooks.append(FaultSchedule(replace_checked(FaultParams(), groups["fault"], where)))
+    if groups["moving"]:
+        from sim.moving import MovingObstacles, MovingParams
+
+        hooks.append(MovingObstacles(replace_checked(MovingParams(), groups["moving"], where)))
+    return hooks
 
 
 def _clearance(grid: GridMap, x: float, y: float, radius: float, walls: bool) -> float:
@@ -323,13 +358,18 @@ def run_episode(
     cfg, robot, scan_params, opts = _configs(scenario)
     ag = agent if agent is not None else make_agent(planner, cfg)
     rng = np.random.default_rng(seed)
+    hooks = scenario_hooks(scenario)
+    for h in hooks:
+        scan_params = h.scan_params(scan_params)
 
     spec = build_scene(scenario.grid, scenario.start, obstacle_height=scenario.obstacle_height, walls=scenario.walls,
                        robot=robot, name=scenario.name)  # fmt: skip
+    for h in hooks:
+        h.add_to_spec(spec)
     model = compile_scene(spec)
     model.opt.timestep = opts.physics_dt
     physics = NavigationPhysics.from_model(wrapper.MjModel(model))
-    task = NavigationTask(scenario, robot, scan_params, opts, rng)
+    task = NavigationTask(scenario, robot, scan_params, opts, rng, hooks)
     env = control.Environment(
         physics, task, time_limit=scenario.time_limit, control_timestep=opts.control_dt, legacy_step=False
     )
@@ -383,7 +423,14 @@ def run_episode(
             clear = min(clear, _clearance(scenario.grid, pose[0], pose[1], robot.radius, scenario.walls))
             if logger is not None:
                 _log_tick(logger, t, obs, act, task.last_scan, scan_params)
+                if act.replanned and ag.plan is not None and ag.plan.success:
+                    logger.path(t, ag.plan.waypoints, topic="/plan/global")
             ts = env.step(np.array([act.v, act.w]))
+            for h in hooks:
+                for te, name, text in h.events:
+                    if logger is not None:
+                        logger.event(te, name, text, "warning")
+                h.events.clear()
             if progress is not None:
                 progress(float(physics.data.time), scenario.time_limit)
             if ts.last():
@@ -457,6 +504,8 @@ def _log_tick(
     if act.switched:
         logger.event(t, "subgoal", f"sub-goal -> ({act.subgoal[0]:.2f}, {act.subgoal[1]:.2f})", "info")
         logger.subgoals(t, np.array([act.subgoal]))
+    if act.replanned:
+        logger.event(t, "replan", "the path ahead is blocked: global path planned anew", "warning")
     if not act.admissible:
         logger.event(t, "no_admissible", "no admissible DWA command: rotating in place", "warning")
 

@@ -357,3 +357,97 @@ def _table4_field() -> Scenario:
         goal_tolerance=0.5,
         time_limit=120.0,
     )
+
+
+# ---------------------------------------------------------------------- moving obstacles (sim/moving.py)
+#: Parameters of every moving-obstacle scenario: scan hits are remembered for 1 s only (a moving obstacle's
+#: old positions are not obstacles), and the ring sees from 0.15 m (a laser ring rather than the Kinect's
+#: 0.5 m blind zone, which memory cannot cover for things that move).
+MOVING_PARAMS: dict[str, Any] = {"agent.memory_s": 1.0, "agent.predict_s": 1.5, "scan.min_range": 0.15}
+
+
+def moving_scenario(name: str, speed: float | None = None) -> Scenario:
+    """A moving-obstacle scenario with every moving obstacle's speed set to ``speed`` [m/s] (None: as
+    registered)."""
+    s = get_scenario(name)
+    if speed is None:
+        return s
+    obs = [list(o) for o in s.params.get("moving.obstacles", ())]
+    for o in obs:
+        if o[4] > 0:
+            o[4] = float(speed)
+    return s.with_(params={**s.params, "moving.obstacles": obs})
+
+
+def _carton_moving(name: str, obstacles: list[list[float]], **kw: Any) -> Scenario:
+    from sim.scene import carton_room_grid, carton_room_layout
+
+    room = carton_room_layout()
+    return Scenario(
+        name=name, description=SCENARIOS[name][0], grid=carton_room_grid(0.05), start=room.start_pose,
+        goal=room.goal, goal_tolerance=0.15, time_limit=60.0, walls=False,
+        params={**MOVING_PARAMS, "moving.obstacles": obstacles, **kw},
+    )  # fmt: skip
+
+
+def _corridor_moving(name: str, obstacles: list[list[float]], width: float = 2.0, **kw: Any) -> Scenario:
+    from sim.moving import corridor_grid
+
+    return Scenario(
+        name=name, description=SCENARIOS[name][0], grid=corridor_grid(8.0, width), start=(0.5, width / 2, 0.0),
+        goal=(7.5, width / 2), goal_tolerance=0.2, time_limit=60.0,
+        params={**MOVING_PARAMS, "moving.obstacles": obstacles, **kw},
+    )  # fmt: skip
+
+
+@scenario(
+    "carton_crossing", "carton room, a person (r 0.2 m) crosses the robot's way south to north at 0.3 m/s"
+)
+def _carton_crossing() -> Scenario:
+    return _carton_moving("carton_crossing", [[2.4, -1.4, 2.4, 1.4, 0.3, 0.2, 4.0]])
+
+
+@scenario("carton_headon", "carton room, a person walks from the goal towards the start at 0.3 m/s")
+def _carton_headon() -> Scenario:
+    return _carton_moving("carton_headon", [[3.2, 0.9, -0.3, 0.9, 0.3, 0.2, 0.0]])
+
+
+@scenario("carton_overtaking", "carton room, a person overtakes the robot from behind at 0.5 m/s")
+def _carton_overtaking() -> Scenario:
+    return _carton_moving("carton_overtaking", [[-0.4, 1.2, 3.3, 1.2, 0.5, 0.2, 2.0]])
+
+
+@scenario("corridor_crossing", "8 x 2 m corridor, a person crosses it at x = 3.5 m at 0.3 m/s")
+def _corridor_crossing() -> Scenario:
+    return _corridor_moving("corridor_crossing", [[3.5, 0.25, 3.5, 1.75, 0.3, 0.2, 5.0]])
+
+
+@scenario("corridor_headon", "8 x 2 m corridor, a person walks towards the robot down the middle at 0.3 m/s")
+def _corridor_headon() -> Scenario:
+    return _corridor_moving("corridor_headon", [[7.5, 1.0, 0.3, 1.0, 0.3, 0.2, 0.0]])
+
+
+@scenario("corridor_overtaking", "8 x 2 m corridor, a person overtakes the robot from behind at 0.5 m/s")
+def _corridor_overtaking() -> Scenario:
+    return _corridor_moving("corridor_overtaking", [[0.3, 1.5, 7.7, 1.5, 0.5, 0.2, 3.0]])
+
+
+@scenario(
+    "corridor_squeeze", "0.7 m corridor, a person walks head-on at 0.5 m/s: no way to avoid a collision"
+)
+def _corridor_squeeze() -> Scenario:
+    return _corridor_moving("corridor_squeeze", [[7.5, 0.35, 0.3, 0.35, 0.5, 0.2, 0.0]], width=0.7)
+
+
+@scenario(
+    "corridor_blocked", "two corridors; an obstacle the map lacks blocks the shorter: re-plan, go round"
+)
+def _corridor_blocked() -> Scenario:
+    from sim.moving import two_route_grid
+
+    return Scenario(
+        name="corridor_blocked", description=SCENARIOS["corridor_blocked"][0], grid=two_route_grid(),
+        start=(0.7, 0.6, 0.0), goal=(7.3, 0.6), goal_tolerance=0.2, time_limit=90.0,
+        params={**MOVING_PARAMS, "agent.memory_s": 10.0, "agent.replan_after": 3.0,
+                "moving.obstacles": [[4.0, 0.6, 4.0, 0.6, 0.0, 0.55, 0.0]]},
+    )  # fmt: skip

@@ -1,0 +1,223 @@
+"""Moving obstacles: upright cylinders on mocap bodies that follow scripted straight-line paths.
+
+A scenario asks for them through the parameter group ``moving``::
+
+    "moving.obstacles" = [[x0, y0, x1, y1, speed, radius, t0], ...]   # world [m], [m/s], [m], [s]
+    "moving.pingpong" = true                                           # back and forth instead of once
+
+Each obstacle stands at ``(x0, y0)`` until ``t0``, then moves towards ``(x1, y1)`` at ``speed``; it stops
+there, or with ``pingpong`` turns back and forth for ever. A speed of 0 parks it at ``(x0, y0)``: an obstacle
+the planning grid does not know (a blocked corridor).
+
+The cylinders are ordinary collision geoms of mocap bodies (group :data:`sim.scene.OBSTACLE_GROUP`), so the
+robot touching one is a collision (:meth:`sim.robot.QBot.touching_obstacle`) and the range ring sees them.
+Positions are set at control rate (10 Hz; at 0.5 m/s a step of 5 cm), before the physics steps of the tick.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from iaco_dwa.errors import ParameterError
+from iaco_dwa.grid import GridMap
+from sim.robot import element_id, raw_mujoco
+from sim.scene import OBSTACLE_GROUP
+from sim.sensors import RangeRingParams, Scan
+
+__all__ = ["MovingObstacles", "MovingParams", "corridor_grid", "positions_at", "two_route_grid"]
+
+_RGBA = [0.85, 0.25, 0.2, 1.0]
+
+
+@dataclass(frozen=True)
+class MovingParams:
+    """Moving obstacles of one episode (group ``moving``).
+
+    Attributes:
+        obstacles: One ``(x0, y0, x1, y1, speed, radius, t0)`` per obstacle: path ends world [m], speed [m/s],
+            cylinder radius [m], start time [s].
+        pingpong: Move back and forth between the ends instead of stopping at ``(x1, y1)``.
+        height: Cylinder height [m].
+    """
+
+    obstacles: tuple[tuple[float, ...], ...] = ()  # [m, m, m, m, m/s, m, s]
+    pingpong: bool = False
+    height: float = 1.0  # [m]
+
+    def __post_init__(self) -> None:
+        obs = tuple(tuple(float(v) for v in o) for o in self.obstacles)
+        for k, o in enumerate(obs):
+            if len(o) != 7 or not all(math.isfinite(v) for v in o):
+                raise ParameterError(
+                    f"MovingParams.obstacles[{k}] must be 7 finite numbers (x0, y0, x1, y1, speed, radius, t0), got {o!r}"
+                )
+            if o[4] < 0 or o[5] <= 0 or o[6] < 0:
+                raise ParameterError(
+                    f"MovingParams.obstacles[{k}]: speed and t0 must be >= 0 and radius > 0, got {o!r}"
+                )
+        if not (math.isfinite(self.height) and self.height > 0):
+            raise ParameterError(f"MovingParams.height must be positive, got {self.height!r}")
+        object.__setattr__(self, "obstacles", obs)
+
+
+def positions_at(params: MovingParams, t: float) -> np.ndarray:
+    """``(K, 2)`` world positions [m] of the obstacles at time ``t`` [s]."""
+    out = np.zeros((len(params.obstacles), 2))
+    for k, (x0, y0, x1, y1, v, _, t0) in enumerate(params.obstacles):
+        length = math.hypot(x1 - x0, y1 - y0)
+        s = max(0.0, t - t0) * v
+        if length <= 0:
+            s = 0.0
+        elif params.pingpong:
+            s = s % (2 * length)
+            s = s if s <= length else 2 * length - s
+        else:
+            s = min(s, length)
+        f = s / length if length > 0 else 0.0
+        out[k] = (x0 + f * (x1 - x0), y0 + f * (y1 - y0))
+    return out
+
+
+@dataclass
+class MovingObstacles:
+    """Adds the obstacles to the scene and moves them during the episode (an :class:`sim.faults.EpisodeHook`)."""
+
+    params: MovingParams
+    events: list[tuple[float, str, str]] = field(default_factory=list)
+
+    def scan_params(self, ring: RangeRingParams) -> RangeRingParams:
+        return ring
+
+    def add_to_spec(self, spec: mujoco.MjSpec) -> None:
+        """One mocap body with a cylinder per obstacle, at its start."""
+        h = self.params.height
+        for k, (x0, y0, _, _, _, r, _) in enumerate(self.params.obstacles):
+            body = spec.worldbody.add_body(name=f"moving_{k}", mocap=True, pos=[x0, y0, h / 2 + 0.002])
+            body.add_geom(
+                name=f"obstacle_moving_{k}", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[r, h / 2, 0.0],
+                group=OBSTACLE_GROUP, rgba=_RGBA,
+            )  # fmt: skip
+
+    def attach(self, physics: Any, task: Any) -> None:
+        m = raw_mujoco(physics.model)
+        self._d = raw_mujoco(physics.data)
+        ids = [
+            element_id(m, mujoco.mjtObj.mjOBJ_BODY, f"moving_{k}") for k in range(len(self.params.obstacles))
+        ]
+        self._mocap = np.array([m.body_mocapid[b] for b in ids], dtype=np.int64)
+        self._moving = np.zeros(len(ids), dtype=bool)
+        self.events.clear()
+        self.before_step(physics)
+
+    def before_step(self, physics: Any) -> None:
+        t = float(self._d.time)
+        if not len(self._mocap):
+            return
+        self._d.mocap_pos[self._mocap, :2] = positions_at(self.params, t)
+        for k, (x0, y0, x1, y1, v, _, t0) in enumerate(self.params.obstacles):
+            started = v > 0 and t >= t0
+            if started and not self._moving[k]:
+                self._moving[k] = True
+                self.events.append((t, "moving_start", f"obstacle {k} moves from ({x0:.2f}, {y0:.2f}) "
+                                    f"towards ({x1:.2f}, {y1:.2f}) m at {v:g} m/s"))  # fmt: skip
+
+    def filter_scan(self, scan: Scan) -> Scan:
+        return scan
+
+
+def corridor_grid(length: float = 8.0, width: float = 2.0, resolution: float = 0.05) -> GridMap:
+    """An empty straight corridor ``length`` x ``width`` [m], south-west corner at the origin (walls: the
+    scene's outer walls)."""
+    h, w = round(width / resolution), round(length / resolution)
+    return GridMap(np.zeros((h, w), dtype=bool), resolution=resolution, origin=(0.0, 0.0), name="corridor")
+
+
+def two_route_grid(resolution: float = 0.05) -> GridMap:
+    """An 8 m x 4 m hall split by a block (x 2-6 m, y 1.2-2.8 m): a south corridor 1.2 m wide and a north one.
+
+    From (0.7, 0.6) to (7.3, 0.6) the south corridor is the shorter way.
+    """
+    h, w = round(4.0 / resolution), round(8.0 / resolution)
+    occ = np.zeros((h, w), dtype=bool)
+    r0, r1 = h - round(2.8 / resolution), h - round(1.2 / resolution)
+    occ[r0:r1, round(2.0 / resolution) : round(6.0 / resolution)] = True
+    return GridMap(occ, resolution=resolution, origin=(0.0, 0.0), name="two_routes")
+
+
+@dataclass
+class MotionPredictor:
+    """Predicts where moving things the scan sees will be, so that a local planner that treats obstacles as
+    still (the DWA) keeps out of their way.
+
+    Each scan's hits are split into clusters (consecutive hits more than ``gap`` apart start a new one);
+    a cluster no wider than ``max_extent`` is matched to the nearest cluster of the previous scan (centroids
+    within ``match``), and its velocity is the smoothed change of the centroid. For clusters faster than
+    ``min_speed``, copies of the cluster's hits shifted along the velocity every ``step`` seconds up to
+    ``horizon`` are returned: the DWA sees the strip the obstacle is about to sweep.
+
+    Attributes:
+        horizon: How far ahead to predict [s] (0: off).
+        step: Time between predicted copies [s].
+        gap: Distance [m] between consecutive hits that separates clusters.
+        max_extent: Widest cluster [m] that may move (walls do not).
+        match: Largest centroid shift [m] between scans that counts as the same cluster.
+        min_speed: Slower clusters count as standing still [m/s].
+        smoothing: Weight of the newest velocity estimate [-].
+    """
+
+    horizon: float = 1.5  # [s]
+    step: float = 0.25  # [s]
+    gap: float = 0.15  # [m]
+    max_extent: float = 0.8  # [m]
+    match: float = 0.3  # [m]
+    min_speed: float = 0.1  # [m/s]
+    smoothing: float = 0.5  # [-]
+    _prev: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)  # (centroid, velocity)
+    _t: float = -math.inf
+
+    def update(
+        self, t: float, points: np.ndarray, robot_xy: tuple[float, float], keep_out: float
+    ) -> np.ndarray:
+        """Predicted hit points ``(K, 2)`` world [m] from a scan's hits ``(N, 2)`` (in ray order) at ``t`` [s].
+
+        Predicted points within ``keep_out`` [m] of the robot are left out: a planner that finds its own
+        position blocked could not move out of the way.
+        """
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        dt = t - self._t
+        self._t = t
+        clusters: list[np.ndarray] = []
+        if len(pts):
+            cut = np.flatnonzero(np.hypot(*np.diff(pts, axis=0).T) > self.gap) + 1
+            clusters = [c for c in np.split(pts, cut) if len(c)]
+        current: list[tuple[np.ndarray, np.ndarray]] = []
+        out: list[np.ndarray] = []
+        for c in clusters:
+            extent = float(np.hypot(*(c.max(axis=0) - c.min(axis=0))))
+            if extent > self.max_extent:
+                continue
+            centre = c.mean(axis=0)
+            vel = np.zeros(2)
+            if self._prev and 0 < dt <= 0.5:
+                d = [float(np.hypot(*(centre - pc))) for pc, _ in self._prev]
+                k = int(np.argmin(d))
+                if d[k] <= self.match:
+                    vel = (
+                        self.smoothing * (centre - self._prev[k][0]) / dt
+                        + (1 - self.smoothing) * self._prev[k][1]
+                    )
+            current.append((centre, vel))
+            if self.horizon > 0 and float(np.hypot(*vel)) >= self.min_speed:
+                for s in np.arange(self.step, self.horizon + 1e-9, self.step):
+                    out.append(c + s * vel)
+        self._prev = current
+        if not out:
+            return np.zeros((0, 2))
+        pred = np.concatenate(out)
+        far = np.hypot(pred[:, 0] - robot_xy[0], pred[:, 1] - robot_xy[1]) > keep_out
+        return pred[far]

@@ -1,0 +1,297 @@
+"""Every row of ``docs/errors.md``: one line on stderr naming the thing at fault, exit code 2, files untouched.
+
+The CLI runs in-process through :func:`experiments.cli.main`; only the GL row needs a fresh interpreter
+(``MUJOCO_GL`` is read when mujoco is first imported).
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from experiments.cli import main
+from iaco_dwa.errors import IacoDwaError, MapError
+from iaco_dwa.grid import load_map
+
+ROOT = Path(__file__).resolve().parents[1]
+OPEN_3X3 = "0 0 0\n0 1 0\n0 0 0\n"
+SCENARIO = 'map = "ok.txt"\nstart = [0.5, 2.5, 0.0]\ngoal = [2.5, 0.5]\n'
+
+
+@pytest.fixture
+def work(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "ok.txt").write_text(OPEN_3X3)
+    (tmp_path / "kept.txt").write_text("an earlier result\n")
+    return tmp_path
+
+
+def _one_line_exit_2(argv: list[str], needle: str, capsys: pytest.CaptureFixture[str]) -> str:
+    code = main(argv)
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert err.count("\n") == 1 and err.startswith("iaco-dwa"), err
+    assert "Traceback" not in err
+    assert needle in err, err
+    return err
+
+
+# ------------------------------------------------------------------ map files (iaco-dwa plan)
+MAP_ROWS = [
+    ("empty.map", "", "empty.map: the map file is empty"),
+    ("blank.map", "\n  \n", "blank.map: the map file is empty"),
+    (
+        "char.map",
+        "type octile\nheight 2\nwidth 2\nmap\n..\n.X\n",
+        "line 6, column 2: unknown map character 'X'",
+    ),
+    (
+        "short.map",
+        "type octile\nheight 3\nwidth 2\nmap\n..\n..\n",
+        "the header says height 3, but 2 map line(s)",
+    ),
+    ("wide.map", "type octile\nheight 1\nwidth 3\nmap\n..\n", "line 5: expected 3 characters"),
+    ("nohead.map", "type octile\nheight 2\nmap\n..\n..\n", "the header has no 'width' line"),
+    ("ragged.txt", "0 0\n1 1 1\n", "line 2: ragged row of 3 entries (line 1 has 2)"),
+    ("two.txt", "0 2\n0 0\n", "line 1, entry 2: expected 0 or 1, got '2'"),
+]
+
+
+@pytest.mark.parametrize(("name", "text", "needle"), MAP_ROWS)
+def test_malformed_map_files(work: Path, name: str, text: str, needle: str, capsys) -> None:  # type: ignore[no-untyped-def]
+    (work / name).write_text(text)
+    err = _one_line_exit_2(["plan", "--map", name, "--start", "0,0", "--goal", "1,1"], needle, capsys)
+    assert name in err
+
+
+def test_binary_missing_and_folder_maps(work: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    (work / "bin.map").write_bytes(b"\xff\xfe\x00\x01")
+    (work / "nul.map").write_bytes(b"0 0\n0\x00\n")
+    (work / "dir.map").mkdir()
+    base = ["--start", "0,0", "--goal", "1,1"]
+    _one_line_exit_2(["plan", "--map", "bin.map", *base], "bin.map: not a text file (byte 0", capsys)
+    _one_line_exit_2(["plan", "--map", "nul.map", *base], "nul.map: not a text file (contains NUL", capsys)
+    _one_line_exit_2(["plan", "--map", "nope.map", *base], "nope.map: no such map file", capsys)
+    _one_line_exit_2(["plan", "--map", "dir.map", *base], "dir.map: is a directory", capsys)
+
+
+@pytest.mark.parametrize(
+    ("start", "goal", "needle"),
+    [
+        ("5,0", "2,2", "ok.txt: start (row 5, col 0) is outside the 3x3 map"),
+        ("0,0", "0,3", "ok.txt: goal (row 0, col 3) is outside the 3x3 map"),
+        ("1,1", "2,2", "ok.txt: start (row 1, col 1) is inside an obstacle"),
+        ("0,0", "1,1", "ok.txt: goal (row 1, col 1) is inside an obstacle"),
+        ("a,b", "2,2", "--start must be ROW,COL"),
+    ],
+)
+def test_start_goal_outside_or_in_obstacle(work: Path, start: str, goal: str, needle: str, capsys) -> None:  # type: ignore[no-untyped-def]
+    _one_line_exit_2(["plan", "--map", "ok.txt", "--start", start, "--goal", goal], needle, capsys)
+
+
+def test_unreachable_goal_is_an_answer_exit_1(work: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    (work / "wall.txt").write_text("0 0 0\n1 1 1\n0 0 0\n")
+    assert main(["plan", "--map", "wall.txt", "--start", "0,0", "--goal", "2,2", "--algo", "astar"]) == 1
+    out, err = capsys.readouterr()
+    assert "no path: goal unreachable from start" in out and err == ""
+
+
+def test_unknown_planner_and_scenario(work: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(SystemExit) as e:
+        main(["plan", "--map", "ok.txt", "--start", "0,0", "--goal", "2,2", "--algo", "nope"])
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "invalid choice: 'nope'" in err
+    _one_line_exit_2(["run", "nosuch", "--quiet"], "unknown scenario 'nosuch' (known: ", capsys)
+    (work / "p.toml").write_text(SCENARIO + 'planner = "rrt"\n')
+    _one_line_exit_2(["run", "p.toml", "--quiet"], "p.toml: unknown planner 'rrt'", capsys)
+    with pytest.raises(SystemExit) as e:
+        main(["experiment", "nosuch"])
+    assert e.value.code == 2 and "invalid choice: 'nosuch'" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ scenario files and parameters (iaco-dwa run)
+@pytest.mark.parametrize(
+    ("extra", "needle"),
+    [
+        ('colour = "red"\n', "s.toml: unknown key(s) 'colour'"),
+        (
+            '[params]\n"dwa.v_max" = -0.3\n',
+            "scenario s: DWAParams.v_max must be a positive finite number, got -0.3",
+        ),
+        ('[params]\n"robot.max_speed" = -1.0\n', "RobotParams.max_speed must be a positive finite number"),
+        ('[params]\n"dwa.v_max" = nan\n', "scenario s: DWAParams.v_max must be a number, got NaN"),
+        ('[params]\n"dwa.v_min" = 0.1\n', "DWAParams.v_min must be <= 0 so the window contains v = 0"),
+        ('[params]\n"dwa.v_max" = "fast"\n', "DWAParams.v_max must be a number, got 'fast'"),
+        ('[params]\n"dwa.speed" = 1.0\n', "DWAParams has no parameter 'speed'"),
+        ('[params]\n"foo.bar" = 1.0\n', "parameter 'foo.bar': unknown group 'foo'"),
+        ('[params]\n"fault.push_force" = -5.0\n', "FaultParams.push_force must be"),
+        ("time_limit = -1.0\n", "s.toml: time_limit must be a positive number"),
+    ],
+)
+def test_bad_scenario_parameters(work: Path, extra: str, needle: str, capsys) -> None:  # type: ignore[no-untyped-def]
+    (work / "s.toml").write_text(SCENARIO + extra)
+    (work / "log.mcap").write_text("old log\n")
+    _one_line_exit_2(["run", "s.toml", "--quiet", "--log", "new.mcap"], needle, capsys)
+    assert not (work / "new.mcap").exists()  # nothing half-written
+
+
+@pytest.mark.parametrize(
+    ("text", "needle"),
+    [
+        ('map = "ok.txt\n', "s.toml: not a valid TOML file"),
+        ("start = [0.5, 2.5, 0.0]\ngoal = [2.5, 0.5]\n", "s.toml: missing key 'map'"),
+        ('map = "nope.txt"\nstart = [0.5, 2.5, 0.0]\ngoal = [2.5, 0.5]\n', "nope.txt: no such map file"),
+        (
+            'map = "ok.txt"\nstart = [1.5, 1.5, 0.0]\ngoal = [2.5, 0.5]\n',
+            "start (1.500, 1.500) m lies in an obstacle",
+        ),
+        (
+            'map = "ok.txt"\nstart = [0.5, 2.5, 0.0]\ngoal = [9.5, 0.5]\n',
+            "goal (9.500, 0.500) m is outside the map",
+        ),
+        ('map = "ok.txt"\nstart = [0.5, 2.5]\ngoal = [2.5, 0.5]\n', "'start' must be a list of 3 numbers"),
+    ],
+)
+def test_bad_scenario_files(work: Path, text: str, needle: str, capsys) -> None:  # type: ignore[no-untyped-def]
+    (work / "s.toml").write_text(text)
+    _one_line_exit_2(["run", "s.toml", "--quiet"], needle, capsys)
+    _one_line_exit_2(["run", "missing.toml", "--quiet"], "missing.toml: no such scenario file", capsys)
+
+
+# ------------------------------------------------------------------ outputs
+@pytest.mark.parametrize("flag", ["--log", "--video", "--plot", "--summary"])
+def test_existing_output_is_kept_without_force(work: Path, flag: str, capsys) -> None:  # type: ignore[no-untyped-def]
+    before = (work / "kept.txt").read_bytes()
+    _one_line_exit_2(
+        ["run", "u_trap", "--quiet", flag, "kept.txt"], "kept.txt: exists already (pass --force", capsys
+    )
+    assert (work / "kept.txt").read_bytes() == before
+
+
+def test_existing_png_of_plan_is_kept(work: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    before = (work / "kept.txt").read_bytes()
+    args = ["plan", "--map", "ok.txt", "--start", "0,0", "--goal", "2,2", "--png", "kept.txt"]
+    _one_line_exit_2(args, "kept.txt: exists already", capsys)
+    assert (work / "kept.txt").read_bytes() == before
+
+
+@pytest.mark.parametrize(
+    ("target", "needle"),
+    [
+        ("kept.txt/out.json", "kept.txt: cannot create the output folder"),
+        ("/proc/out.json", "/proc/out.json: cannot write in /proc"),
+        (".", ".: is a folder, not a file"),
+    ],
+)
+def test_unwritable_output_path(work: Path, target: str, needle: str, capsys) -> None:  # type: ignore[no-untyped-def]
+    _one_line_exit_2(["run", "u_trap", "--quiet", "--summary", target], needle, capsys)
+    _one_line_exit_2(
+        ["plan", "--map", "ok.txt", "--start", "0,0", "--goal", "2,2", "--png", target], needle, capsys
+    )
+    assert sorted(p.name for p in work.iterdir()) == ["kept.txt", "ok.txt"]  # no temporary file left
+
+
+def test_inspect_bad_files(work: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    _one_line_exit_2(["inspect", "nope.mcap"], "nope.mcap: no such file", capsys)
+    _one_line_exit_2(["inspect", "ok.txt"], "ok.txt: not an MCAP file", capsys)
+
+
+# ------------------------------------------------------------------ GL
+def test_no_gl_backend_runs_without_video(work: Path) -> None:
+    """A bogus MUJOCO_GL: the run still runs and logs, says once why there is no video, writes none."""
+    (work / "s.toml").write_text(SCENARIO + "time_limit = 2.0\nwalls = false\n")
+    env = {**os.environ, "MUJOCO_GL": "bogus", "PYTHONPATH": str(ROOT)}
+    code = "import sys; from experiments.cli import main; sys.exit(main(sys.argv[1:]))"
+    argv = ["run", "s.toml", "--quiet", "--video", "v.mp4", "--log", "l.mcap"]
+    p = subprocess.run(
+        [sys.executable, "-c", code, *argv], env=env, capture_output=True, text=True, timeout=120
+    )
+    assert p.returncode in (0, 1), p.stderr
+    assert p.stderr.count("\n") == 1, p.stderr
+    assert "notice: no video (offscreen rendering unavailable (MUJOCO_GL=bogus)" in p.stderr
+    assert (work / "l.mcap").stat().st_size > 0 and not (work / "v.mp4").exists()
+    assert "log:" in p.stdout
+    # what needs no simulator is not held up either
+    p = subprocess.run([sys.executable, "-c", code, "plan", "--map", "ok.txt", "--start", "0,0", "--goal", "2,2"],
+                       env=env, capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert p.returncode == 0 and p.stderr == ""
+
+
+# ------------------------------------------------------------------ random input: only the project's errors
+_CHARS = ".@TGSWOX 01\t,;[]"
+
+
+@st.composite
+def near_valid_maps(draw: st.DrawFn) -> str:
+    """MovingAI maps or 0/1 matrices with random mistakes: wrong sizes, stray characters, cut lines."""
+    h, w = draw(st.integers(1, 6)), draw(st.integers(1, 6))
+    kind = draw(st.sampled_from(["movingai", "matrix", "chars"]))
+    alphabet = {"movingai": ".@T", "matrix": "01", "chars": ".@"}[kind]
+    rows = [draw(st.text(alphabet, min_size=w, max_size=w)) for _ in range(h)]
+    if kind == "matrix":
+        rows = [" ".join(r) for r in rows]
+    if draw(st.booleans()):  # one mistake
+        r = draw(st.integers(0, h - 1))
+        c = draw(st.integers(0, len(rows[r])))
+        rows[r] = rows[r][:c] + draw(st.text(_CHARS, max_size=3)) + rows[r][c + 1 :]
+    if kind == "movingai":
+        hh = h + draw(st.sampled_from([0, 0, 0, -1, 1]))
+        ww = draw(st.sampled_from([str(w), str(w), "x", "-2", "0"]))
+        header = f"type octile\nheight {hh}\nwidth {ww}\n" + draw(st.sampled_from(["map\n", "map\n", ""]))
+        return header + "\n".join(rows) + "\n"
+    return "\n".join(rows) + draw(st.sampled_from(["\n", "", "\n\n"]))
+
+
+@given(data=st.binary(max_size=200))
+def test_random_bytes_give_map_errors_only(tmp_path_factory: pytest.TempPathFactory, data: bytes) -> None:
+    p = tmp_path_factory.mktemp("b") / "r.map"
+    p.write_bytes(data)
+    try:
+        g = load_map(p)
+    except MapError as e:
+        assert str(e).startswith(str(p)) and "\n" not in str(e)
+    else:
+        assert g.occupancy.ndim == 2 and g.occupancy.size > 0
+
+
+@given(text=near_valid_maps())
+def test_near_valid_maps_give_map_errors_only(tmp_path_factory: pytest.TempPathFactory, text: str) -> None:
+    p = tmp_path_factory.mktemp("m") / "n.map"
+    p.write_text(text)
+    try:
+        g = load_map(p)
+    except MapError as e:
+        assert str(e).startswith(str(p))
+    else:
+        assert g.occupancy.ndim == 2 and g.occupancy.size > 0
+
+
+@settings(max_examples=40)
+@given(text=near_valid_maps(), raw=st.one_of(st.none(), st.binary(max_size=60)))
+def test_cli_plan_on_random_maps_never_tracebacks(
+    tmp_path_factory: pytest.TempPathFactory, text: str, raw: bytes | None
+) -> None:
+    import contextlib
+    import io
+
+    p = tmp_path_factory.mktemp("c") / "c.map"
+    if raw is None:
+        p.write_text(text)
+    else:
+        p.write_bytes(raw)
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        try:
+            code = main(["plan", "--map", str(p), "--start", "0,0", "--goal", "0,1", "--algo", "astar"])
+        except IacoDwaError as e:  # pragma: no cover - main must catch these
+            pytest.fail(f"main let {e!r} through")
+    assert code in (0, 1, 2)
+    if code == 2:
+        assert err.getvalue().count("\n") == 1 and err.getvalue().startswith("iaco-dwa: error: ")
