@@ -401,10 +401,12 @@ def _corridor_moving(name: str, obstacles: list[list[float]], width: float = 2.0
 
 
 @scenario(
-    "carton_crossing", "carton room, a person (r 0.2 m) crosses the robot's way south to north at 0.3 m/s"
+    "carton_crossing", "carton room, a person (r 0.2 m) walks to and fro across the robot's way at 0.3 m/s"
 )
 def _carton_crossing() -> Scenario:
-    return _carton_moving("carton_crossing", [[2.4, -1.4, 2.4, 1.4, 0.3, 0.2, 4.0]])
+    return _carton_moving(
+        "carton_crossing", [[2.4, 1.35, 2.4, -1.35, 0.3, 0.2, 0.0]], **{"moving.pingpong": True}
+    )
 
 
 @scenario("carton_headon", "carton room, a person walks from the goal towards the start at 0.3 m/s")
@@ -417,9 +419,9 @@ def _carton_overtaking() -> Scenario:
     return _carton_moving("carton_overtaking", [[-0.4, 1.2, 3.3, 1.2, 0.5, 0.2, 2.0]])
 
 
-@scenario("corridor_crossing", "8 x 2 m corridor, a person crosses it at x = 3.5 m at 0.3 m/s")
+@scenario("corridor_crossing", "8 x 2 m corridor, a person crosses it at x = 4.5 m from t = 6 s at 0.3 m/s")
 def _corridor_crossing() -> Scenario:
-    return _corridor_moving("corridor_crossing", [[3.5, 0.25, 3.5, 1.75, 0.3, 0.2, 5.0]])
+    return _corridor_moving("corridor_crossing", [[4.5, 0.25, 4.5, 1.75, 0.3, 0.2, 6.0]])
 
 
 @scenario("corridor_headon", "8 x 2 m corridor, a person walks towards the robot down the middle at 0.3 m/s")

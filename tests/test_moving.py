@@ -1,0 +1,111 @@
+"""Moving obstacles (sim/moving.py): scripted paths, seen by the scan, counted as collisions; re-planning."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from types import SimpleNamespace
+
+import mujoco
+import numpy as np
+import pytest
+
+from iaco_dwa.errors import ParameterError
+from sim.episode import run_episode
+from sim.log import read_log
+from sim.moving import MotionPredictor, MovingObstacles, MovingParams, corridor_grid, positions_at
+from sim.robot import QBot
+from sim.scenarios import get_scenario, moving_scenario
+from sim.scene import build_scene, compile_scene
+from sim.sensors import RangeRingParams, RangeScanner
+
+
+def _gap_to_movers(scenario, result) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """Per control tick: the smallest distance [m] between the robot's disc and a moving cylinder."""
+    mp = MovingParams(
+        **{k.split(".", 1)[1]: v for k, v in scenario.params.items() if k.startswith("moving.")}
+    )
+    radii = np.array([o[5] for o in mp.obstacles])
+    tr = result.trajectory
+    return np.array([np.min(np.hypot(*(positions_at(mp, t) - xy).T) - radii) - 0.175
+                     for t, xy in zip(tr[:, 0], tr[:, 1:3], strict=True)])  # fmt: skip
+
+
+def test_positions_on_scripted_paths() -> None:
+    p = MovingParams(obstacles=((0.0, 0.0, 2.0, 0.0, 0.5, 0.2, 1.0), (1.0, 1.0, 1.0, 1.0, 0.0, 0.3, 0.0)))
+    assert positions_at(p, 0.5).tolist() == [[0.0, 0.0], [1.0, 1.0]]  # waits for t0
+    assert positions_at(p, 3.0).tolist() == [[1.0, 0.0], [1.0, 1.0]]
+    assert positions_at(p, 10.0).tolist() == [[2.0, 0.0], [1.0, 1.0]]  # stops at the end
+    back = MovingParams(obstacles=p.obstacles, pingpong=True)
+    assert positions_at(back, 6.0)[0].tolist() == [1.5, 0.0]  # 2.5 m driven: to the end and 0.5 m back
+    with pytest.raises(ParameterError, match="7 finite numbers"):
+        MovingParams(obstacles=((0.0, 0.0, 1.0),))
+    with pytest.raises(ParameterError, match="radius > 0"):
+        MovingParams(obstacles=((0.0, 0.0, 1.0, 1.0, 0.3, 0.0, 0.0),))
+
+
+def test_moving_obstacle_is_seen_and_touching_it_is_a_collision() -> None:
+    grid = corridor_grid(4.0, 2.0)
+    hook = MovingObstacles(MovingParams(obstacles=((2.0, 1.0, 0.5, 1.0, 1.0, 0.2, 0.0),)))
+    spec = build_scene(grid, (0.5, 1.0, 0.0))
+    hook.add_to_spec(spec)
+    m = compile_scene(spec)
+    d = mujoco.MjData(m)
+    qbot = QBot(m, d)
+    qbot.set_pose(0.5, 1.0, 0.0)
+    hook.attach(SimpleNamespace(model=m, data=d), None)
+    mujoco.mj_forward(m, d)
+    scanner = RangeScanner(m, d, RangeRingParams(count=4, min_range=0.1))  # rays at -180, -90, 0, 90 deg
+    scan = scanner.scan()
+    # straight ahead: the cylinder's face at 2.0 - 0.2 m, seen from the scan origin on the robot's axis
+    assert scan.ranges[2] == pytest.approx(1.3, abs=1e-6)
+    assert not qbot.touching_obstacle()
+    d.time = 1.2  # the obstacle has come 1.2 m closer: it stands where the robot is
+    hook.before_step(None)
+    for _ in range(5):
+        mujoco.mj_step(m, d)
+    assert qbot.touching_obstacle()
+    assert [e[1] for e in hook.events] == ["moving_start"]
+
+
+def test_motion_predictor_extrapolates_small_moving_clusters_only() -> None:
+    pred = MotionPredictor(horizon=1.0, step=0.5, smoothing=1.0)
+    blob = np.array([[2.0, 0.0], [2.0, 0.05], [2.0, 0.1]])
+    wall = np.stack([np.full(30, 5.0), np.linspace(-1.5, 1.5, 30)], axis=1)
+    assert len(pred.update(0.0, np.vstack([blob, wall]), (0.0, 0.0), keep_out=0.3)) == 0
+    out = pred.update(0.1, np.vstack([blob + [0.0, 0.04], wall + [0.04, 0.0]]), (0.0, 0.0), keep_out=0.3)
+    # the blob moves at 0.4 m/s in +y: copies 0.2 m and 0.4 m further on; the wall is too wide to move
+    want = np.vstack([blob + [0.0, 0.04 + 0.2], blob + [0.0, 0.04 + 0.4]])
+    np.testing.assert_allclose(out, want, atol=1e-9)
+
+
+def test_crossing_obstacle_is_avoided() -> None:
+    s = moving_scenario("carton_crossing", 0.35)
+    r = run_episode(s)
+    gap = _gap_to_movers(s, r)
+    assert r.outcome == "reached" and r.collisions == 0
+    # it was in the way (came within 0.3 m of the robot), and was never touched
+    assert 0.0 < gap.min() < 0.3
+
+
+def test_blocked_corridor_replans_and_goes_the_other_way(tmp_path: Path) -> None:
+    s = get_scenario("corridor_blocked")
+    r = run_episode(s, log=tmp_path / "b.mcap")
+    assert r.outcome == "reached"
+    assert r.plan[:, 1].max() < 1.2  # the first plan ran through the south corridor
+    assert r.trajectory[:, 2].max() > 2.8  # the robot went round by the north corridor
+    events = [e.name for e in read_log(tmp_path / "b.mcap").events]
+    assert "replan" in events
+
+
+def test_blocked_corridor_without_replanning_stays_stuck() -> None:
+    s = get_scenario("corridor_blocked")
+    s = s.with_(params={**s.params, "agent.replan_after": 0.0}, time_limit=40.0)
+    r = run_episode(s)
+    assert r.outcome in ("stuck", "timeout") and r.trajectory[:, 2].max() < 1.2
+
+
+def test_unavoidable_collision_is_reported() -> None:
+    s = get_scenario("corridor_squeeze")
+    r = run_episode(s)
+    assert r.outcome == "collision" and r.collisions >= 1
+    assert _gap_to_movers(s, r)[-1] < 0.02  # it is the moving obstacle the robot touches
