@@ -87,7 +87,7 @@ def test_wheel_slip_episode(tmp_path: Path) -> None:
 
 
 def test_torque_cut_episode(tmp_path: Path) -> None:
-    r, events = _run({"fault.torque_cut_at": 3.0, "fault.torque_cut_factor": 0.2}, tmp_path)
+    _, events = _run({"fault.torque_cut_at": 3.0, "fault.torque_cut_factor": 0.2}, tmp_path)
     (ev,) = [e for e in events if e.name == "fault_torque_cut"]
     assert ev.t == pytest.approx(3.0) and "0.070 N m" in ev.text  # 20 % of 0.35 N m
 

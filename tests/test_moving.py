@@ -72,9 +72,10 @@ def test_motion_predictor_extrapolates_small_moving_clusters_only() -> None:
     blob = np.array([[2.0, 0.0], [2.0, 0.05], [2.0, 0.1]])
     wall = np.stack([np.full(30, 5.0), np.linspace(-1.5, 1.5, 30)], axis=1)
     assert len(pred.update(0.0, np.vstack([blob, wall]), (0.0, 0.0), keep_out=0.3)) == 0
-    out = pred.update(0.1, np.vstack([blob + [0.0, 0.04], wall + [0.04, 0.0]]), (0.0, 0.0), keep_out=0.3)
+    up, east = np.array([0.0, 0.04]), np.array([0.04, 0.0])  # 4 cm in 0.1 s
+    out = pred.update(0.1, np.vstack([blob + up, wall + east]), (0.0, 0.0), keep_out=0.3)
     # the blob moves at 0.4 m/s in +y: copies 0.2 m and 0.4 m further on; the wall is too wide to move
-    want = np.vstack([blob + [0.0, 0.04 + 0.2], blob + [0.0, 0.04 + 0.4]])
+    want = np.vstack([blob + 6 * up, blob + 11 * up])
     np.testing.assert_allclose(out, want, atol=1e-9)
 
 
