@@ -105,7 +105,7 @@ class AgentConfig:
         recovery_heading: The recovery turns until the sub-goal lies within this angle [rad] of the heading.
         replan_after: Re-plan the global path when the robot has come no nearer its goal along the path for
             this long [s] and scan hits lie on the path ahead (0: never). The re-plan is on the grid plus the
-            remembered hits; see :meth:`IdwaAgent.act`.
+            remembered hits; see :meth:`IdwaAgent._replan_if_blocked`.
         replan_progress: Getting this much nearer [m] (path distance to the goal) counts as progress.
         replan_near: Hits within robot radius plus this [m] of the path ahead block it.
         predict_s: Predict where moving clusters of scan hits go this far ahead [s] and show the DWA the

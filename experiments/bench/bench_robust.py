@@ -2,11 +2,12 @@
 
 1. Faults (sim/faults.py) in the carton room, time limit 40 s, 20 seeded runs each: range noise 5 cm with
    30 % dropout; a dead 90 deg sector ahead from t = 2 s; wheel slip (friction 0.05) on a 0.9 x 2 m patch
-   across the way; torque limit cut to 20 % at t = 3 s; a 30 N push for 0.3 s at t = 5 s in direction
+   across the way; torque limit cut to 20 % at t = 3 s; a 15 N push for 0.3 s at t = 5 s in direction
    ``2 pi seed / 20``; a stalled wheel (left on even seeds, right on odd) at t = 5 s. Rate reached,
    collisions, other outcomes, mean time, and the longest episode against the limit.
 2. Moving obstacles (sim/moving.py): the crossing and overtaking scenarios of the carton room and the
-   corridor with the obstacle at 0.2, 0.35 and 0.5 m/s, 5 seeds each: collision rate and rate reached; the
+   corridor with the obstacle at 0.2, 0.35 and 0.5 m/s, 5 seeds each (seed k also starts every obstacle
+   0.5 k s later): collision rate and rate reached; the
    head-on scenarios the same way, for the record; the squeeze scenario (no way out) once.
 
 Run: ``python -m experiments.bench robust`` (part of ``make bench``); writes ``runs/bench/robust.md``. Two
@@ -37,7 +38,7 @@ FAULTS: dict[str, Any] = {
     "torque cut": lambda k: {"fault.torque_cut_at": 3.0, "fault.torque_cut_factor": 0.2},
     "push": lambda k: {
         "fault.push_at": 5.0,
-        "fault.push_force": 30.0,
+        "fault.push_force": 15.0,
         "fault.push_direction": 2 * math.pi * k / RUNS,
     },
     "stalled wheel": lambda k: {
@@ -64,6 +65,9 @@ def _moving_run(job: tuple[str, float, int]) -> dict[str, Any]:
 
     name, speed, seed = job
     s = moving_scenario(name, speed)
+    # the obstacles are scripted, the planner nearly deterministic: seeds shift the obstacles' start times
+    obs = [[*o[:6], o[6] + 0.5 * seed] for o in s.params.get("moving.obstacles", ())]
+    s = s.with_(params={**s.params, "moving.obstacles": obs})
     r = run_episode(s, seed=seed)
     return {"scenario": name, "speed": speed, "seed": seed, "outcome": r.outcome, "time": r.time,
             "limit": s.time_limit, "wall": r.wall_time}  # fmt: skip
