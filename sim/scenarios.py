@@ -361,9 +361,10 @@ def _table4_field() -> Scenario:
 
 # ---------------------------------------------------------------------- moving obstacles (sim/moving.py)
 #: Parameters of every moving-obstacle scenario: scan hits are remembered for 1 s only (a moving obstacle's
-#: old positions are not obstacles), and the ring sees from 0.15 m (a laser ring rather than the Kinect's
+#: old positions are not obstacles), where moving clusters go is predicted 2 s ahead (1.5 s and 3 s gave more
+#: collisions in bench_robust), and the ring sees from 0.15 m (a laser ring rather than the Kinect's
 #: 0.5 m blind zone, which memory cannot cover for things that move).
-MOVING_PARAMS: dict[str, Any] = {"agent.memory_s": 1.0, "agent.predict_s": 1.5, "scan.min_range": 0.15}
+MOVING_PARAMS: dict[str, Any] = {"agent.memory_s": 1.0, "agent.predict_s": 2.0, "scan.min_range": 0.15}
 
 
 def moving_scenario(name: str, speed: float | None = None) -> Scenario:

@@ -80,7 +80,7 @@ def test_motion_predictor_extrapolates_small_moving_clusters_only() -> None:
 
 
 def test_crossing_obstacle_is_avoided() -> None:
-    s = moving_scenario("carton_crossing", 0.35)
+    s = moving_scenario("carton_crossing", 0.5)
     r = run_episode(s)
     gap = _gap_to_movers(s, r)
     assert r.outcome == "reached" and r.collisions == 0
