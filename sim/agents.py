@@ -190,7 +190,7 @@ def _plan_global(
         if result.success:
             optimise = algo in ("iaco", "astar") and (algo != "iaco" or cfg.aco.get("optimise_path", True))
             wp = (
-                optimise_path(grid, result.cells, clearance=clearance)
+                optimise_path(grid, result.cells, clearance=cfg.robot_radius + margin / 2 - 1e-6)
                 if optimise
                 else grid.cell_to_world(result.cells)
             )

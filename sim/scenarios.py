@@ -401,8 +401,15 @@ def barn_scenario(world: Any, time_limit: float = 100.0, planner: str = "iaco-dw
 #: Parameters of every moving-obstacle scenario: scan hits are remembered for 1 s only (a moving obstacle's
 #: old positions are not obstacles), where moving clusters go is predicted 2 s ahead (1.5 s and 3 s gave more
 #: collisions in bench_robust), and the ring sees from 0.15 m (a laser ring rather than the Kinect's
-#: 0.5 m blind zone, which memory cannot cover for things that move).
-MOVING_PARAMS: dict[str, Any] = {"agent.memory_s": 1.0, "agent.predict_s": 2.0, "scan.min_range": 0.15}
+#: 0.5 m blind zone, which memory cannot cover for things that move). The DWA uses the bare body radius:
+#: the static scenes' 4 cm margin leaves it no admissible way out of a crossing obstacle's path (9 of 9 runs
+#: of carton_crossing collided with it, 0 of 9 without; 3 speeds x 3 seeds).
+MOVING_PARAMS: dict[str, Any] = {
+    "agent.memory_s": 1.0,
+    "agent.predict_s": 2.0,
+    "scan.min_range": 0.15,
+    "dwa.robot_radius": 0.175,
+}
 
 
 def moving_scenario(name: str, speed: float | None = None) -> Scenario:

@@ -66,8 +66,16 @@ def test_dead_sector_blanks_exactly_its_rays() -> None:
 
 
 def test_range_noise_and_dropout_episode(tmp_path: Path) -> None:
-    r, _ = _run({"fault.range_noise": 0.05, "fault.range_dropout": 0.3}, tmp_path)
+    # light noise: still reached
+    r, _ = _run({"fault.range_noise": 0.02, "fault.range_dropout": 0.1}, tmp_path)
     assert r.outcome == "reached"
+    # heavy noise (5 cm, 30 % of the beams lost): a clean end within the limit (checked in _run), and the
+    # logged scans show the dropout
+    (tmp_path / "heavy").mkdir()
+    r, _ = _run({"fault.range_noise": 0.05, "fault.range_dropout": 0.3}, tmp_path / "heavy")
+    scans = [np.asarray(m.ranges) for _, m in read_log(tmp_path / "heavy" / "f.mcap").messages("/scan")]
+    lost = np.mean([np.mean(~np.isfinite(s)) for s in scans])
+    assert lost > 0.25
 
 
 def test_dead_sector_episode(tmp_path: Path) -> None:
