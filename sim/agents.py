@@ -86,8 +86,9 @@ class Action:
 #: w_max = 20 deg/s, Eq (10) (w' = v / v_max * w) makes every turn at least v_max / w_max = 1.43 m in radius,
 #: wider than the carton room's passages; the Kobuki base turns at up to 180 deg/s. 90 deg/s and
 #: 180 deg/s^2 give a tightest turn of 0.32 m and keep the candidate set small (5 x 37). The DWA's collision
-#: radius is the body's 0.175 m plus 0.04 m, because the scan samples surfaces only every 5 degrees.
-QBOT_DWA = DWAParams(w_max=math.radians(90.0), accel_w=math.radians(180.0), robot_radius=0.175 + 0.04)
+#: radius is the body's 0.175 m: a 4 cm margin on it left a noisy scan (5 cm, 30 % dropout) no way through the
+#: carton room (0 of 10 runs reached, 10 of 10 without) and moving obstacles no way round.
+QBOT_DWA = DWAParams(w_max=math.radians(90.0), accel_w=math.radians(180.0))
 
 
 @dataclass(frozen=True)
@@ -102,7 +103,14 @@ class AgentConfig:
         robot_radius: Radius [m] the global planner inflates obstacles by.
         safety_margin: Extra inflation [m] on top of the radius for the global path.
         max_candidates_logged: Candidate trajectories kept per tick for the log.
-        memory_s: How long scan hits are remembered [s] (see :class:`ObstacleMemory`).
+        shortcut_slack: Share of ``safety_margin`` that key-node shortcuts may give up [-]: the grid path keeps
+            the full margin, shortcuts ``radius + (1 - slack) * margin`` (see :func:`_plan_global`).
+        memory_s: How long scan hits are remembered [s] (see :class:`ObstacleMemory`); 10 s: long enough to
+            cover the 0.5 m blind zone while passing an obstacle, short enough that range noise (5 cm, 30 %
+            dropout) does not silt up a passage with phantom hits (30 s: 0 of 10 noisy carton-room runs reached,
+            10 s: 10 of 10).
+        memory_blind: Remembered hits this close to the robot [m] are kept whatever their age (the sensor's
+            0.5 m blind zone plus 0.1 m): forgetting them made the DWA drive into walls it sat next to.
         recovery_after: Standing still this long [s] away from the goal starts a rotate-in-place recovery.
         recovery_heading: The recovery turns until the sub-goal lies within this angle [rad] of the heading.
         replan_after: Re-plan the global path when the robot has come no nearer its goal along the path for
@@ -121,7 +129,9 @@ class AgentConfig:
     robot_radius: float = 0.175  # [m]
     safety_margin: float = 0.10  # [m]
     max_candidates_logged: int = 40
-    memory_s: float = 30.0  # [s]
+    shortcut_slack: float = 0.5  # [-]
+    memory_s: float = 10.0  # [s]
+    memory_blind: float = 0.6  # [m]
     recovery_after: float = 1.5  # [s]
     recovery_heading: float = math.radians(15.0)  # [rad]
     replan_after: float = 0.0  # [s]
@@ -130,6 +140,10 @@ class AgentConfig:
     predict_s: float = 0.0  # [s]
 
     def __post_init__(self) -> None:
+        if not (math.isfinite(self.memory_blind) and self.memory_blind >= 0):
+            raise ParameterError(f"memory_blind must be >= 0 m, got {self.memory_blind!r}")
+        if not (math.isfinite(self.shortcut_slack) and 0.0 <= self.shortcut_slack <= 1.0):
+            raise ParameterError(f"shortcut_slack must lie in [0, 1], got {self.shortcut_slack!r}")
         for name in ("memory_s", "replan_after", "replan_progress", "replan_near", "predict_s"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
@@ -190,7 +204,11 @@ def _plan_global(
         if result.success:
             optimise = algo in ("iaco", "astar") and (algo != "iaco" or cfg.aco.get("optimise_path", True))
             wp = (
-                optimise_path(grid, result.cells, clearance=cfg.robot_radius + margin / 2 - 1e-6)
+                optimise_path(
+                    grid,
+                    result.cells,
+                    clearance=cfg.robot_radius + margin * (1.0 - cfg.shortcut_slack) - 1e-6,
+                )
                 if optimise
                 else grid.cell_to_world(result.cells)
             )
@@ -230,7 +248,7 @@ class IdwaAgent:
             from sim.moving import MotionPredictor
 
             self._predictor = MotionPredictor(horizon=self.cfg.predict_s)
-        self._memory = ObstacleMemory(keep_s=self.cfg.memory_s)
+        self._memory = ObstacleMemory(keep_s=self.cfg.memory_s, blind=self.cfg.memory_blind)
         self._still_since: float | None = None
         self._idwa = IDWA(self.cfg.dwa)
         sub = replace(self.cfg.subgoal, goal_tolerance=goal_tolerance)
@@ -374,12 +392,14 @@ class ObstacleMemory:
 
     The QBot's depth sensor sees nothing nearer than 0.5 m: an obstacle the robot passes closely would vanish
     from a single scan just when it matters. Hits are kept on a grid of ``voxel`` [m] cells (the newest per
-    cell), forgotten after ``keep_s`` seconds or beyond ``keep_range`` of the robot.
+    cell), forgotten after ``keep_s`` seconds or beyond ``keep_range`` of the robot — but never while they lie
+    within ``blind`` [m] of the robot, where the sensor could not see them again.
     """
 
     voxel: float = 0.05  # [m]
     keep_s: float = 30.0  # [s]
     keep_range: float = 4.0  # [m]
+    blind: float = 0.6  # [m]
     _pts: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     _t: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
@@ -388,9 +408,8 @@ class ObstacleMemory:
         new = np.asarray(points, dtype=float).reshape(-1, 2)
         pts = np.concatenate([new, self._pts])
         ts = np.concatenate([np.full(len(new), t), self._t])
-        keep = (ts >= t - self.keep_s) & (
-            np.hypot(pts[:, 0] - robot_xy[0], pts[:, 1] - robot_xy[1]) <= self.keep_range
-        )
+        dist = np.hypot(pts[:, 0] - robot_xy[0], pts[:, 1] - robot_xy[1])
+        keep = ((ts >= t - self.keep_s) | (dist <= self.blind)) & (dist <= self.keep_range)
         pts, ts = pts[keep], ts[keep]
         if len(pts):
             ij = np.floor(pts / self.voxel).astype(np.int64)

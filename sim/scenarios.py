@@ -361,7 +361,12 @@ def _table4_field() -> Scenario:
 
 # ---------------------------------------------------------------------- BARN worlds
 #: Overrides every BARN scenario starts with (see :func:`barn_scenario`).
-BARN_PARAMS: dict[str, Any] = {"agent.safety_margin": 0.15, "dwa.robot_radius": 0.2, "scan.count": 360}
+BARN_PARAMS: dict[str, Any] = {
+    "agent.safety_margin": 0.15,
+    "agent.shortcut_slack": 0.0,
+    "dwa.robot_radius": 0.2,
+    "scan.count": 360,
+}
 
 
 def barn_scenario(world: Any, time_limit: float = 100.0, planner: str = "iaco-dwa") -> Scenario:
@@ -379,7 +384,8 @@ def barn_scenario(world: Any, time_limit: float = 100.0, planner: str = "iaco-dw
     reference path, 0.375 m from the path's centre line to the nearest obstacle, so the global plan may keep
     ``agent.safety_margin = 0.15`` m beyond the robot radius (0.325 m in all) and the DWA a 0.025 m margin
     (``dwa.robot_radius = 0.2``); and a 0.15 m obstacle slips between the default ring's 72 rays (5 deg:
-    0.17 m apart at 2 m), so the ring has 360 rays (``scan.count``). With the defaults (0.05 m margin,
+    0.17 m apart at 2 m), so the ring has 360 rays (``scan.count``). Key-node shortcuts keep the full margin
+    (``agent.shortcut_slack = 0``): with half of it, 9 of the 50 worlds failed against 3 (same seed). With the defaults (0.05 m margin,
     72 rays) IACO-DWA reached 42 of the 50 worlds; see ``experiments/bench_barn.py``.
     """
     return Scenario(
@@ -401,14 +407,12 @@ def barn_scenario(world: Any, time_limit: float = 100.0, planner: str = "iaco-dw
 #: Parameters of every moving-obstacle scenario: scan hits are remembered for 1 s only (a moving obstacle's
 #: old positions are not obstacles), where moving clusters go is predicted 2 s ahead (1.5 s and 3 s gave more
 #: collisions in bench_robust), and the ring sees from 0.15 m (a laser ring rather than the Kinect's
-#: 0.5 m blind zone, which memory cannot cover for things that move). The DWA uses the bare body radius:
-#: the static scenes' 4 cm margin leaves it no admissible way out of a crossing obstacle's path (9 of 9 runs
-#: of carton_crossing collided with it, 0 of 9 without; 3 speeds x 3 seeds).
+#: 0.5 m blind zone, which memory cannot cover for things that move), so old hits are kept only within 0.2 m.
 MOVING_PARAMS: dict[str, Any] = {
     "agent.memory_s": 1.0,
+    "agent.memory_blind": 0.2,
     "agent.predict_s": 2.0,
     "scan.min_range": 0.15,
-    "dwa.robot_radius": 0.175,
 }
 
 
