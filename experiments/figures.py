@@ -27,7 +27,8 @@ _FALLBACK = ["tab:cyan", "tab:olive", "tab:pink", "tab:gray"]
 
 def planner_style(label: str, k: int = 0) -> dict[str, Any]:
     """Line style of a planner (falls back to a colour cycle for other labels)."""
-    return dict(PLANNER_STYLE.get(label, {"color": _FALLBACK[k % len(_FALLBACK)], "lw": 1.6}))
+    name = label.split(":")[0].split(" (")[0].strip()  # "iaco-dwa: stuck", "iaco-dwa (seed 3)"
+    return dict(PLANNER_STYLE.get(name, {"color": _FALLBACK[k % len(_FALLBACK)], "lw": 1.6}))
 
 
 def episode_figure(
