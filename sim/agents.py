@@ -86,9 +86,11 @@ class Action:
 #: w_max = 20 deg/s, Eq (10) (w' = v / v_max * w) makes every turn at least v_max / w_max = 1.43 m in radius,
 #: wider than the carton room's passages; the Kobuki base turns at up to 180 deg/s. 90 deg/s and
 #: 180 deg/s^2 give a tightest turn of 0.32 m and keep the candidate set small (5 x 37). The DWA's collision
-#: radius is the body's 0.175 m: a 4 cm margin on it left a noisy scan (5 cm, 30 % dropout) no way through the
-#: carton room (0 of 10 runs reached, 10 of 10 without) and moving obstacles no way round.
-QBOT_DWA = DWAParams(w_max=math.radians(90.0), accel_w=math.radians(180.0))
+#: radius is the body's 0.175 m plus 2 cm (carton room, 6 seeds each): without the margin a robot skidding on
+#: a slip patch (friction 0.05) hits a carton (0/6 reached, 6 collisions; with it 6/6 reached), while any
+#: margin lets heavy range noise (5 cm, 30 % dropout) silt up the passage (6/6 reached without, 2/6 with, the
+#: rest stuck, none colliding). Safety first: the margin stays; moving scenes drop it (sim/scenarios.py).
+QBOT_DWA = DWAParams(w_max=math.radians(90.0), accel_w=math.radians(180.0), robot_radius=0.175 + 0.02)
 
 
 @dataclass(frozen=True)

@@ -408,11 +408,14 @@ def barn_scenario(world: Any, time_limit: float = 100.0, planner: str = "iaco-dw
 #: old positions are not obstacles), where moving clusters go is predicted 2 s ahead (1.5 s and 3 s gave more
 #: collisions in bench_robust), and the ring sees from 0.15 m (a laser ring rather than the Kinect's
 #: 0.5 m blind zone, which memory cannot cover for things that move), so old hits are kept only within 0.2 m.
+#: The DWA uses the bare body radius: the static scenes' margin leaves it no way out of a crossing obstacle's
+#: path (with a 4 cm margin 9 of 9 carton_crossing runs collided, without it 0 of 9; 3 speeds x 3 seeds).
 MOVING_PARAMS: dict[str, Any] = {
     "agent.memory_s": 1.0,
     "agent.memory_blind": 0.2,
     "agent.predict_s": 2.0,
     "scan.min_range": 0.15,
+    "dwa.robot_radius": 0.175,
 }
 
 
