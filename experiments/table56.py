@@ -62,7 +62,7 @@ COLUMNS = [
     Column("path_length_m", "driven [m]", ".3f"),
     Column("plan_length_m", "plan [m]", ".3f"),
     Column("turns"),
-    Column("max_angular_acceleration", "max |dw/dt| [rad/s2]", ".2f"),
+    Column("max_angular_acceleration", "largest dw/dt [rad/s2]", ".2f"),
     Column("heading_change_per_m", "heading change [rad/m]", ".3f"),
     Column("min_clearance_m", "min clearance [m]", ".3f"),
     Column("collisions"),
