@@ -220,6 +220,19 @@ def _plan_global(
     return result
 
 
+def _route(
+    plan: PlanResult | None, start: tuple[float, float, float], goal: tuple[float, float]
+) -> np.ndarray:
+    """The waypoints to drive ``(M, 2)`` [m]: the plan's key nodes between the true start and goal.
+
+    The plan begins at the start cell's centre and ends at the goal cell's; without a plan (or with a failed
+    one) the route is the straight line.
+    """
+    if plan is None or not plan.success:
+        return np.array([start[:2], goal], dtype=float)
+    return np.vstack([start[:2], np.asarray(plan.waypoints, dtype=float)[1:-1], goal])
+
+
 @dataclass
 class IdwaAgent:
     """IDWA through the key nodes of a global path (``iaco-dwa``, ``astar-dwa``) or to the goal (``dwa``)."""
@@ -254,18 +267,12 @@ class IdwaAgent:
         self._still_since: float | None = None
         self._idwa = IDWA(self.cfg.dwa)
         sub = replace(self.cfg.subgoal, goal_tolerance=goal_tolerance)
-        if self.global_algo is None:
-            self.plan = None
-            waypoints = np.array([start[:2], goal])
-        else:
-            self.plan = _plan_global(self.global_algo, grid, start[:2], goal, self.cfg, rng)
-            if not self.plan.success:
-                waypoints = np.array([start[:2], goal])
-            else:
-                waypoints = self.plan.waypoints
-                # the path begins at the start cell's centre and ends at the goal cell's: use the true ends
-                waypoints = np.vstack([start[:2], waypoints[1:-1], goal])
-        self._tracker = SubgoalTracker(waypoints, sub)
+        self.plan = (
+            None
+            if self.global_algo is None
+            else _plan_global(self.global_algo, grid, start[:2], goal, self.cfg, rng)
+        )
+        self._tracker = SubgoalTracker(_route(self.plan, start, goal), sub)
 
     def _can_see(self, p: np.ndarray, g: np.ndarray) -> bool:
         return self._grid.line_of_sight(p, g, clearance=self.cfg.robot_radius)
@@ -441,8 +448,7 @@ class FollowerAgent:
         truth: Obstacles | None,
     ) -> None:
         self.plan = _plan_global("iaco", grid, start[:2], goal, self.cfg, rng)
-        wp = self.plan.waypoints if self.plan.success else np.array([start[:2], goal])
-        wp = np.vstack([start[:2], wp[1:-1], goal])
+        wp = _route(self.plan, start, goal)
         fp = self.cfg.follower
         self._goal = goal
         self._follower = PathFollower(
