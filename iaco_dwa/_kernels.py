@@ -84,3 +84,61 @@ def _segment_box_min_py(
 segment_box_min: Any = (
     _numba.njit(cache=True, nogil=True)(_segment_box_min_py) if _numba is not None else _segment_box_min_py
 )
+
+
+def _arc_point_min_py(
+    curved: np.ndarray,
+    rad: np.ndarray,
+    cx: np.ndarray,
+    cy: np.ndarray,
+    ex: np.ndarray,
+    ey: np.ndarray,
+    sg: np.ndarray,
+    ux: np.ndarray,
+    uy: np.ndarray,
+    length: np.ndarray,
+    q: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """Smallest distance from each candidate path to the points ``q`` ``(M, 2)`` (relative to the start).
+
+    A curved path is an arc of centre ``c`` and signed radius ``rad`` from the start (the origin) to ``e``,
+    sweeping less than pi: a point inside its wedge is ``| |q - c| - |rad| |`` away, any other point is nearest
+    an end. A straight path is a segment along ``u`` of ``length``. Writes ``out`` ``(N,)``.
+    """
+    n = rad.shape[0]
+    m = q.shape[0]
+    for i in range(n):
+        best = 1e300
+        if curved[i]:
+            c_x, c_y, e_x, e_y, s = cx[i], cy[i], ex[i], ey[i], sg[i]
+            b_x, b_y = e_x - c_x, e_y - c_y
+            r_abs = abs(rad[i])
+            for j in range(m):
+                qx, qy = q[j, 0], q[j, 1]
+                rx, ry = qx - c_x, qy - c_y
+                # inside the wedge: (0 - c) x (q - c) and (q - c) x (e - c) both on the turning side
+                w0 = s * (c_x * ry - c_y * rx) * -1.0
+                w1 = s * (rx * b_y - ry * b_x)
+                if w0 >= 0.0 and w1 >= 0.0:
+                    d = abs(math.sqrt(rx * rx + ry * ry) - r_abs)
+                else:
+                    dx, dy = qx - e_x, qy - e_y
+                    d = min(math.sqrt(dx * dx + dy * dy), math.sqrt(qx * qx + qy * qy))
+                if d < best:
+                    best = d
+        else:
+            u_x, u_y, ln = ux[i], uy[i], length[i]
+            for j in range(m):
+                qx, qy = q[j, 0], q[j, 1]
+                t = min(max(qx * u_x + qy * u_y, 0.0), ln)
+                dx, dy = qx - t * u_x, qy - t * u_y
+                d = math.sqrt(dx * dx + dy * dy)
+                if d < best:
+                    best = d
+        out[i] = best
+
+
+arc_point_min: Any = (
+    _numba.njit(cache=True, nogil=True)(_arc_point_min_py) if _numba is not None else _arc_point_min_py
+)

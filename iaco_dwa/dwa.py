@@ -34,6 +34,7 @@ from typing import Protocol
 import numpy as np
 from scipy.spatial import cKDTree
 
+from iaco_dwa._kernels import HAVE_NUMBA, arc_point_min
 from iaco_dwa.errors import ParameterError
 from iaco_dwa.fuzzy import FuzzyOutput, FuzzyWeights
 from iaco_dwa.grid import GridMap
@@ -298,6 +299,14 @@ class Obstacles:
         q = rel[inside]
         if len(q) == 0:
             return out
+        if HAVE_NUMBA:
+            # the same distances by a compiled loop over candidates x points (no per-call numpy overhead)
+            sg_ = np.where(w < 0, -1.0, 1.0)
+            sgn_v = np.sign(v)
+            res = np.empty(n)
+            arc_point_min(curved, rad, cx, cy, ex, ey, sg_, sgn_v * c0, sgn_v * s0, np.abs(v) * duration,
+                          np.ascontiguousarray(q), res)  # fmt: skip
+            return res - self.radius
         qq = (q * q).sum(axis=1)  # (M,) |q|^2, q relative to the start
         d_start = math.sqrt(float(qq.min()))
         sg = np.where(w < 0, -1.0, 1.0)

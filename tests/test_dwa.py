@@ -332,3 +332,25 @@ def test_normalisation_over_admissible_only_and_minmax() -> None:
     r = h.raw[m]
     np.testing.assert_allclose(h.normalised[m], (r - r.min()) / (r.max() - r.min()))
     assert mm.critic("velocity").normalised[m].max() == pytest.approx(1.0)
+
+
+def test_compiled_arc_distance_equals_the_numpy_one(monkeypatch) -> None:
+    import iaco_dwa.dwa as dwa_mod
+    from iaco_dwa.dwa import DWAParams, Obstacles, RobotState, _arc_geometry, candidates
+
+    rng = np.random.default_rng(11)
+    pts = rng.uniform(-2, 2, (300, 2))
+    obs = Obstacles.from_points(pts, radius=0.05)
+    for _ in range(20):
+        st = RobotState(
+            *rng.uniform(-0.5, 0.5, 2), rng.uniform(-3, 3), rng.uniform(0, 0.5), rng.uniform(-0.3, 0.3)
+        )
+        v, w = candidates(st, DWAParams(), False)
+        geo = _arc_geometry(st, v, w, 3.0)
+        fast = obs._arc_distance(st, v, w, 3.0, 1.2, geo)
+        monkeypatch.setattr(dwa_mod, "HAVE_NUMBA", False)
+        ref = obs._arc_distance(st, v, w, 3.0, 1.2, geo)
+        monkeypatch.setattr(dwa_mod, "HAVE_NUMBA", True)
+        finite = np.isfinite(ref)
+        assert (np.isfinite(fast) == finite).all()
+        np.testing.assert_allclose(fast[finite], ref[finite], atol=2e-5)  # the numpy path computes in float32
