@@ -372,8 +372,7 @@ class IdwaAgent:
         if not plan.success:
             return False
         self._grid, self.plan = grid, plan
-        waypoints = np.vstack([xy, plan.waypoints[1:-1], self._goal])
-        self._tracker = SubgoalTracker(waypoints, self._tracker.params)
+        self._tracker = SubgoalTracker(_route(plan, (xy[0], xy[1], 0.0), self._goal), self._tracker.params)
         # the new path usually starts with a turn on the spot (recovery_after + up to pi / w_max): give it
         # a second period before judging its progress
         self._best = (t + cfg.replan_after, self._tracker.remaining(xy))
