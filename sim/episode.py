@@ -67,8 +67,15 @@ class EpisodeOptions:
     Attributes:
         physics_dt: Physics time step [s] (500 Hz).
         control_dt: Control period [s] (10 Hz).
-        stuck_window: Time [s] over which the robot must have moved ``stuck_distance`` (0 disables).
-        stuck_distance: Distance [m] that counts as progress.
+        stuck_window: Time [s] within which the robot must leave a disc of radius ``stuck_distance``
+            centred where it was at the start of that time, or be ``stuck`` (0 disables both rules).
+        stuck_distance: Radius [m] of that disc: 0.1 m in 15 s catches a robot standing still.
+        confined_window: A longer time [s] for the second rule: the robot must leave a disc of radius
+            ``confined_distance`` within it.
+        confined_distance: Radius [m] of the second rule's disc. 0.3 m in 30 s catches a QBot 2e with a stalled
+            wheel: pivoting about that wheel it is never still, yet never more than one track width (0.235 m)
+            from where it was. 15 s at 0.3 m would cut short a BARN run (A*+DWA, world 228) that escapes a
+            pocket after 15 s of turning in it.
         video_fps: Frames per second of the video, a divisor of the physics rate.
     """
 
@@ -76,15 +83,19 @@ class EpisodeOptions:
     control_dt: float = 0.1  # [s]
     stuck_window: float = 15.0  # [s]
     stuck_distance: float = 0.10  # [m]
+    confined_window: float = 30.0  # [s]
+    confined_distance: float = 0.30  # [m]
     video_fps: float = 20.0  # [Hz]
 
     def __post_init__(self) -> None:
-        for name in ("physics_dt", "control_dt", "video_fps", "stuck_distance"):
+        for name in ("physics_dt", "control_dt", "video_fps", "stuck_distance", "confined_distance"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ParameterError(f"EpisodeOptions.{name} must be positive, got {v!r}")
-        if not (math.isfinite(self.stuck_window) and self.stuck_window >= 0):
-            raise ParameterError(f"EpisodeOptions.stuck_window must be >= 0, got {self.stuck_window!r}")
+        for name in ("stuck_window", "confined_window"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ParameterError(f"EpisodeOptions.{name} must be >= 0, got {v!r}")
         ratio = self.control_dt / self.physics_dt
         if abs(ratio - round(ratio)) > 1e-6:
             raise ParameterError("EpisodeOptions.control_dt must be a whole multiple of physics_dt")
@@ -215,6 +226,7 @@ class NavigationTask(control.Task):
         self.outcome: str | None = None
         self.collision_ticks = 0
         self._history: collections.deque[tuple[float, float, float]] = collections.deque()
+        self._next_sample = 0.0
 
     # -- dm_control Task API
     def initialize_episode(self, physics: dm_mujoco.Physics) -> None:
@@ -230,6 +242,7 @@ class NavigationTask(control.Task):
         self.outcome = None
         self.collision_ticks = 0
         self._history.clear()
+        self._next_sample = 0.0
         for h in self.hooks:
             h.attach(physics, self)
         self.last_scan: Scan = self._scan()
@@ -253,16 +266,36 @@ class NavigationTask(control.Task):
             self.outcome = "collision"
         elif math.hypot(x - self.scenario.goal[0], y - self.scenario.goal[1]) <= self.scenario.goal_tolerance:
             self.outcome = "reached"
-        elif self.options.stuck_window > 0:
-            h = self._history
-            h.append((t, x, y))
-            while h and h[0][0] < t - self.options.stuck_window:
-                h.popleft()
-            if t >= self.options.stuck_window and h:
-                moved = max(math.hypot(x - hx, y - hy) for _, hx, hy in h)
-                if moved < self.options.stuck_distance:
-                    self.outcome = "stuck"
+        elif self.options.stuck_window > 0 and t >= self._next_sample - 1e-9:
+            self._check_stuck(t, x, y)
         self.last_scan = self._scan()
+
+    def _check_stuck(self, t: float, x: float, y: float) -> None:
+        """Sample the position at the control rate; end the episode as ``stuck`` when every sample of the last
+        ``stuck_window`` seconds lies within ``stuck_distance`` of the first of them, or every sample of the last
+        ``confined_window`` seconds within ``confined_distance`` (see :class:`EpisodeOptions`)."""
+        o = self.options
+        self._next_sample = t + o.control_dt
+        h = self._history
+        h.append((t, x, y))
+        longest = max(o.stuck_window, o.confined_window)
+        while len(h) > 1 and h[1][0] <= t - longest + 1e-9:
+            h.popleft()
+        for window, radius in ((o.stuck_window, o.stuck_distance), (o.confined_window, o.confined_distance)):
+            if window <= 0 or t - h[0][0] < window - 1e-9:
+                continue
+            r2 = radius * radius
+            first = None
+            for ht, hx, hy in h:
+                if first is None:
+                    if ht < t - window - 1e-9:
+                        continue
+                    first = (hx, hy)
+                elif (hx - first[0]) ** 2 + (hy - first[1]) ** 2 >= r2:
+                    break
+            else:
+                self.outcome = "stuck"
+                return
 
     def action_spec(self, physics: dm_mujoco.Physics) -> specs.BoundedArray:
         v, w = self.robot_params.max_speed, self.robot_params.max_yaw_rate

@@ -113,7 +113,12 @@ def test_push_episode(tmp_path: Path) -> None:
 
 
 def test_stalled_wheel_episode(tmp_path: Path) -> None:
-    r, events = _run({"fault.stall_wheel": "left", "fault.stall_at": 2.0}, tmp_path, limit=20.0)
-    assert r.outcome in ("stuck", "timeout", "collision")
+    r, events = _run({"fault.stall_wheel": "left", "fault.stall_at": 2.0}, tmp_path, limit=40.0)
+    # pivoting about the stalled wheel the robot never stands still, but never leaves a 0.3 m disc either: the
+    # second stuck rule ends it 30 s after the stall (plus the time its last free motion took), before the limit
+    assert r.outcome == "stuck" and r.trajectory[-1, 0] < 36.0
+    assert (
+        np.abs(r.trajectory[-50:, 5]).mean() > 0.1
+    )  # still turning in its last 5 s (columns t, x, y, yaw, v, w)
     assert [e.name for e in events].count("fault_stall") == 1
     assert r.outcome in [e.name for e in events]  # the end is logged
