@@ -14,7 +14,7 @@ the challenge's tables, nor is success: the challenge's published DWA baseline (
 Gazebo) reaches 0.88 success; quote it as context only.
 
 Outcomes: ``reached`` (success), ``collision`` (any contact: the episode ends at once), ``timeout`` (100 s), and
-``stuck`` (15 s without leaving a 0.3 m disc, which ends the episode early; in the challenge it would run on to a
+``stuck`` (15 s within 0.1 m, or 30 s within 0.3 m, of one place, which ends the episode early; in the challenge it would run on to a
 timeout) and ``no_path``. A failure is never a success, whatever its category.
 
 Planners: ``iaco-dwa`` (the paper's), ``astar-dwa`` (A* key nodes, the same IDWA), ``dwa-fixed`` (classic DWA
