@@ -4,6 +4,11 @@ Every problem of every ``.map``/``.map.scen`` pair is solved by each planner on 
 lengths in cells are metres; ``.``  free, ``@``/``T`` blocked; 8-connected, no corner cutting, as the
 published optima). Per problem and planner:
 
+Planners (default): ``iaco`` (the paper's IACO), ``iaco-bt`` (IACO whose ants backtrack out of dead ends
+instead of being dropped: the colony alone, a departure), ``iaco-ls`` (``iaco-bt`` plus a local search that
+shortens every ant's grid path before the pheromone update: a departure, ACO + local search), ``aco``,
+``astar``, ``anyangle``. Compare ``iaco-ls`` with ``iaco-bt`` to see what the local search adds.
+
 * ``grid_ratio``: length of the planner's grid path (``PlanResult.grid_length``) / the published optimum.
   A* must give exactly 1; the ant colonies 1 or more.
 * ``ratio``: length of the planner's final polyline (``PlanResult.length``: the key-node optimised path for
@@ -54,7 +59,7 @@ __all__ = [
     "write_outputs",
 ]
 
-DEFAULT_PLANNERS: tuple[str, ...] = ("iaco", "aco", "astar", "anyangle")
+DEFAULT_PLANNERS: tuple[str, ...] = ("iaco", "iaco-bt", "iaco-ls", "aco", "astar", "anyangle")
 
 
 @dataclass(frozen=True)
@@ -160,10 +165,11 @@ class VisibilityGraph:
 
 def _warm_up(planners: Sequence[str]) -> None:
     """Compile the colonies' numba back-end outside the timed calls."""
-    if any(p in ("iaco", "aco", "sim1") for p in planners):
+    colonies = [p for p in planners if p in ("iaco", "aco", "sim1", "iaco-bt", "iaco-ls")]
+    if colonies:
         g = GridMap(np.zeros((4, 4), dtype=bool), resolution=1.0, origin=(0.0, 0.0), name="warm-up")
-        get_planner("iaco")(g, (0, 0), (3, 3), None, 0)
-        get_planner("aco")(g, (0, 0), (3, 3), None, 0)
+        for p in colonies:
+            get_planner(p)(g, (0, 0), (3, 3), None, 0)
 
 
 def _row(name: str, k: int, pr: MovingAIProblem, planner: str, res: PlanResult | None, t: float,

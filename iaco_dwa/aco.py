@@ -13,6 +13,10 @@ switch               what it turns on
 ``optimise_path``    the key-node path optimisation of section 3.1.3 (:mod:`iaco_dwa.smoothing`)
 ===================  =====================================================================================
 
+Two switches are not the paper's (departures, off in every preset; used by the ``iaco-bt`` and ``iaco-ls``
+planners of :mod:`iaco_dwa.plan` for large maps): ``dead_end="backtrack"`` (ants step back out of dead ends
+instead of being dropped) and ``shortcut`` (a local search on every arrived ant's grid path).
+
 Presets: :meth:`ACOParams.classic` (all off), :meth:`ACOParams.simulation1` (all but ``optimise_path``),
 :meth:`ACOParams.iaco` (all on; also the defaults).
 
@@ -43,8 +47,10 @@ Readings of the paper (``docs/DESIGN.md``), each a parameter:
   400: the best path dominates the choice without ever zeroing another edge).
 * Dead ends: an ant never revisits a cell (tabu list); an ant with no allowed move is dropped from the
   iteration and counted in ``lost_ants`` (``dead_end="punish"`` also sets the pheromone of its last edge to
-  ``tau_min``). Ants walk until they reach the goal or are dropped, so no step cap is needed (a walk visits
-  each cell at most once). An iteration in which no ant arrives leaves the pheromone as it was.
+  ``tau_min``). ``dead_end="backtrack"`` (not the paper's) lets it step back instead (a randomised
+  depth-first walk), so on large dungeon maps ants are no longer lost by the hundred. Ants walk until they
+  reach the goal or are dropped, so no step cap is needed (a walk enters each cell at most once, and a
+  backtracking one leaves it at most once more). An iteration in which no ant arrives leaves the pheromone as it was.
 * Path optimisation (IACO): the ``candidates`` shortest distinct iteration-best grid paths (default 1: the
   best) are optimised and the shortest result is returned with its grid path.
 * Lengths are in metres (cells times the resolution). ``iterations`` is the first iteration at which the
@@ -103,7 +109,12 @@ class ACOParams:
         tau_max: Upper pheromone bound [multiples of tau0].
         mu_min: Floor of the angle factor mu of Eq (1) [-].
         dead_end: ``"drop"``: an ant with no allowed move is dropped and counted; ``"punish"``: also set the
-            pheromone of the edge that led it into the dead end to ``tau_min``.
+            pheromone of the edge that led it into the dead end to ``tau_min``; ``"backtrack"`` (a departure
+            from the paper, for large maze-like maps): the ant steps back along its path and chooses again,
+            the dead-end cell staying in its tabu list (:func:`_walk_back_numpy`), so it is not lost.
+        shortcut: Local search (a departure from the paper; ACO + local search as in Dorigo and Stuetzle's
+            book): before the pheromone update every arrived ant's grid path is shortened by cutting out
+            detours whose ends are one move apart (:func:`_shortcut_loop`). Off in every paper preset.
         mu_mode: ``"x_axis"``: Eq (1) as written (:func:`angle_factor`); ``"line"``: the cosine between
             ``j -> T`` and ``S -> T`` (:func:`line_factor`).
         corner_cutting: Allow a diagonal move past an occupied orthogonal cell.
@@ -135,6 +146,7 @@ class ACOParams:
     tau_max: float = 20.0  # [x tau0]
     mu_min: float = 0.05  # [-]
     dead_end: str = "drop"
+    shortcut: bool = False
     mu_mode: str = "x_axis"
     corner_cutting: bool = False
     robot_radius: float = 0.175  # [m]
@@ -188,8 +200,10 @@ class ACOParams:
             )
         if self.mu_mode not in ("x_axis", "line"):
             raise ParameterError(f"ACOParams.mu_mode must be x_axis or line, got {self.mu_mode!r}")
-        if self.dead_end not in ("drop", "punish"):
-            raise ParameterError(f"ACOParams.dead_end must be drop or punish, got {self.dead_end!r}")
+        if self.dead_end not in ("drop", "punish", "backtrack"):
+            raise ParameterError(
+                f"ACOParams.dead_end must be drop, punish or backtrack, got {self.dead_end!r}"
+            )
         if self.backend not in ("auto", "numba", "numpy"):
             raise ParameterError(f"ACOParams.backend must be auto, numba or numpy, got {self.backend!r}")
         if self.backend == "numba" and not HAVE_NUMBA:
@@ -460,17 +474,276 @@ def _walk_loop(
         na = nn
 
 
+def _walk_back_numpy(
+    w: np.ndarray,
+    nbr: np.ndarray,
+    step: np.ndarray,
+    start: int,
+    goal: int,
+    n_ants: int,
+    q0: float,
+    rng: np.random.Generator,
+    nodes: np.ndarray,
+    moves: np.ndarray,
+    length: np.ndarray,
+    nsteps: np.ndarray,
+    arrived: np.ndarray,
+) -> None:
+    """:func:`_walk_numpy` with backtracking (``dead_end="backtrack"``, a departure from the paper).
+
+    An ant with no allowed move steps back to the previous cell of its path (the dead-end cell stays in its
+    tabu list, so it is never entered again) and chooses again from there; it is dropped only when it is
+    back at the start with no allowed move (which cannot happen when the goal is reachable). The walk is a
+    randomised depth-first search, so it ends after at most ``2 N`` steps. ``nodes``/``moves`` hold the path
+    without the abandoned branches. A stuck ant consumes its draws of that step like a moving one.
+    """
+    n = w.shape[0]
+    visited = np.zeros((n_ants, n), dtype=bool)
+    visited[:, start] = True
+    nodes[:, 0] = start
+    length[:] = 0.0
+    nsteps[:] = 0
+    arrived[:] = False
+    pos = np.full(n_ants, start, dtype=np.int64)
+    act = np.arange(n_ants)
+    if start == goal:
+        arrived[:] = True
+        return
+    while act.size:
+        p = pos[act]
+        nb = nbr[p]
+        ok = nb >= 0
+        ok &= ~visited[act[:, None], np.where(ok, nb, 0)]
+        ww = np.where(ok, w[p], 0.0)
+        u = rng.random((act.size, 2))
+        c = np.cumsum(ww, axis=1)
+        tot = c[:, -1]
+        alive = tot > 0.0
+        kg = ww.argmax(axis=1)
+        kr = np.count_nonzero(c <= (u[:, 1] * tot)[:, None], axis=1)
+        last = 7 - (ww[:, ::-1] > 0.0).argmax(axis=1)
+        kr = np.minimum(kr, last)
+        k = np.where(u[:, 0] < q0, kg, kr)
+        keep = alive.copy()
+        # stuck ants step back one cell
+        st = act[~alive]
+        sb = nsteps[st] - 1
+        back = sb >= 0
+        st, sb = st[back], sb[back]
+        keep[np.flatnonzero(~alive)[back]] = True
+        nsteps[st] = sb
+        length[st] -= step[moves[st, sb]]
+        pos[st] = nodes[st, sb]
+        # the others move
+        a = act[alive]
+        k = k[alive]
+        nxt = nb[alive, k]
+        s = nsteps[a]
+        moves[a, s] = k
+        nodes[a, s + 1] = nxt
+        nsteps[a] = s + 1
+        length[a] += step[k]
+        visited[a, nxt] = True
+        pos[a] = nxt
+        done = nxt == goal
+        arrived[a[done]] = True
+        keep[np.flatnonzero(alive)[done]] = False
+        act = act[keep]
+
+
+def _walk_back_loop(
+    w: np.ndarray,
+    nbr: np.ndarray,
+    step: np.ndarray,
+    start: int,
+    goal: int,
+    n_ants: int,
+    q0: float,
+    rng: np.random.Generator,
+    nodes: np.ndarray,
+    moves: np.ndarray,
+    length: np.ndarray,
+    nsteps: np.ndarray,
+    arrived: np.ndarray,
+) -> None:  # pragma: no cover - compiled by numba; its equality with _walk_back_numpy is tested
+    """The same steps as :func:`_walk_back_numpy`, as loops for numba (identical draws and arithmetic)."""
+    n = w.shape[0]
+    visited = np.zeros((n_ants, n), dtype=np.bool_)
+    pos = np.empty(n_ants, dtype=np.int64)
+    act = np.empty(n_ants, dtype=np.int64)
+    c = np.empty(8)
+    for a in range(n_ants):
+        visited[a, start] = True
+        nodes[a, 0] = start
+        length[a] = 0.0
+        nsteps[a] = 0
+        arrived[a] = False
+        pos[a] = start
+        act[a] = a
+    if start == goal:
+        for a in range(n_ants):
+            arrived[a] = True
+        return
+    na = n_ants
+    while na > 0:
+        u = rng.random((na, 2))
+        nn = 0
+        for i in range(na):
+            a = act[i]
+            p = pos[a]
+            tot = 0.0
+            kg = 0
+            wg = -1.0
+            last = 0
+            for k in range(8):
+                j = nbr[p, k]
+                wk = 0.0
+                if j >= 0 and not visited[a, j]:
+                    wk = w[p, k]
+                tot += wk
+                c[k] = tot
+                if wk > wg:
+                    wg = wk
+                    kg = k
+                if wk > 0.0:
+                    last = k
+            if not tot > 0.0:
+                s = nsteps[a] - 1
+                if s < 0:
+                    continue  # back at the start with no move: dropped
+                nsteps[a] = s
+                length[a] -= step[moves[a, s]]
+                pos[a] = nodes[a, s]
+                act[nn] = a
+                nn += 1
+                continue
+            if u[i, 0] < q0:
+                k = kg
+            else:
+                r = u[i, 1] * tot
+                k = 0
+                for m in range(8):
+                    if c[m] <= r:
+                        k += 1
+                if k > last:
+                    k = last
+            nxt = nbr[p, k]
+            s = nsteps[a]
+            moves[a, s] = k
+            nodes[a, s + 1] = nxt
+            nsteps[a] = s + 1
+            length[a] += step[k]
+            visited[a, nxt] = True
+            pos[a] = nxt
+            if nxt == goal:
+                arrived[a] = True
+            else:
+                act[nn] = a
+                nn += 1
+        na = nn
+
+
 _walk_numba: Any = None
+_walk_back_numba: Any = None
 
 
-def _get_walk(backend: str) -> Any:
-    global _walk_numba
+def _get_walk(backend: str, backtrack: bool = False) -> Any:
+    """The ant walk of ``backend``; ``backtrack``: the variant of ``dead_end="backtrack"``."""
+    global _walk_numba, _walk_back_numba
     if backend == "numpy" or (backend == "auto" and not HAVE_NUMBA):
-        return _walk_numpy
+        return _walk_back_numpy if backtrack else _walk_numpy
+    assert _numba is not None
+    if backtrack:
+        if _walk_back_numba is None:
+            _walk_back_numba = _numba.njit(cache=True, nogil=True)(_walk_back_loop)
+        return _walk_back_numba
     if _walk_numba is None:
-        assert _numba is not None
         _walk_numba = _numba.njit(cache=True, nogil=True)(_walk_loop)
     return _walk_numba
+
+
+def _recount_lengths(
+    moves: np.ndarray, nsteps: np.ndarray, arrived: np.ndarray, step: np.ndarray, length: np.ndarray
+) -> None:
+    """Path lengths of the arrived ants from their move counts (straight and diagonal), in place.
+
+    A backtracking walk adds and subtracts step lengths, which leaves rounding residue; counting gives
+    two paths of the same make-up the same length bit for bit, whatever the walk that found them.
+    """
+    a = np.flatnonzero(arrived)
+    if not a.size:
+        return
+    ns = nsteps[a]
+    m = moves[a, : int(ns.max())] if ns.max() > 0 else np.zeros((a.size, 0), dtype=np.int64)
+    inside = np.arange(m.shape[1])[None, :] < ns[:, None]
+    nd = np.count_nonzero(inside & (m >= 4), axis=1)
+    length[a] = (ns - nd) * step[0] + nd * step[4]
+
+
+def _shortcut_loop(
+    nodes: np.ndarray,
+    moves: np.ndarray,
+    nsteps: np.ndarray,
+    arrived: np.ndarray,
+    nbr: np.ndarray,
+    step: np.ndarray,
+    length: np.ndarray,
+    pos: np.ndarray,
+) -> None:
+    """Local search ``shortcut=True`` (a departure from the paper): shorten every arrived ant's path in place.
+
+    From the start, each step jumps to the furthest later cell of the same path that one legal move
+    reaches (ties: the lowest move number), so a detour whose far end touches an earlier cell is cut out.
+    The result is a legal, simple path from start to goal and never longer (a jump over ``m >= 2`` steps
+    costs at most sqrt(2) < m cells). ``pos`` is an ``(N,)`` buffer of -1 (left as it was found).
+    Plain Python loops: compiled by numba when installed, run as they are otherwise (same result).
+    """
+    tn = np.empty(nodes.shape[1], dtype=np.int64)
+    tm = np.empty(nodes.shape[1], dtype=np.int64)
+    for a in range(nodes.shape[0]):
+        if not arrived[a]:
+            continue
+        n_old = nsteps[a]
+        for i in range(n_old + 1):
+            pos[nodes[a, i]] = i
+        i = 0
+        out = 0
+        nd = 0
+        while i < n_old:
+            p = nodes[a, i]
+            bj = -1
+            bk = -1
+            for k in range(8):
+                j = nbr[p, k]
+                if j >= 0 and pos[j] > bj:
+                    bj = pos[j]
+                    bk = k
+            tm[out] = bk
+            tn[out] = nodes[a, bj]
+            if bk >= 4:
+                nd += 1
+            out += 1
+            i = bj
+        for i in range(n_old + 1):
+            pos[nodes[a, i]] = -1
+        for i in range(out):
+            moves[a, i] = tm[i]
+            nodes[a, i + 1] = tn[i]
+        nsteps[a] = out
+        length[a] = (out - nd) * step[0] + nd * step[4]
+
+
+_shortcut_numba: Any = None
+
+
+def _get_shortcut(backend: str) -> Any:
+    global _shortcut_numba
+    if backend == "numpy" or (backend == "auto" and not HAVE_NUMBA):
+        return _shortcut_loop
+    if _shortcut_numba is None:
+        assert _numba is not None
+        _shortcut_numba = _numba.njit(cache=True, nogil=True)(_shortcut_loop)
+    return _shortcut_numba
 
 
 # ---------------------------------------------------------------------- the colony
@@ -549,7 +822,7 @@ def run_colony(
     tau = np.full((n, 8), tau0)
     step = STEP * res
 
-    walk = _get_walk(p.backend)
+    walk = _get_walk(p.backend, p.dead_end == "backtrack")
     a_n = p.n_ants
     nodes = np.full((a_n, n), -1, dtype=np.int64)
     moves = np.full((a_n, n), -1, dtype=np.int64)
@@ -563,10 +836,17 @@ def run_colony(
     pool: list[tuple[float, np.ndarray]] = []
     curve = np.full(p.n_iterations, math.inf)
     lost = 0
+    backtrack = p.dead_end == "backtrack"
+    cut = _get_shortcut(p.backend) if p.shortcut else None
+    pos_buf = np.full(n, -1, dtype=np.int64)
     for it in range(1, p.n_iterations + 1):
         q0 = adaptive_q0(it, p.n_iterations) if p.adaptive_q0 else p.q0
         w = heur if p.alpha == 0 else (tau * heur if p.alpha == 1 else tau**p.alpha * heur)
         walk(w, nbr, step, start, goal, a_n, q0, rng, nodes, moves, length, nsteps, arrived)
+        if backtrack:
+            _recount_lengths(moves, nsteps, arrived, step, length)
+        if cut is not None:
+            cut(nodes, moves, nsteps, arrived, nbr, step, length, pos_buf)
         ok = np.flatnonzero(arrived)
         lost += a_n - ok.size
         if ok.size:

@@ -12,7 +12,9 @@ Every planner is called as ``plan(grid, start_cell, goal_cell, params=None, rng=
 An unreachable goal is a result (``success=False`` with a ``reason``), never an exception.
 
 Registered names: ``iaco`` (all of the paper's improvements), ``sim1`` (Table 1's "Simulation 1": all but
-the path optimisation), ``aco`` (classic ant colony), ``astar`` (8-connected grid optimum) and ``anyangle``
+the path optimisation), ``iaco-bt`` (IACO whose ants backtrack out of dead ends instead of being dropped:
+a departure, for large maze-like maps), ``iaco-ls`` (``iaco-bt`` plus a local search that shortens every
+ant's grid path before the pheromone update: a departure), ``aco`` (classic ant colony), ``astar`` (8-connected grid optimum) and ``anyangle``
 (shortest polyline through cell centres that keeps the robot radius clear).
 """
 
@@ -92,6 +94,20 @@ def _aco(grid: GridMap, start: Any, goal: Any, params: Any = None, rng: Any = No
     return aco.plan(grid, start, goal, aco.ACOParams.classic() if params is None else params, rng, name="aco")
 
 
+def _iaco_bt(grid: GridMap, start: Any, goal: Any, params: Any = None, rng: Any = None) -> PlanResult:
+    from iaco_dwa import aco
+
+    p = aco.ACOParams.iaco(dead_end="backtrack") if params is None else params
+    return aco.plan(grid, start, goal, p, rng, name="iaco-bt")
+
+
+def _iaco_ls(grid: GridMap, start: Any, goal: Any, params: Any = None, rng: Any = None) -> PlanResult:
+    from iaco_dwa import aco
+
+    p = aco.ACOParams.iaco(dead_end="backtrack", shortcut=True) if params is None else params
+    return aco.plan(grid, start, goal, p, rng, name="iaco-ls")
+
+
 def _astar(grid: GridMap, start: Any, goal: Any, params: Any = None, rng: Any = None) -> PlanResult:
     from iaco_dwa import search
 
@@ -109,6 +125,8 @@ PLANNERS: dict[str, Planner] = {
     "iaco": _iaco,
     "aco": _aco,
     "sim1": _sim1,
+    "iaco-bt": _iaco_bt,
+    "iaco-ls": _iaco_ls,
     "astar": _astar,
     "anyangle": _anyangle,
 }

@@ -151,8 +151,10 @@ def test_params_validated(kw: dict[str, object], msg: str) -> None:
 
 
 def test_registry() -> None:
-    assert set(PLANNERS) == {"iaco", "aco", "sim1", "astar", "anyangle"}
-    with pytest.raises(ScenarioError, match="known: aco, anyangle, astar, iaco, sim1"):
+    # iaco-bt and iaco-ls: the large-map variants (backtracking ants; plus the shortcut local search)
+    assert set(PLANNERS) == {"iaco", "aco", "sim1", "iaco-bt", "iaco-ls", "astar", "anyangle"}
+    assert get_planner("iaco-bt")(classic_20x20(), CLASSIC_START, CLASSIC_GOAL).planner == "iaco-bt"
+    with pytest.raises(ScenarioError, match="known: aco, anyangle, astar, iaco, iaco-bt, iaco-ls, sim1"):
         get_planner("rrt")
 
 
@@ -168,9 +170,14 @@ def test_bad_start_goal_raise_map_error(name: str) -> None:
 # ---------------------------------------------------------------- behaviour
 def test_numpy_and_numba_backends_agree_bit_for_bit() -> None:
     g = classic_20x20()
-    for preset in (ACOParams.classic, ACOParams.simulation1):
-        a = aco.plan(g, CLASSIC_START, CLASSIC_GOAL, preset(backend="numpy", n_iterations=15), rng=3)
-        b = aco.plan(g, CLASSIC_START, CLASSIC_GOAL, preset(backend="numba", n_iterations=15), rng=3)
+    extra: list[dict[str, object]] = [
+        {},
+        dict(dead_end="backtrack"),
+        dict(dead_end="backtrack", shortcut=True),
+    ]
+    for preset, kw in itertools.product((ACOParams.classic, ACOParams.simulation1), extra):
+        a = aco.plan(g, CLASSIC_START, CLASSIC_GOAL, preset(backend="numpy", n_iterations=15, **kw), rng=3)
+        b = aco.plan(g, CLASSIC_START, CLASSIC_GOAL, preset(backend="numba", n_iterations=15, **kw), rng=3)
         assert np.array_equal(a.cells, b.cells)
         assert np.array_equal(a.best_per_iteration, b.best_per_iteration)
         assert a.lost_ants == b.lost_ants and a.iterations == b.iterations
@@ -254,20 +261,28 @@ def _check_grid_path(grid: GridMap, cells: np.ndarray, s: tuple[int, int], g: tu
     maps(),
     st.integers(0, 2**31 - 1),
     st.sampled_from(["x_axis", "line"]),
-    st.sampled_from(["drop", "punish"]),
+    st.sampled_from(["drop", "punish", "backtrack"]),
     st.sampled_from(["paper", "greedy", "shortest"]),
+    st.booleans(),
 )
 def test_colony_paths_are_legal_and_never_beat_the_optima(
-    case: tuple[GridMap, tuple[int, int], tuple[int, int]], seed: int, mu: str, dead: str, smooth: str
+    case: tuple[GridMap, tuple[int, int], tuple[int, int]],
+    seed: int,
+    mu: str,
+    dead: str,
+    smooth: str,
+    cut: bool,
 ) -> None:
     grid, s, g = case
     graph = GridGraph.build(grid)
     nodes, opt = astar(graph, graph.node(s), graph.node(g))
-    params = ACOParams.iaco(mu_mode=mu, dead_end=dead, smoothing=smooth, candidates=2, **FAST)
+    params = ACOParams.iaco(mu_mode=mu, dead_end=dead, smoothing=smooth, candidates=2, shortcut=cut, **FAST)
     r = aco.plan(grid, s, g, params, rng=seed)
     if not nodes.size:
         assert not r.success and r.reason == "goal unreachable from start"
         return
+    if dead == "backtrack":  # a backtracking ant always arrives when the goal is reachable
+        assert r.success and r.lost_ants == 0
     if not r.success:  # reachable, but every ant of these few iterations hit a dead end
         assert r.reason == "all ants lost in dead ends" and r.lost_ants == 80
         return
@@ -277,3 +292,64 @@ def test_colony_paths_are_legal_and_never_beat_the_optima(
     assert grid.path_clearance(r.waypoints) >= 0.175
     aa = anyangle(grid, s, g, 0.175)
     assert r.length >= float(np.hypot(*np.diff(grid.cell_to_world(aa), axis=0).T).sum()) - 1e-9
+
+
+# ---------------------------------------------------------------- large-map departures
+#: A pocket (row 2, columns 1-3) points straight at the goal behind the wall: greedy ants run into it.
+POCKET = ["......", ".@@@@.", "....@.", ".@@@@.", "......"]
+POCKET_PATH = [[2, 0], [1, 0], [0, 0], [0, 1], [0, 2], [0, 3], [0, 4], [0, 5], [1, 5], [2, 5]]
+
+
+@pytest.mark.parametrize("backend", ["numpy", "numba"])
+def test_backtracking_ants_leave_a_dead_end_that_drops_every_greedy_ant(backend: str) -> None:
+    g = GridMap.from_strings(POCKET)
+    kw = dict(adaptive_q0=False, q0=1.0, optimise_path=False, n_ants=3, n_iterations=2, backend=backend)
+    dropped = aco.plan(g, (2, 0), (2, 5), ACOParams.iaco(**kw), rng=0)
+    # always the arg-max: (2, 1) is 4 cells from the goal, (1, 0) and (3, 0) 5.1: every ant enters the pocket
+    assert not dropped.success and dropped.lost_ants == 3 * 2
+    r = aco.plan(g, (2, 0), (2, 5), ACOParams.iaco(dead_end="backtrack", **kw), rng=0)
+    # back out of (2, 3), (2, 2), (2, 1) to the start, then north (N before S on a tie) and round the top
+    assert r.success and r.lost_ants == 0
+    assert r.cells.tolist() == POCKET_PATH and r.grid_length == 9.0
+
+
+def _path_arrays(graph: GridGraph, cells: list[tuple[int, int]]) -> tuple[np.ndarray, np.ndarray]:
+    nodes = np.array([[graph.node(c) for c in cells]], dtype=np.int64)
+    moves = np.array([[int(np.flatnonzero(graph.nbr[a] == b)[0]) for a, b in itertools.pairwise(nodes[0])]])
+    return nodes, moves
+
+
+@pytest.mark.parametrize("backend", ["numpy", "numba"])
+def test_shortcut_cuts_a_detour_by_hand(backend: str) -> None:
+    graph = GridGraph.build(GridMap.from_strings(["...", "...", "..."]))
+    # (0,0) down to (2,0), right, up to (1,1), then NE to (0,2): 4 + sqrt 2 cells
+    nodes, moves = _path_arrays(graph, [(0, 0), (1, 0), (2, 0), (2, 1), (1, 1), (0, 2)])
+    nsteps, arrived, length = np.array([5]), np.array([True]), np.array([4.0 + math.sqrt(2)])
+    pos = np.full(graph.n, -1, dtype=np.int64)
+    aco._get_shortcut(backend)(nodes, moves, nsteps, arrived, graph.nbr, STEP * 0.5, length, pos)
+    # from (0,0) the furthest path cell one move away is (1,1) (SE), from there (0,2) (NE)
+    assert nsteps[0] == 2 and graph.cells[nodes[0, :3]].tolist() == [[0, 0], [1, 1], [0, 2]]
+    assert moves[0, :2].tolist() == [5, 4]
+    assert length[0] == 2 * math.sqrt(2) * 0.5
+    assert np.all(pos == -1)
+    arrived[0] = False  # an ant that did not arrive is left alone
+    length[0] = 7.0
+    aco._get_shortcut(backend)(nodes, moves, nsteps, arrived, graph.nbr, STEP, length, pos)
+    assert length[0] == 7.0 and nsteps[0] == 2
+
+
+def test_large_map_variants_on_a_dungeon_problem(benchmarks) -> None:
+    """den312d problem 15 (optimum 98.21 cells): the paper's IACO drops 100 % of its ants and ends 95 % long."""
+    from iaco_dwa.benchmarks import load_movingai
+
+    grid, problems = next((gr, p) for gr, p in load_movingai(benchmarks / "movingai") if "den312d" in gr.name)
+    pr = problems[15]
+    ratio = {}
+    for name in ("iaco", "iaco-bt", "iaco-ls"):
+        r = get_planner(name)(grid, pr.start, pr.goal, rng=0)
+        assert r.success
+        ratio[name] = r.grid_length / pr.optimal_length
+        assert r.length <= r.grid_length + 1e-9
+    assert ratio["iaco"] > 1.9
+    assert ratio["iaco-bt"] < 1.2
+    assert 1.0 - 1e-9 <= ratio["iaco-ls"] < 1.06
