@@ -25,7 +25,8 @@ def register(sub: Any) -> None:
     m = bs.add_parser("movingai", help="global planners on the MovingAI Dragon Age scenarios")
     m.add_argument("--benchmarks", type=Path, default=None,
                    help="MovingAI folder (default: <shared/benchmarks>/movingai)")  # fmt: skip
-    m.add_argument("--planners", default="iaco,aco,astar,anyangle", help="comma-separated planner names")
+    m.add_argument("--planners", default="iaco,iaco-bt,iaco-ls,aco,astar,anyangle",
+                   help="comma-separated planner names")  # fmt: skip
     m.add_argument("--maps", default=None, help="only these map stems (comma-separated)")
     m.add_argument("--seed", type=int, default=0, help="seed of the ant colonies (default 0)")
     m.add_argument("--anyangle-max-free", type=int, default=2100,
