@@ -737,6 +737,7 @@ _shortcut_numba: Any = None
 
 
 def _get_shortcut(backend: str) -> Any:
+    """The local search of ``shortcut=True`` for ``backend`` (numba-compiled unless ``"numpy"``)."""
     global _shortcut_numba
     if backend == "numpy" or (backend == "auto" and not HAVE_NUMBA):
         return _shortcut_loop

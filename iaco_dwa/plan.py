@@ -12,10 +12,11 @@ Every planner is called as ``plan(grid, start_cell, goal_cell, params=None, rng=
 An unreachable goal is a result (``success=False`` with a ``reason``), never an exception.
 
 Registered names: ``iaco`` (all of the paper's improvements), ``sim1`` (Table 1's "Simulation 1": all but
-the path optimisation), ``iaco-bt`` (IACO whose ants backtrack out of dead ends instead of being dropped:
-a departure, for large maze-like maps), ``iaco-ls`` (``iaco-bt`` plus a local search that shortens every
-ant's grid path before the pheromone update: a departure), ``aco`` (classic ant colony), ``astar`` (8-connected grid optimum) and ``anyangle``
-(shortest polyline through cell centres that keeps the robot radius clear).
+the path optimisation), ``aco`` (classic ant colony), ``astar`` (8-connected grid optimum) and ``anyangle``
+(shortest polyline through cell centres that keeps the robot radius clear). Two IACO variants for large
+maze-like maps, both departures from the paper (``iaco_dwa.aco``): ``iaco-bt`` (ants step back out of dead
+ends instead of being dropped, ``dead_end="backtrack"``) and ``iaco-ls`` (``iaco-bt`` plus a local search
+that cuts detours out of every arrived ant's grid path before the pheromone update, ``shortcut=True``).
 """
 
 from __future__ import annotations

@@ -54,6 +54,8 @@ def main(out: Path) -> None:
         ("sim1", "sim1", None),
         ("iaco", "iaco", None),
         ("iaco", "iaco mu=line", ACOParams.iaco(mu_mode="line")),
+        # not the paper's: ants backtrack out of dead ends, and a shortcut local search (planner iaco-ls)
+        ("iaco", "iaco-ls (departures)", ACOParams.iaco(dead_end="backtrack", shortcut=True)),
     ]
     for name, label, params in variants:
         plan = get_planner(name)
