@@ -13,7 +13,10 @@ An unreachable goal is a result (``success=False`` with a ``reason``), never an 
 
 Registered names: ``iaco`` (all of the paper's improvements), ``sim1`` (Table 1's "Simulation 1": all but
 the path optimisation), ``aco`` (classic ant colony), ``astar`` (8-connected grid optimum) and ``anyangle``
-(shortest polyline through cell centres that keeps the robot radius clear).
+(shortest polyline through cell centres that keeps the robot radius clear). Two IACO variants for large
+maze-like maps, both departures from the paper (``iaco_dwa.aco``): ``iaco-bt`` (ants step back out of dead
+ends instead of being dropped, ``dead_end="backtrack"``) and ``iaco-ls`` (``iaco-bt`` plus a local search
+that cuts detours out of every arrived ant's grid path before the pheromone update, ``shortcut=True``).
 """
 
 from __future__ import annotations
@@ -92,6 +95,20 @@ def _aco(grid: GridMap, start: Any, goal: Any, params: Any = None, rng: Any = No
     return aco.plan(grid, start, goal, aco.ACOParams.classic() if params is None else params, rng, name="aco")
 
 
+def _iaco_bt(grid: GridMap, start: Any, goal: Any, params: Any = None, rng: Any = None) -> PlanResult:
+    from iaco_dwa import aco
+
+    p = aco.ACOParams.iaco(dead_end="backtrack") if params is None else params
+    return aco.plan(grid, start, goal, p, rng, name="iaco-bt")
+
+
+def _iaco_ls(grid: GridMap, start: Any, goal: Any, params: Any = None, rng: Any = None) -> PlanResult:
+    from iaco_dwa import aco
+
+    p = aco.ACOParams.iaco(dead_end="backtrack", shortcut=True) if params is None else params
+    return aco.plan(grid, start, goal, p, rng, name="iaco-ls")
+
+
 def _astar(grid: GridMap, start: Any, goal: Any, params: Any = None, rng: Any = None) -> PlanResult:
     from iaco_dwa import search
 
@@ -109,6 +126,8 @@ PLANNERS: dict[str, Planner] = {
     "iaco": _iaco,
     "aco": _aco,
     "sim1": _sim1,
+    "iaco-bt": _iaco_bt,
+    "iaco-ls": _iaco_ls,
     "astar": _astar,
     "anyangle": _anyangle,
 }
