@@ -23,7 +23,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from iaco_dwa.aco import ACOParams
-from iaco_dwa.dwa import IDWA, DWAParams, DWAWeights, Obstacles, RobotState
+from iaco_dwa.dwa import IDWA, DWAParams, DWAWeights, Obstacles, RobotState, wrap_angle
 from iaco_dwa.errors import ParameterError, ScenarioError
 from iaco_dwa.follower import FollowerParams, PathFollower
 from iaco_dwa.grid import GridMap
@@ -122,6 +122,21 @@ class AgentConfig:
         replan_near: Hits within robot radius plus this [m] of the path ahead block it.
         predict_s: Predict where moving clusters of scan hits go this far ahead [s] and show the DWA the
             strip they sweep (:class:`sim.moving.MotionPredictor`; 0: off).
+        sharp_turn: Turn on the spot when the point the DWA aims at lies more than this angle [rad] off the
+            heading (0: off, the default). A departure from the paper, whose IDWA never turns in place: Eq
+            (10) scales every candidate's turn rate by ``v / v_max`` and the window is centred on the turn
+            rate just driven, so below full speed the turn rate cannot build up (the tightest reachable
+            circle is about ``v_max (1 - v / v_max) / (accel_w dt)`` in radius: 1.3 m at 0.1 m/s), and near
+            obstacles the fuzzy weights give the heading almost no weight; after a key node that needs a
+            sharp turn the robot then drifts on into a pocket (BARN worlds 138, 192, 258). Only agents with a
+            global path use it: their aim point is on a line of sight with the robot (free for its body on
+            the map), so facing it is safe; an agent aimed at the final goal (``dwa``, ``dwa-fixed``) would
+            turn back into the obstacle it goes round. See :meth:`IdwaAgent._sharp_turn`.
+        sharp_turn_exit: The turn on the spot ends, and the DWA takes over again, once the aim point lies
+            within this angle [rad] of the heading (must be below ``sharp_turn``). Small, because the DWA
+            starts from rest where Eq (10) allows almost no turn: what is left of the error is driven as a
+            straight line for the first metre. 5 deg (9 cm off after 1 m); with 15 deg BARN world 228 ended
+            stuck, its straight line after the turn grazing an obstacle.
     """
 
     aco: dict[str, Any] = field(default_factory=dict)
@@ -140,8 +155,19 @@ class AgentConfig:
     replan_progress: float = 0.3  # [m]
     replan_near: float = 0.1  # [m]
     predict_s: float = 0.0  # [s]
+    sharp_turn: float = 0.0  # [rad]
+    sharp_turn_exit: float = math.radians(5.0)  # [rad]
 
     def __post_init__(self) -> None:
+        if not (math.isfinite(self.sharp_turn) and 0.0 <= self.sharp_turn <= math.pi):
+            raise ParameterError(f"AgentConfig.sharp_turn must lie in [0, pi] rad, got {self.sharp_turn!r}")
+        if not (math.isfinite(self.sharp_turn_exit) and self.sharp_turn_exit > 0.0):
+            raise ParameterError(f"AgentConfig.sharp_turn_exit must be > 0 rad, got {self.sharp_turn_exit!r}")
+        if self.sharp_turn > 0.0 and self.sharp_turn_exit >= self.sharp_turn:
+            raise ParameterError(
+                f"AgentConfig.sharp_turn_exit ({self.sharp_turn_exit!r} rad) must be below sharp_turn "
+                f"({self.sharp_turn!r} rad)"
+            )
         if not (math.isfinite(self.memory_blind) and self.memory_blind >= 0):
             raise ParameterError(f"memory_blind must be >= 0 m, got {self.memory_blind!r}")
         if not (math.isfinite(self.shortcut_slack) and 0.0 <= self.shortcut_slack <= 1.0):
@@ -265,6 +291,7 @@ class IdwaAgent:
             self._predictor = MotionPredictor(horizon=self.cfg.predict_s)
         self._memory = ObstacleMemory(keep_s=self.cfg.memory_s, blind=self.cfg.memory_blind)
         self._still_since: float | None = None
+        self._turning = False  # turning on the spot towards the aim point (cfg.sharp_turn)
         self._idwa = IDWA(self.cfg.dwa)
         sub = replace(self.cfg.subgoal, goal_tolerance=goal_tolerance)
         self.plan = (
@@ -302,6 +329,9 @@ class IdwaAgent:
         )  # fmt: skip
         d = step.decision
         v_cmd, w_cmd = float(d.v), float(d.w)
+        sharp = self._sharp_turn(state, aim)
+        if sharp is not None:
+            v_cmd, w_cmd = sharp
         # Recovery: Eq (10) scales w with v, so a robot that has come to a stop facing away from its sub-goal
         # can never turn back by DWA alone. After standing still for a while, rotate in place towards the
         # sub-goal (a disc cannot hit anything by turning on the spot), then hand back to the DWA.
@@ -339,6 +369,27 @@ class IdwaAgent:
             admissible=bool(d.admissible),
             replanned=replanned,
         )
+
+    def _sharp_turn(self, state: RobotState, aim: tuple[float, float]) -> tuple[float, float] | None:
+        """The command ``(v, w)`` [m/s, rad/s] of a turn on the spot towards ``aim``, or None to let the DWA drive.
+
+        With ``cfg.sharp_turn`` > 0 and a global path: once the bearing of ``aim`` (world [m]) lies more than
+        ``sharp_turn`` off the heading, the robot stops (``v = 0``) and turns towards it at up to ``w_max``
+        (twice the heading error per second, and within the dynamic window's angular acceleration) until
+        the error has dropped below ``sharp_turn_exit``. A disc turning on the spot sweeps no new ground.
+        """
+        cfg = self.cfg
+        if cfg.sharp_turn <= 0.0 or self.global_algo is None:
+            return None
+        err = float(wrap_angle(math.atan2(aim[1] - state.y, aim[0] - state.x) - state.yaw))
+        limit = cfg.sharp_turn_exit if self._turning else cfg.sharp_turn
+        self._turning = abs(err) > limit
+        if not self._turning:
+            return None
+        p = cfg.dwa
+        w = math.copysign(min(p.w_max, 2.0 * abs(err)), err)
+        w = min(max(w, state.w - p.accel_w * p.dt), state.w + p.accel_w * p.dt)
+        return 0.0, w
 
     def _replan_if_blocked(self, t: float, xy: tuple[float, float], points: np.ndarray) -> bool:
         """Re-plan when the path ahead is blocked by what the scan sees (``cfg.replan_after``).
