@@ -137,6 +137,13 @@ class AgentConfig:
             starts from rest where Eq (10) allows almost no turn: what is left of the error is driven as a
             straight line for the first metre. 5 deg (9 cm off after 1 m); with 15 deg BARN world 228 ended
             stuck, its straight line after the turn grazing an obstacle.
+        crawl_speed: With ``sharp_turn`` on, the turn on the spot also starts at the smaller angle
+            ``crawl_turn`` while the DWA's chosen speed is below this [m/s] (0: never). Below 0.1 m/s Eq (10)
+            leaves at most a fifth of the window's turn rate (about 4 deg/s at the fixed point), so a DWA
+            that crawls because every faster arc would collide cannot steer out of the heading it is in
+            (BARN world 294: 20-40 deg off the aim, crawling for 15 s into a corner).
+        crawl_turn: The angle [rad] between the aim point and the heading that starts a turn on the spot
+            while crawling (between ``sharp_turn_exit`` and ``sharp_turn``).
     """
 
     aco: dict[str, Any] = field(default_factory=dict)
@@ -157,6 +164,8 @@ class AgentConfig:
     predict_s: float = 0.0  # [s]
     sharp_turn: float = 0.0  # [rad]
     sharp_turn_exit: float = math.radians(5.0)  # [rad]
+    crawl_speed: float = 0.0  # [m/s]
+    crawl_turn: float = math.radians(20.0)  # [rad]
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.sharp_turn) and 0.0 <= self.sharp_turn <= math.pi):
@@ -167,6 +176,14 @@ class AgentConfig:
             raise ParameterError(
                 f"AgentConfig.sharp_turn_exit ({self.sharp_turn_exit!r} rad) must be below sharp_turn "
                 f"({self.sharp_turn!r} rad)"
+            )
+        if not (math.isfinite(self.crawl_speed) and self.crawl_speed >= 0.0):
+            raise ParameterError(f"AgentConfig.crawl_speed must be >= 0 m/s, got {self.crawl_speed!r}")
+        crawling = self.sharp_turn > 0.0 and self.crawl_speed > 0.0
+        if crawling and not (self.sharp_turn_exit < self.crawl_turn <= self.sharp_turn):
+            raise ParameterError(
+                f"AgentConfig.crawl_turn ({self.crawl_turn!r} rad) must lie above sharp_turn_exit "
+                f"({self.sharp_turn_exit!r} rad) and not above sharp_turn ({self.sharp_turn!r} rad)"
             )
         if not (math.isfinite(self.memory_blind) and self.memory_blind >= 0):
             raise ParameterError(f"memory_blind must be >= 0 m, got {self.memory_blind!r}")
@@ -329,7 +346,7 @@ class IdwaAgent:
         )  # fmt: skip
         d = step.decision
         v_cmd, w_cmd = float(d.v), float(d.w)
-        sharp = self._sharp_turn(state, aim)
+        sharp = self._sharp_turn(state, aim, float(d.v))
         if sharp is not None:
             v_cmd, w_cmd = sharp
         # Recovery: Eq (10) scales w with v, so a robot that has come to a stop facing away from its sub-goal
@@ -370,19 +387,25 @@ class IdwaAgent:
             replanned=replanned,
         )
 
-    def _sharp_turn(self, state: RobotState, aim: tuple[float, float]) -> tuple[float, float] | None:
+    def _sharp_turn(
+        self, state: RobotState, aim: tuple[float, float], v_dwa: float
+    ) -> tuple[float, float] | None:
         """The command ``(v, w)`` [m/s, rad/s] of a turn on the spot towards ``aim``, or None to let the DWA drive.
 
         With ``cfg.sharp_turn`` > 0 and a global path: once the bearing of ``aim`` (world [m]) lies more than
-        ``sharp_turn`` off the heading, the robot stops (``v = 0``) and turns towards it at up to ``w_max``
-        (twice the heading error per second, and within the dynamic window's angular acceleration) until
-        the error has dropped below ``sharp_turn_exit``. A disc turning on the spot sweeps no new ground.
+        ``sharp_turn`` off the heading (or more than ``crawl_turn`` while the DWA's speed ``v_dwa`` [m/s] is
+        below ``crawl_speed``), the robot stops (``v = 0``) and turns towards it at up to ``w_max`` (twice
+        the heading error per second, and within the dynamic window's angular acceleration) until the error
+        has dropped below ``sharp_turn_exit``. A disc turning on the spot sweeps no new ground.
         """
         cfg = self.cfg
         if cfg.sharp_turn <= 0.0 or self.global_algo is None:
             return None
         err = float(wrap_angle(math.atan2(aim[1] - state.y, aim[0] - state.x) - state.yaw))
-        limit = cfg.sharp_turn_exit if self._turning else cfg.sharp_turn
+        if self._turning:
+            limit = cfg.sharp_turn_exit
+        else:
+            limit = cfg.crawl_turn if abs(v_dwa) < cfg.crawl_speed else cfg.sharp_turn
         self._turning = abs(err) > limit
         if not self._turning:
             return None

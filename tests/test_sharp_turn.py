@@ -19,15 +19,16 @@ GOAL = (3.0, 2.0)  # straight east of the start on an empty map: the aim point l
 ENTER, EXIT = math.radians(60.0), math.radians(5.0)
 
 
-def _agent(name: str, sharp_turn: float):  # type: ignore[no-untyped-def]
-    ag = make_agent(name, AgentConfig(sharp_turn=sharp_turn, sharp_turn_exit=EXIT))
+def _agent(name: str, sharp_turn: float, crawl_speed: float = 0.0):  # type: ignore[no-untyped-def]
+    cfg = AgentConfig(sharp_turn=sharp_turn, sharp_turn_exit=EXIT, crawl_speed=crawl_speed)
+    ag = make_agent(name, cfg)
     grid = GridMap(np.zeros((40, 40), dtype=bool), 0.1)
     ag.reset(grid, (*START, 0.0), GOAL, 0.2, np.random.default_rng(0), None)
     return ag
 
 
-def _obs(yaw_deg: float, w: float = 0.0, t: float = 0.0) -> Observation:
-    return Observation(t, (*START, math.radians(yaw_deg)), (0.0, w), np.zeros((0, 2)))
+def _obs(yaw_deg: float, w: float = 0.0, t: float = 0.0, v: float = 0.0) -> Observation:
+    return Observation(t, (*START, math.radians(yaw_deg)), (v, w), np.zeros((0, 2)))
 
 
 def test_aim_far_off_the_heading_stops_and_turns_towards_it() -> None:
@@ -61,6 +62,24 @@ def test_the_turn_ends_below_the_exit_angle_with_hysteresis() -> None:
     assert (got.v, got.w) == (want.v, want.w)
 
 
+def test_a_crawling_dwa_turns_on_the_spot_at_the_smaller_angle() -> None:
+    # 30 deg off: below sharp_turn (60) but above crawl_turn (20 deg, the default)
+    assert AgentConfig().crawl_turn == pytest.approx(math.radians(20.0))
+    plain = _agent("astar-dwa", ENTER).act(_obs(-30.0))  # from rest the DWA crawls (v <= 0.02 m/s) ...
+    assert 0.0 < plain.v <= 0.02 + 1e-12
+    a = _agent("astar-dwa", ENTER, crawl_speed=0.1).act(_obs(-30.0))  # ... which now starts a turn
+    assert (a.v, a.w) == (0.0, pytest.approx(math.pi / 10, abs=1e-12))
+    # at speed the DWA keeps control: it can still steer there
+    fast, want = (
+        _agent("astar-dwa", ENTER, 0.1).act(_obs(-30.0, v=0.3)),
+        _agent("astar-dwa", ENTER).act(_obs(-30.0, v=0.3)),
+    )
+    assert want.v >= 0.1 and (fast.v, fast.w) == (want.v, want.w)
+    # 15 deg off: below crawl_turn, the crawl goes on
+    got, want = _agent("astar-dwa", ENTER, 0.1).act(_obs(-15.0)), _agent("astar-dwa", ENTER).act(_obs(-15.0))
+    assert (got.v, got.w) == (want.v, want.w)
+
+
 def test_agents_without_a_global_path_never_turn_on_the_spot() -> None:
     for name in ("dwa", "dwa-fixed"):
         got, want = _agent(name, ENTER).act(_obs(-120.0)), _agent(name, 0.0).act(_obs(-120.0))
@@ -74,6 +93,9 @@ def test_agents_without_a_global_path_never_turn_on_the_spot() -> None:
         ({"sharp_turn": 4.0}, "sharp_turn must lie in"),
         ({"sharp_turn_exit": 0.0}, "sharp_turn_exit must be > 0"),
         ({"sharp_turn": 0.5, "sharp_turn_exit": 0.5}, "must be below sharp_turn"),
+        ({"crawl_speed": -0.1}, "crawl_speed must be >= 0"),
+        ({"sharp_turn": 1.0, "crawl_speed": 0.1, "crawl_turn": 0.05}, "must lie above sharp_turn_exit"),
+        ({"sharp_turn": 1.0, "crawl_speed": 0.1, "crawl_turn": 1.1}, "not above sharp_turn"),
     ],
 )
 def test_bad_sharp_turn_angles_are_rejected(kw: dict[str, float], match: str) -> None:
@@ -83,11 +105,17 @@ def test_bad_sharp_turn_angles_are_rejected(kw: dict[str, float], match: str) ->
 
 def test_barn_params_turn_on_the_spot() -> None:
     assert BARN_PARAMS["agent.sharp_turn"] == pytest.approx(ENTER)
+    assert BARN_PARAMS["agent.crawl_speed"] == pytest.approx(0.1)
+    # the paper's IDWA stays one override away
+    AgentConfig(**{"sharp_turn": 0.0, "crawl_speed": BARN_PARAMS["agent.crawl_speed"]})
 
 
-@pytest.mark.parametrize("world", [138, 258])
-def test_barn_world_with_a_sharp_key_node_is_reached(benchmarks, world: int) -> None:
-    # Without the turn on the spot IACO-DWA drifts past the key node into a pocket and ends stuck.
+@pytest.mark.parametrize(
+    ("world", "planner"), [(138, "iaco-dwa"), (192, "iaco-dwa"), (258, "iaco-dwa"), (294, "astar-dwa")]
+)
+def test_barn_world_with_a_sharp_key_node_is_reached(benchmarks, world: int, planner: str) -> None:
+    # Without the turn on the spot the robot drifts past the key node (138, 192, 258) or crawls into a corner
+    # (294) and ends stuck (seed 0).
     w = {x.id: x for x in load_barn(benchmarks / "barn")}[world]
-    r = run_episode(barn_scenario(w, planner="iaco-dwa"), seed=0)
+    r = run_episode(barn_scenario(w, planner=planner), seed=0)
     assert r.outcome == "reached" and r.collisions == 0 and r.min_clearance > 0.0
