@@ -131,7 +131,11 @@ class AgentConfig:
             sharp turn the robot then drifts on into a pocket (BARN worlds 138, 192, 258). Only agents with a
             global path use it: their aim point is on a line of sight with the robot (free for its body on
             the map), so facing it is safe; an agent aimed at the final goal (``dwa``, ``dwa-fixed``) would
-            turn back into the obstacle it goes round. See :meth:`IdwaAgent._sharp_turn`.
+            turn back into the obstacle it goes round. See :meth:`IdwaAgent._sharp_turn`. Off by default
+            (on in ``sim.scenarios.BARN_PARAMS``): switched on everywhere (60 deg, ``crawl_speed`` 0.1), the
+            carton room with a slip patch went from 20/20 reached to 20/20 collisions (the robot, turned on the
+            spot at the start, enters the patch straight at 0.39 m/s instead of 0.14 and cannot stop on it),
+            and corridor_blocked's smallest clearance fell from 0.20 m to 0.01 m.
         sharp_turn_exit: The turn on the spot ends, and the DWA takes over again, once the aim point lies
             within this angle [rad] of the heading (must be below ``sharp_turn``). Small, because the DWA
             starts from rest where Eq (10) allows almost no turn: what is left of the error is driven as a
