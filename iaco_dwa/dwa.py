@@ -51,10 +51,12 @@ __all__ = [
     "DWAWeights",
     "HeadingCritic",
     "IDWAStep",
+    "MovingPoints",
     "Obstacles",
     "RobotState",
     "VelocityCritic",
     "dynamic_window",
+    "moving_clearance",
     "rollout",
     "wrap_angle",
 ]
@@ -88,6 +90,8 @@ class DWAParams:
     clearance_cap: float = 1.0  # [m] the Dist critic saturates at this clearance
     clearance_stride: int = 1  # [steps] sampled fallback only (sweeps >= pi): check every this many steps
     normalisation: str = "sum"  # delta of Eq (9): "sum" (score / sum over candidates) or "minmax"
+    velocity_score: str = "abs"  # Vel of Eq (9): "abs" (|v|) or "forward" (max(v, 0): reversing earns nothing)
+    moving_step: float = 0.05  # [s] time step of the check against moving obstacles (moving_clearance)
 
     def __post_init__(self) -> None:
         positive = ("v_max", "accel_v", "w_max", "accel_w", "v_resolution", "w_resolution", "dt", "horizon")
@@ -112,6 +116,12 @@ class DWAParams:
             raise ParameterError(
                 f"DWAParams.clearance_stride must be an int >= 1, got {self.clearance_stride!r}"
             )
+        if self.velocity_score not in ("abs", "forward"):
+            raise ParameterError(
+                f"DWAParams.velocity_score must be 'abs' or 'forward', got {self.velocity_score!r}"
+            )
+        if not (isinstance(self.moving_step, int | float) and math.isfinite(self.moving_step) and self.moving_step > 0):
+            raise ParameterError(f"DWAParams.moving_step must be a positive finite number, got {self.moving_step!r}")
         if self.normalisation not in ("sum", "minmax"):
             raise ParameterError(
                 f"DWAParams.normalisation must be 'sum' or 'minmax', got {self.normalisation!r}"
@@ -349,6 +359,140 @@ class Obstacles:
         return float(self.distance(np.array([x, y]))[()])
 
 
+@dataclass(frozen=True, eq=False)
+class MovingPoints:
+    """Obstacle points that move at constant velocity: the constant-velocity model of tracked scan clusters.
+
+    Point ``k`` is at ``points[k] + t * velocities[k]`` at time ``t`` [s] from now, a disc of ``radius``.
+
+    Attributes:
+        points: ``(M, 2)`` world ``(x, y)`` now [m].
+        velocities: ``(M, 2)`` world velocity [m/s].
+        radius: Radius of every disc [m] (a margin for the velocity estimate's error).
+        stop_after: ``(M,)`` time [s] after which each point stands still (``inf``: never; default), e.g.
+            where its path meets a wall of the map.
+        turn_back: ``(M,)`` bool: at ``stop_after`` the point turns back (velocity ``-velocities``) instead
+            of standing still (default False).
+    """
+
+    points: np.ndarray
+    velocities: np.ndarray
+    radius: float = 0.0
+    stop_after: np.ndarray | None = None
+    turn_back: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        pts = np.array(self.points, dtype=float, copy=True).reshape(-1, 2)
+        vel = np.array(self.velocities, dtype=float, copy=True).reshape(-1, 2)
+        if pts.shape != vel.shape:
+            raise ParameterError(f"MovingPoints: {len(pts)} points but {len(vel)} velocities")
+        stop = (
+            np.full(len(pts), math.inf)
+            if self.stop_after is None
+            else np.array(self.stop_after, dtype=float, copy=True).reshape(-1)
+        )
+        if stop.shape != (len(pts),) or np.isnan(stop).any() or (stop < 0).any():
+            raise ParameterError("MovingPoints.stop_after must hold one time >= 0 [s] per point")
+        back = (
+            np.zeros(len(pts), dtype=bool)
+            if self.turn_back is None
+            else np.array(self.turn_back, dtype=bool, copy=True).reshape(-1)
+        )
+        if back.shape != (len(pts),):
+            raise ParameterError("MovingPoints.turn_back must hold one bool per point")
+        stop.setflags(write=False)
+        back.setflags(write=False)
+        object.__setattr__(self, "stop_after", stop)
+        object.__setattr__(self, "turn_back", back)
+        if not (np.isfinite(pts).all() and np.isfinite(vel).all()):
+            raise ParameterError("MovingPoints: points and velocities must be finite")
+        if not (math.isfinite(self.radius) and self.radius >= 0):
+            raise ParameterError(f"MovingPoints.radius must be finite and >= 0, got {self.radius!r}")
+        pts.setflags(write=False)
+        vel.setflags(write=False)
+        object.__setattr__(self, "points", pts)
+        object.__setattr__(self, "velocities", vel)
+
+    def __len__(self) -> int:
+        return int(self.points.shape[0])
+
+    def nearest_distance(self, x: float, y: float) -> float:
+        """Distance [m] from one world point to the nearest disc surface now (``inf`` if there is none)."""
+        if not len(self):
+            return math.inf
+        return float(np.hypot(self.points[:, 0] - x, self.points[:, 1] - y).min()) - self.radius
+
+
+def moving_clearance(
+    state: RobotState,
+    v: np.ndarray,
+    w: np.ndarray,
+    params: DWAParams,
+    moving: MovingPoints,
+    brake_from: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Clearance of each constant-``(v, w)`` path against obstacles moving at constant velocity.
+
+    The robot follows the exact arc of :func:`rollout`, obstacle point ``k`` the line ``p_k + t u_k``; both are
+    sampled every ``h = params.moving_step`` over ``[0, horizon]`` (``t = 0`` included). Between two samples
+    ``d_j``, ``d_{j+1}`` of their distance the relative position moves at most ``S h`` with
+    ``S = |v| + |u_k|``, so by the triangle inequality the distance over the interval is at least
+    ``(d_j + d_{j+1} - S h) / 2``: the result is a lower bound of the true continuous clearance (never
+    optimistic; at most ``S h / 2`` pessimistic, 2.5 cm at 0.5 + 0.5 m/s and h = 0.05 s, and exact when the
+    distance changes monotonically at the full rate ``S``, as head-on).
+
+    Args:
+        state: Start pose.
+        v, w: ``(N,)`` commands [m/s], [rad/s].
+        params: ``horizon``, ``moving_step`` and ``robot_radius``.
+        moving: The moving obstacles (each stops at its ``stop_after``, or turns back with ``turn_back``).
+        brake_from: ``(N,)`` NaN for constant-``(v, w)`` paths; for a braking path (see
+            :func:`braking_candidates`) the speed [m/s] it starts from: it runs along the same circle as
+            ``(v, w)``, its arc length at time ``t`` is ``min(b t - a t^2 / 2, |v| T)`` (``a = accel_v``).
+
+    Returns:
+        ``(clearance, first_contact)``, each ``(N,)``: the smallest robot-surface-to-disc-surface distance
+        bound [m] (``inf`` without moving obstacles), and the start time [s] of the first interval whose bound
+        reaches 0 (``inf``: no contact within the horizon).
+    """
+    v = np.asarray(v, dtype=float)
+    w = np.asarray(w, dtype=float)
+    n = v.size
+    if not len(moving) or n == 0:
+        return np.full(n, math.inf), np.full(n, math.inf)
+    horizon = params.steps * params.dt
+    k = max(1, math.ceil(horizon / params.moving_step - 1e-9))
+    h = horizon / k
+    t = h * np.arange(k + 1)  # (K+1,)
+    tn = np.broadcast_to(t, (n, k + 1))
+    vmax = np.abs(v)
+    if brake_from is not None and np.isfinite(brake_from).any():
+        b = np.asarray(brake_from, dtype=float)
+        br = np.isfinite(b)
+        a = params.accel_v
+        length = np.abs(v[br]) * horizon  # the braking path's whole length
+        arc_len = np.minimum(b[br, None] * np.minimum(t, b[br, None] / a) - 0.5 * a * np.minimum(t, b[br, None] / a) ** 2,
+                             length[:, None])  # fmt: skip
+        tn = tn.copy()
+        tn[br] = arc_len / np.maximum(np.abs(v[br]), 1e-12)[:, None]  # time along the equivalent (v, w) arc
+        vmax = vmax.copy()
+        vmax[br] = b[br]
+    robot = _arcs_at(state, v, w, tn)[..., :2]  # (N, K+1, 2)
+    stop = moving.stop_after[:, None]
+    # (M, K+1) signed travel time: forward until stop_after, then standing, or walking back with turn_back
+    tm = np.minimum(t[None, :], stop) - np.where(moving.turn_back[:, None], np.maximum(t[None, :] - stop, 0.0), 0.0)
+    obs = moving.points[:, None, :] + moving.velocities[:, None, :] * tm[..., None]  # (M, K+1, 2)
+    d = np.hypot(robot[:, None, :, 0] - obs[None, :, :, 0], robot[:, None, :, 1] - obs[None, :, :, 1])
+    speed = vmax[:, None] + np.hypot(*moving.velocities.T)[None, :]  # (N, M)
+    low = 0.5 * (d[..., :-1] + d[..., 1:] - (speed * h)[..., None])  # (N, M, K)
+    low = np.minimum(low, np.minimum(d[..., :-1], d[..., 1:]))  # never above a sampled distance
+    gap = low - params.robot_radius - moving.radius
+    clearance = gap.min(axis=(1, 2))
+    hit = (gap <= 0.0).any(axis=1)  # (N, K)
+    first = np.where(hit.any(axis=1), t[np.argmax(hit, axis=1)], math.inf)
+    return clearance, first
+
+
 # ---------------------------------------------------------------------------------------------- window, rollout
 def dynamic_window(state: RobotState, params: DWAParams) -> tuple[float, float, float, float]:
     """The dynamic window ``(v_lo, v_hi, w_lo, w_hi)`` [m/s, rad/s].
@@ -459,6 +603,58 @@ def _arcs(state: RobotState, v: np.ndarray, w: np.ndarray, times: np.ndarray) ->
     return np.stack([x, y, yaw], axis=-1)
 
 
+def _arcs_at(state: RobotState, v: np.ndarray, w: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """``(N, K, 3)`` poses of constant ``(v, w)`` arcs, candidate ``i`` at its own ``times[i]`` ``(N, K)`` [s]."""
+    v = np.asarray(v, dtype=float)[:, None]
+    w = np.asarray(w, dtype=float)[:, None]
+    t = np.asarray(times, dtype=float)
+    yaw = state.yaw + w * t
+    straight = np.abs(w) < _STRAIGHT
+    w_safe = np.where(straight, 1.0, w)
+    s0, c0 = math.sin(state.yaw), math.cos(state.yaw)
+    x = np.where(straight, state.x + v * t * c0, state.x + v / w_safe * (np.sin(yaw) - s0))
+    y = np.where(straight, state.y + v * t * s0, state.y - v / w_safe * (np.cos(yaw) - c0))
+    return np.stack([x, y, yaw], axis=-1)
+
+
+def braking_candidates(
+    state: RobotState, params: DWAParams, v: np.ndarray, w: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Add braking paths to a candidate set (used with moving obstacles; not part of the paper).
+
+    A constant-``(v, w)`` rollout cannot stop: moving fast, every candidate of the window keeps its speed for
+    the whole horizon, and an obstacle crossing ahead leaves none admissible. A braking path starts at the
+    robot's speed ``b = state.v > 0``, decelerates at ``accel_v`` to a stop and holds the curvature ``w / v``
+    of one of the window's slowest candidates (``v = v_lo``). Its first command is that candidate's, and it runs
+    along the same circle, so geometrically it *is* the constant arc ``(L / T, (w / v) L / T)`` with ``L`` the
+    braking distance (within the horizon ``T``): the static clearance and the critics take it as that arc
+    (exact), :func:`moving_clearance` with its true timing.
+
+    Returns:
+        ``(v, w, cmd_v, cmd_w, brake_from)``, each ``(N + B,)``: the arcs to check, the commands to send, and
+        NaN or the braking path's start speed.
+    """
+    nan = np.full(v.shape, math.nan)
+    v_lo = float(v.min()) if v.size else 0.0
+    b = float(state.v)
+    if not v.size or v_lo <= 0.0 or b <= 0.0:
+        return v, w, v, w, nan
+    row = np.flatnonzero(v == v_lo)
+    kappa = w[row] / v_lo  # [1/m]
+    horizon = params.steps * params.dt
+    a = params.accel_v
+    t_stop = min(b / a, horizon)
+    length = b * t_stop - 0.5 * a * t_stop * t_stop
+    v_eq = np.full(row.size, length / horizon)
+    return (
+        np.concatenate([v, v_eq]),
+        np.concatenate([w, kappa * v_eq]),
+        np.concatenate([v, v[row]]),
+        np.concatenate([w, w[row]]),
+        np.concatenate([nan, np.full(row.size, b)]),
+    )
+
+
 # ---------------------------------------------------------------------------------------------- critics
 @dataclass(frozen=True)
 class CriticContext:
@@ -525,11 +721,17 @@ class ClearanceCritic:
 
 @dataclass(frozen=True)
 class VelocityCritic:
-    """``Vel(v, w)`` of Eq (9): the candidate's linear speed ``|v|`` [m/s]."""
+    """``Vel(v, w)`` of Eq (9): the candidate's linear speed ``|v|`` [m/s].
+
+    With ``params.velocity_score = "forward"`` it is ``max(v, 0)``: a window that reaches into reversing
+    (``v_min < 0``) then offers backing off as a way out, never as progress.
+    """
 
     name: str = "velocity"
 
     def score(self, ctx: CriticContext) -> np.ndarray:
+        if ctx.params.velocity_score == "forward":
+            return np.maximum(ctx.v, 0.0)
         return np.abs(ctx.v)
 
 
@@ -621,6 +823,7 @@ class DWAPlanner:
         weights: DWAWeights,
         angular_correction: bool = False,
         keep_trajectories: bool = False,
+        moving: MovingPoints | None = None,
     ) -> DWADecision:
         """One control step; see the module docstring for the method.
 
@@ -631,6 +834,12 @@ class DWAPlanner:
             weights: ``alpha, beta, gamma`` of Eq (9).
             angular_correction: Apply Eq (10) to the candidates.
             keep_trajectories: Return every candidate's trajectory (for logs and plots).
+            moving: Obstacles moving at constant velocity (not part of the paper): a candidate is admissible
+                only if it also keeps clear of where they will be at every moment of the horizon
+                (:func:`moving_clearance`), and its clearance is the smaller of the two. When then nothing
+                is admissible, the planner evades instead of stopping: of the candidates clear of the still
+                obstacles it drives the one whose first contact with a moving one comes latest (ties: the
+                larger clearance), reported as ``admissible=False`` with reason ``"evade: ..."``.
 
         Returns:
             The decision with its full breakdown. Deterministic: same inputs, same decision.
@@ -638,6 +847,9 @@ class DWAPlanner:
         p = self.params
         goal = np.asarray(goal_xy, dtype=float).reshape(2)
         v, w = candidates(state, p, angular_correction)
+        cmd_v, cmd_w, brake_from = v, w, None
+        if moving is not None and len(moving):
+            v, w, cmd_v, cmd_w, brake_from = braking_candidates(state, p, v, w)
         r = p.robot_radius
         traj = rollout(state, v, w, p) if keep_trajectories else None
         horizon = p.steps * p.dt
@@ -663,9 +875,16 @@ class DWAPlanner:
             big = ~small
             tr_b = traj[big] if traj is not None else rollout(state, v[big], w[big], p)
             clearance[big], collision[big] = self._sampled_clearance(tr_b, v[big], w[big], obstacles)
+        first_contact: np.ndarray | None = None
+        static_ok = ~collision
+        if moving is not None and len(moving):
+            mc, first_contact = moving_clearance(state, v, w, p, moving, brake_from)
+            clearance = np.minimum(clearance, mc)
+            collision = collision | (mc <= 0.0)
         # Fox et al.'s braking condition: the robot must be able to stop within the checked free distance.
         # v^2 / (2 a) > |v| T  <=>  |v| > 2 a T
-        mask = ~(collision | (np.abs(v) > 2.0 * p.accel_v * horizon))
+        brake = np.abs(v) > 2.0 * p.accel_v * horizon
+        mask = ~(collision | brake)
         end = np.stack([state.x + geo[4], state.y + geo[5], state.yaw + w * horizon], axis=1)
         ctx = CriticContext(state, goal, v, w, end, clearance, p, traj)
         wts = (weights.alpha, weights.beta, weights.gamma)
@@ -683,8 +902,8 @@ class DWAPlanner:
             i = int(np.argmax(total))
             chosen = traj[i] if traj is not None else _single_arc(state, float(v[i]), float(w[i]), p)
             return DWADecision(
-                float(v[i]),
-                float(w[i]),
+                float(cmd_v[i]),
+                float(cmd_w[i]),
                 True,
                 "ok",
                 chosen,
@@ -696,6 +915,17 @@ class DWAPlanner:
                 i,
                 traj if keep_trajectories else None,
             )
+        if first_contact is not None and (static_ok & ~brake).any():
+            ok = static_ok & ~brake
+            key = np.where(ok, first_contact, -np.inf)
+            best = np.flatnonzero(key == key.max())
+            i = int(best[np.argmax(clearance[best])])
+            return DWADecision(
+                float(cmd_v[i]), float(cmd_w[i]), False,
+                f"evade: every candidate meets a moving obstacle, the latest after {first_contact[i]:.2f} s",
+                _single_arc(state, float(v[i]), float(w[i]), p), cand, mask, clearance, scores, total, i,
+                traj if keep_trajectories else None,
+            )  # fmt: skip
         w_rot = self._rotate_in_place(state, goal)
         stop = _single_arc(state, 0.0, w_rot, p)
         reason = "no admissible candidate (all collide or cannot brake): stop and turn in place"
@@ -807,6 +1037,7 @@ class IDWA:
         obstacles: Obstacles,
         keep_trajectories: bool = False,
         goal_distance: float | None = None,
+        moving: MovingPoints | None = None,
     ) -> IDWAStep:
         """The command for this tick: fuzzy inputs, weights, one DWA step.
 
@@ -818,11 +1049,16 @@ class IDWA:
             goal_distance: The fuzzy input Gd [m]; default the straight distance to ``goal_xy``. The hybrid
                 passes the remaining path length to the final goal, so that the robot does not slow down as
                 for a target at every intermediate sub-goal (section 3.2.1's phase 3 is about the target).
+            moving: Obstacles moving at constant velocity (see :meth:`DWAPlanner.plan`); they count for the
+                fuzzy input Od too.
         """
         gx, gy = float(goal_xy[0]), float(goal_xy[1])
         gd = math.hypot(gx - state.x, gy - state.y) if goal_distance is None else float(goal_distance)
         hd = abs(float(wrap_angle(math.atan2(gy - state.y, gx - state.x) - state.yaw))) if gd > 0 else 0.0
-        od = max(obstacles.nearest_distance(state.x, state.y) - self.params.robot_radius, 0.0)
+        near = obstacles.nearest_distance(state.x, state.y)
+        if moving is not None:
+            near = min(near, moving.nearest_distance(state.x, state.y))
+        od = max(near - self.params.robot_radius, 0.0)
         fz: FuzzyOutput | None = None
         if self.fixed_weights is not None:
             weights = self.fixed_weights
@@ -830,6 +1066,7 @@ class IDWA:
             fz = self.fuzzy.evaluate(gd, hd, od)
             weights = DWAWeights(fz.alpha, fz.beta, fz.gamma)
         decision = self.planner.plan(
-            state, (gx, gy), obstacles, weights, self.angular_correction, keep_trajectories=keep_trajectories
+            state, (gx, gy), obstacles, weights, self.angular_correction, keep_trajectories=keep_trajectories,
+            moving=moving,
         )
         return IDWAStep(decision, weights, fz, gd, hd, od)

@@ -23,7 +23,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from iaco_dwa.aco import ACOParams
-from iaco_dwa.dwa import IDWA, DWAParams, DWAWeights, Obstacles, RobotState
+from iaco_dwa.dwa import IDWA, DWAParams, DWAWeights, MovingPoints, Obstacles, RobotState
 from iaco_dwa.errors import ParameterError, ScenarioError
 from iaco_dwa.follower import FollowerParams, PathFollower
 from iaco_dwa.grid import GridMap
@@ -122,6 +122,17 @@ class AgentConfig:
         replan_near: Hits within robot radius plus this [m] of the path ahead block it.
         predict_s: Predict where moving clusters of scan hits go this far ahead [s] and show the DWA the
             strip they sweep (:class:`sim.moving.MotionPredictor`; 0: off).
+        predict_mode: How the DWA sees moving clusters (with ``predict_s > 0``): ``"strip"`` as still copies
+            of their hits along the predicted path up to ``predict_s``; ``"velocity"`` as points moving at
+            their estimated constant velocity, checked against every candidate at every moment of the DWA's
+            horizon (:func:`iaco_dwa.dwa.moving_clearance`, not part of the paper); their hits are then kept
+            out of the still obstacles' memory, and when no candidate keeps clear the DWA evades (see
+            :meth:`iaco_dwa.dwa.DWAPlanner.plan`).
+        predict_margin: Radius [m] of every moving hit in ``"velocity"`` mode (a margin for the error of the
+            velocity estimate).
+        predict_map_margin: In ``"velocity"`` mode, hits within this distance [m] of an obstacle of the map
+            (or of its edge, or off it) are still obstacles and never tracked: as the robot moves, the visible
+            part of a carton shifts and its cluster seems to move.
     """
 
     aco: dict[str, Any] = field(default_factory=dict)
@@ -140,8 +151,17 @@ class AgentConfig:
     replan_progress: float = 0.3  # [m]
     replan_near: float = 0.1  # [m]
     predict_s: float = 0.0  # [s]
+    predict_mode: str = "strip"
+    predict_margin: float = 0.05  # [m]
+    predict_map_margin: float = 0.1  # [m]
 
     def __post_init__(self) -> None:
+        if self.predict_mode not in ("strip", "velocity"):
+            raise ParameterError(f"AgentConfig.predict_mode must be 'strip' or 'velocity', got {self.predict_mode!r}")
+        for name in ("predict_margin", "predict_map_margin"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+                raise ParameterError(f"AgentConfig.{name} must be a finite number >= 0 m, got {v!r}")
         if not (math.isfinite(self.memory_blind) and self.memory_blind >= 0):
             raise ParameterError(f"memory_blind must be >= 0 m, got {self.memory_blind!r}")
         if not (math.isfinite(self.shortcut_slack) and 0.0 <= self.shortcut_slack <= 1.0):
@@ -263,6 +283,7 @@ class IdwaAgent:
             from sim.moving import MotionPredictor
 
             self._predictor = MotionPredictor(horizon=self.cfg.predict_s)
+            self._mapped = grid.inflate(self.cfg.predict_map_margin).occupancy
         self._memory = ObstacleMemory(keep_s=self.cfg.memory_s, blind=self.cfg.memory_blind)
         self._still_since: float | None = None
         self._idwa = IDWA(self.cfg.dwa)
@@ -274,6 +295,27 @@ class IdwaAgent:
         )
         self._tracker = SubgoalTracker(_route(self.plan, start, goal), sub)
 
+    def _on_map(self, pts: np.ndarray) -> np.ndarray:
+        """``(N,)`` bool: which world points lie off the map or within ``predict_map_margin`` of its obstacles."""
+        cells = self._grid.world_to_cell(pts).reshape(-1, 2)
+        h, w = self._mapped.shape
+        inside = (cells[:, 0] >= 0) & (cells[:, 0] < h) & (cells[:, 1] >= 0) & (cells[:, 1] < w)
+        out = np.ones(len(cells), dtype=bool)
+        out[inside] = self._mapped[cells[inside, 0], cells[inside, 1]]
+        return out
+
+    def _stop_at_map(self, hits: np.ndarray, vel: np.ndarray) -> np.ndarray:
+        """``(K,)`` time [s] at which each moving hit's straight path first meets the map's obstacles (within
+        ``predict_map_margin``; ``inf``: not within the DWA's horizon): people do not walk through walls, they
+        stop or turn there, so the DWA lets them stand there rather than vanish into the wall."""
+        p = self.cfg.dwa
+        times = p.dt * np.arange(p.steps + 1)
+        if not len(hits):
+            return np.zeros(0)
+        path = hits[:, None, :] + vel[:, None, :] * times[None, :, None]  # (K, T+1, 2)
+        blocked = self._on_map(path.reshape(-1, 2)).reshape(len(hits), -1)
+        return np.where(blocked.any(axis=1), times[np.argmax(blocked, axis=1)], math.inf)
+
     def _can_see(self, p: np.ndarray, g: np.ndarray) -> bool:
         return self._grid.line_of_sight(p, g, clearance=self.cfg.robot_radius)
 
@@ -281,8 +323,26 @@ class IdwaAgent:
         x, y, yaw = obs.pose
         upd = self._tracker.update((x, y), can_see=self._can_see)
         replanned = False
+        moving: MovingPoints | None = None
         if self._truth is not None:
             obstacles = self._truth
+        elif self._predictor is not None and self.cfg.predict_mode == "velocity":
+            pts = np.asarray(obs.scan_points, dtype=float).reshape(-1, 2)
+            off = ~self._on_map(pts)
+            hits, vel, is_moving = self._predictor.moving_points(obs.t, pts[off])
+            still = np.ones(len(pts), dtype=bool)
+            still[np.flatnonzero(off)[is_moving]] = False
+            remembered = self._memory.update(obs.t, pts[still], (x, y))
+            stop = self._stop_at_map(hits, vel)
+            # at a wall a walker stops or turns back: check the candidates against both
+            moving = MovingPoints(
+                np.concatenate([hits, hits]), np.concatenate([vel, vel]), self.cfg.predict_margin,
+                np.concatenate([stop, stop]), np.repeat([False, True], len(hits)),
+            )  # fmt: skip
+            obstacles = Obstacles.from_points(remembered)
+            replanned = self._replan_if_blocked(obs.t, (x, y), remembered)
+            if replanned:
+                upd = replace(self._tracker.update((x, y), can_see=self._can_see), switched=True)
         else:
             remembered = self._memory.update(obs.t, obs.scan_points, (x, y))
             seen = remembered
@@ -298,7 +358,7 @@ class IdwaAgent:
         aim = self._tracker.target((x, y), can_see=self._can_see)
         step = self._idwa.command(
             state, aim, obstacles, keep_trajectories=self.log_candidates and self.cfg.max_candidates_logged > 0,
-            goal_distance=self._tracker.remaining((x, y)),
+            goal_distance=self._tracker.remaining((x, y)), moving=moving,
         )  # fmt: skip
         d = step.decision
         v_cmd, w_cmd = float(d.v), float(d.w)

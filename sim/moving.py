@@ -180,24 +180,18 @@ class MotionPredictor:
     _prev: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)  # (centroid, velocity)
     _t: float = -math.inf
 
-    def update(
-        self, t: float, points: np.ndarray, robot_xy: tuple[float, float], keep_out: float
-    ) -> np.ndarray:
-        """Predicted hit points ``(K, 2)`` world [m] from a scan's hits ``(N, 2)`` (in ray order) at ``t`` [s].
-
-        Predicted points within ``keep_out`` [m] of the robot are left out: a planner that finds its own
-        position blocked could not move out of the way.
-        """
-        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    def _track(self, t: float, pts: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """Clusters of this scan no wider than ``max_extent``: ``(hit indices, hits, velocity)`` each."""
         dt = t - self._t
         self._t = t
-        clusters: list[np.ndarray] = []
+        groups: list[np.ndarray] = []
         if len(pts):
             cut = np.flatnonzero(np.hypot(*np.diff(pts, axis=0).T) > self.gap) + 1
-            clusters = [c for c in np.split(pts, cut) if len(c)]
+            groups = [g for g in np.split(np.arange(len(pts)), cut) if len(g)]
         current: list[tuple[np.ndarray, np.ndarray]] = []
-        out: list[np.ndarray] = []
-        for c in clusters:
+        out: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        for g in groups:
+            c = pts[g]
             extent = float(np.hypot(*(c.max(axis=0) - c.min(axis=0))))
             if extent > self.max_extent:
                 continue
@@ -212,12 +206,52 @@ class MotionPredictor:
                         + (1 - self.smoothing) * self._prev[k][1]
                     )
             current.append((centre, vel))
+            out.append((g, c, vel))
+        self._prev = current
+        return out
+
+    def update(
+        self, t: float, points: np.ndarray, robot_xy: tuple[float, float], keep_out: float
+    ) -> np.ndarray:
+        """Predicted hit points ``(K, 2)`` world [m] from a scan's hits ``(N, 2)`` (in ray order) at ``t`` [s].
+
+        Predicted points within ``keep_out`` [m] of the robot are left out: a planner that finds its own
+        position blocked could not move out of the way.
+        """
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        out: list[np.ndarray] = []
+        for _, c, vel in self._track(t, pts):
             if self.horizon > 0 and float(np.hypot(*vel)) >= self.min_speed:
                 for s in np.arange(self.step, self.horizon + 1e-9, self.step):
                     out.append(c + s * vel)
-        self._prev = current
         if not out:
             return np.zeros((0, 2))
         pred = np.concatenate(out)
         far = np.hypot(pred[:, 0] - robot_xy[0], pred[:, 1] - robot_xy[1]) > keep_out
         return pred[far]
+
+    def moving_points(self, t: float, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The hits of clusters moving faster than ``min_speed``, with their velocity (``agent.predict_mode =
+        "velocity"``): the DWA checks its candidates against where they will be (constant velocity) instead
+        of against a still strip.
+
+        Args:
+            t: Scan time [s].
+            points: ``(N, 2)`` the scan's hits (in ray order), world [m].
+
+        Returns:
+            ``(hits (K, 2) [m], velocities (K, 2) [m/s], moving (N,) bool)``: ``moving`` marks which of
+            ``points`` belong to a moving cluster (the rest are still obstacles).
+        """
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        mask = np.zeros(len(pts), dtype=bool)
+        hits: list[np.ndarray] = []
+        vels: list[np.ndarray] = []
+        for g, c, vel in self._track(t, pts):
+            if float(np.hypot(*vel)) >= self.min_speed:
+                mask[g] = True
+                hits.append(c)
+                vels.append(np.broadcast_to(vel, c.shape))
+        if not hits:
+            return np.zeros((0, 2)), np.zeros((0, 2)), mask
+        return np.concatenate(hits), np.concatenate(vels), mask

@@ -416,6 +416,9 @@ MOVING_PARAMS: dict[str, Any] = {
     "agent.predict_s": 2.0,
     "scan.min_range": 0.15,
     "dwa.robot_radius": 0.175,
+    "agent.predict_mode": "velocity",
+    "dwa.v_min": -0.2,
+    "dwa.velocity_score": "forward",
 }
 
 
