@@ -41,6 +41,7 @@ from iaco_dwa.grid import GridMap
 
 __all__ = [
     "IDWA",
+    "BrakingPaths",
     "ClearanceCritic",
     "Critic",
     "CriticContext",
@@ -55,6 +56,7 @@ __all__ = [
     "Obstacles",
     "RobotState",
     "VelocityCritic",
+    "braking_candidates",
     "dynamic_window",
     "moving_clearance",
     "rollout",
@@ -90,7 +92,9 @@ class DWAParams:
     clearance_cap: float = 1.0  # [m] the Dist critic saturates at this clearance
     clearance_stride: int = 1  # [steps] sampled fallback only (sweeps >= pi): check every this many steps
     normalisation: str = "sum"  # delta of Eq (9): "sum" (score / sum over candidates) or "minmax"
-    velocity_score: str = "abs"  # Vel of Eq (9): "abs" (|v|) or "forward" (max(v, 0): reversing earns nothing)
+    velocity_score: str = (
+        "abs"  # Vel of Eq (9): "abs" (|v|) or "forward" (max(v, 0): reversing earns nothing)
+    )
     moving_step: float = 0.05  # [s] time step of the check against moving obstacles (moving_clearance)
 
     def __post_init__(self) -> None:
@@ -120,8 +124,14 @@ class DWAParams:
             raise ParameterError(
                 f"DWAParams.velocity_score must be 'abs' or 'forward', got {self.velocity_score!r}"
             )
-        if not (isinstance(self.moving_step, int | float) and math.isfinite(self.moving_step) and self.moving_step > 0):
-            raise ParameterError(f"DWAParams.moving_step must be a positive finite number, got {self.moving_step!r}")
+        if not (
+            isinstance(self.moving_step, int | float)
+            and math.isfinite(self.moving_step)
+            and self.moving_step > 0
+        ):
+            raise ParameterError(
+                f"DWAParams.moving_step must be a positive finite number, got {self.moving_step!r}"
+            )
         if self.normalisation not in ("sum", "minmax"):
             raise ParameterError(
                 f"DWAParams.normalisation must be 'sum' or 'minmax', got {self.normalisation!r}"
@@ -429,26 +439,29 @@ def moving_clearance(
     w: np.ndarray,
     params: DWAParams,
     moving: MovingPoints,
-    brake_from: np.ndarray | None = None,
+    braking: BrakingPaths | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Clearance of each constant-``(v, w)`` path against obstacles moving at constant velocity.
+    """Clearance of each candidate path against obstacles moving at constant velocity.
 
-    The robot follows the exact arc of :func:`rollout`, obstacle point ``k`` the line ``p_k + t u_k``; both are
+    The robot follows the exact arc of :func:`rollout` (or, for the braking paths of ``braking``, the same
+    circle with the braking timing), obstacle point ``k`` the line ``p_k + t u_k``; both are
     sampled every ``h = params.moving_step`` over ``[0, horizon]`` (``t = 0`` included). Between two samples
     ``d_j``, ``d_{j+1}`` of their distance the relative position moves at most ``S h`` with
-    ``S = |v| + |u_k|``, so by the triangle inequality the distance over the interval is at least
-    ``(d_j + d_{j+1} - S h) / 2``: the result is a lower bound of the true continuous clearance (never
-    optimistic; at most ``S h / 2`` pessimistic, 2.5 cm at 0.5 + 0.5 m/s and h = 0.05 s, and exact when the
-    distance changes monotonically at the full rate ``S``, as head-on).
+    ``S = |v| + |u_k|`` (``|v|``: the path's top speed; ``|u_k|`` is 0 in intervals after it stopped), so by
+    the triangle inequality the distance over the interval is at least ``(d_j + d_{j+1} - S h) / 2``: the
+    result is a lower bound of the true continuous clearance (never optimistic; at most ``S h / 2``
+    pessimistic, 2.5 cm at 0.5 + 0.5 m/s and h = 0.05 s, and exact when the distance changes at the full
+    rate ``S``, as head-on).
 
     Args:
         state: Start pose.
         v, w: ``(N,)`` commands [m/s], [rad/s].
-        params: ``horizon``, ``moving_step`` and ``robot_radius``.
+        params: ``horizon``, ``moving_step``, ``accel_v`` and ``robot_radius``.
         moving: The moving obstacles (each stops at its ``stop_after``, or turns back with ``turn_back``).
-        brake_from: ``(N,)`` NaN for constant-``(v, w)`` paths; for a braking path (see
-            :func:`braking_candidates`) the speed [m/s] it starts from: it runs along the same circle as
-            ``(v, w)``, its arc length at time ``t`` is ``min(b t - a t^2 / 2, |v| T)`` (``a = accel_v``).
+        braking: Which candidates are braking paths (:func:`braking_candidates`): path ``i`` brakes from
+            ``b`` at ``a = accel_v``, then backs off to ``reverse_to``; its arc length at ``t`` is
+            ``b t' - a t'^2 / 2`` (``t' = min(t, b / a)``) less what it backed off since the stop, on the
+            circle of curvature ``w / v``.
 
     Returns:
         ``(clearance, first_contact)``, each ``(N,)``: the smallest robot-surface-to-disc-surface distance
@@ -464,27 +477,30 @@ def moving_clearance(
     k = max(1, math.ceil(horizon / params.moving_step - 1e-9))
     h = horizon / k
     t = h * np.arange(k + 1)  # (K+1,)
-    tn = np.broadcast_to(t, (n, k + 1))
+    robot = _arcs(state, v, w, t)[..., :2]  # (N, K+1, 2)
     vmax = np.abs(v)
-    if brake_from is not None and np.isfinite(brake_from).any():
-        b = np.asarray(brake_from, dtype=float)
-        br = np.isfinite(b)
+    if braking is not None and np.isfinite(braking.brake_from).any():
+        br = np.isfinite(braking.brake_from)
+        b, vr = braking.brake_from[br, None], braking.reverse_to[br, None]
         a = params.accel_v
-        length = np.abs(v[br]) * horizon  # the braking path's whole length
-        arc_len = np.minimum(b[br, None] * np.minimum(t, b[br, None] / a) - 0.5 * a * np.minimum(t, b[br, None] / a) ** 2,
-                             length[:, None])  # fmt: skip
-        tn = tn.copy()
-        tn[br] = arc_len / np.maximum(np.abs(v[br]), 1e-12)[:, None]  # time along the equivalent (v, w) arc
+        ts = np.minimum(t[None, :], b / a)
+        arc_len = b * ts - 0.5 * a * ts * ts - _reverse_length(t[None, :] - b / a, vr, a)
+        vb = np.where(np.abs(v[br]) > 1e-12, v[br], 1e-12)
+        robot[br] = _arcs_at(state, np.ones(int(br.sum())), w[br] / vb, arc_len)[..., :2]
         vmax = vmax.copy()
-        vmax[br] = b[br]
-    robot = _arcs_at(state, v, w, tn)[..., :2]  # (N, K+1, 2)
-    stop = moving.stop_after[:, None]
+        vmax[br] = np.maximum(b[:, 0], vr[:, 0])
+    stop = np.asarray(moving.stop_after, dtype=float)[:, None]
     # (M, K+1) signed travel time: forward until stop_after, then standing, or walking back with turn_back
-    tm = np.minimum(t[None, :], stop) - np.where(moving.turn_back[:, None], np.maximum(t[None, :] - stop, 0.0), 0.0)
+    tm = np.minimum(t[None, :], stop) - np.where(
+        np.asarray(moving.turn_back, dtype=bool)[:, None], np.maximum(t[None, :] - stop, 0.0), 0.0
+    )
     obs = moving.points[:, None, :] + moving.velocities[:, None, :] * tm[..., None]  # (M, K+1, 2)
     d = np.hypot(robot[:, None, :, 0] - obs[None, :, :, 0], robot[:, None, :, 1] - obs[None, :, :, 1])
-    speed = vmax[:, None] + np.hypot(*moving.velocities.T)[None, :]  # (N, M)
-    low = 0.5 * (d[..., :-1] + d[..., 1:] - (speed * h)[..., None])  # (N, M, K)
+    # (M, K) obstacle speed in each interval: 0 once it stands still at stop_after
+    standing = ~np.asarray(moving.turn_back, dtype=bool)[:, None] & (t[None, :-1] >= stop - 1e-12)
+    u_speed = np.where(standing, 0.0, np.hypot(*moving.velocities.T)[:, None])
+    speed = vmax[:, None, None] + u_speed[None]  # (N, M, K)
+    low = 0.5 * (d[..., :-1] + d[..., 1:] - speed * h)  # (N, M, K)
     low = np.minimum(low, np.minimum(d[..., :-1], d[..., 1:]))  # never above a sampled distance
     gap = low - params.robot_radius - moving.radius
     clearance = gap.min(axis=(1, 2))
@@ -617,9 +633,26 @@ def _arcs_at(state: RobotState, v: np.ndarray, w: np.ndarray, times: np.ndarray)
     return np.stack([x, y, yaw], axis=-1)
 
 
+@dataclass(frozen=True, eq=False)
+class BrakingPaths:
+    """Which candidates of a set are braking paths (:func:`braking_candidates`), and how they run.
+
+    Attributes:
+        brake_from: ``(N,)`` NaN for constant-``(v, w)`` paths, else the speed [m/s] the path brakes from.
+        reverse_to: ``(N,)`` reversing speed [m/s] (``>= 0``) the path backs off at after stopping (0: it
+            stays stopped).
+        ahead: ``(N,)`` for a path that stops and then backs off, the arc length [m] it runs forwards first
+            (its candidate ``(v, w)`` is the backward arc; the forward one is checked too); else NaN.
+    """
+
+    brake_from: np.ndarray
+    reverse_to: np.ndarray
+    ahead: np.ndarray
+
+
 def braking_candidates(
     state: RobotState, params: DWAParams, v: np.ndarray, w: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, BrakingPaths]:
     """Add braking paths to a candidate set (used with moving obstacles; not part of the paper).
 
     A constant-``(v, w)`` rollout cannot stop: moving fast, every candidate of the window keeps its speed for
@@ -628,17 +661,20 @@ def braking_candidates(
     of one of the window's slowest candidates (``v = v_lo``). Its first command is that candidate's, and it runs
     along the same circle, so geometrically it *is* the constant arc ``(L / T, (w / v) L / T)`` with ``L`` the
     braking distance (within the horizon ``T``): the static clearance and the critics take it as that arc
-    (exact), :func:`moving_clearance` with its true timing.
+    (exact), :func:`moving_clearance` with its true timing. With ``v_min < 0`` and a stop within the horizon,
+    a second path per curvature stops and then backs off along the same circle (accelerating at ``accel_v``
+    to ``|v_min|``); its ``(v, w)`` is the backward arc from the start to where it ends (what the critics
+    score), and the forward arc of length ``L`` is checked for clearance as well.
 
     Returns:
-        ``(v, w, cmd_v, cmd_w, brake_from)``, each ``(N + B,)``: the arcs to check, the commands to send, and
-        NaN or the braking path's start speed.
+        ``(v, w, cmd_v, cmd_w, braking)``: the arcs to check and the commands to send, each ``(N + B,)``, and
+        which of them brake.
     """
     nan = np.full(v.shape, math.nan)
     v_lo = float(v.min()) if v.size else 0.0
     b = float(state.v)
     if not v.size or v_lo <= 0.0 or b <= 0.0:
-        return v, w, v, w, nan
+        return v, w, v, w, BrakingPaths(nan, np.zeros(v.shape), nan)
     row = np.flatnonzero(v == v_lo)
     kappa = w[row] / v_lo  # [1/m]
     horizon = params.steps * params.dt
@@ -646,13 +682,37 @@ def braking_candidates(
     t_stop = min(b / a, horizon)
     length = b * t_stop - 0.5 * a * t_stop * t_stop
     v_eq = np.full(row.size, length / horizon)
-    return (
-        np.concatenate([v, v_eq]),
-        np.concatenate([w, kappa * v_eq]),
-        np.concatenate([v, v[row]]),
-        np.concatenate([w, w[row]]),
-        np.concatenate([nan, np.full(row.size, b)]),
+    vs, ws, cv, cw = [v, v_eq], [w, kappa * v_eq], [v, v[row]], [w, w[row]]
+    bf, rt, ah = (
+        [nan, np.full(row.size, b)],
+        [np.zeros(v.shape), np.zeros(row.size)],
+        [nan, np.full(row.size, math.nan)],
     )
+    vr = -params.v_min
+    if vr > 0 and b / a < horizon:
+        back = _reverse_length(horizon - b / a, vr, a)  # [m] backed off after the stop
+        end = length - back  # arc length at the horizon (negative: behind the start)
+        if abs(end) > 1e-9:
+            v_b = np.full(row.size, end / horizon)
+            vs.append(v_b)
+            ws.append(kappa * v_b)
+            cv.append(v[row])
+            cw.append(w[row])
+            bf.append(np.full(row.size, b))
+            rt.append(np.full(row.size, vr))
+            ah.append(np.full(row.size, length))
+    return (
+        np.concatenate(vs), np.concatenate(ws), np.concatenate(cv), np.concatenate(cw),
+        BrakingPaths(np.concatenate(bf), np.concatenate(rt), np.concatenate(ah)),
+    )  # fmt: skip
+
+
+def _reverse_length(tau: np.ndarray | float, vr: np.ndarray | float, a: float) -> np.ndarray:
+    """Distance [m] backed off ``tau`` [s] after a stop, accelerating at ``a`` to the speed ``vr``."""
+    tau = np.maximum(np.asarray(tau, dtype=float), 0.0)
+    vr = np.asarray(vr, dtype=float)
+    ramp = vr / a
+    return np.asarray(0.5 * a * np.minimum(tau, ramp) ** 2 + vr * np.maximum(tau - ramp, 0.0))
 
 
 # ---------------------------------------------------------------------------------------------- critics
@@ -847,9 +907,9 @@ class DWAPlanner:
         p = self.params
         goal = np.asarray(goal_xy, dtype=float).reshape(2)
         v, w = candidates(state, p, angular_correction)
-        cmd_v, cmd_w, brake_from = v, w, None
+        cmd_v, cmd_w, braking = v, w, None
         if moving is not None and len(moving):
-            v, w, cmd_v, cmd_w, brake_from = braking_candidates(state, p, v, w)
+            v, w, cmd_v, cmd_w, braking = braking_candidates(state, p, v, w)
         r = p.robot_radius
         traj = rollout(state, v, w, p) if keep_trajectories else None
         horizon = p.steps * p.dt
@@ -875,16 +935,31 @@ class DWAPlanner:
             big = ~small
             tr_b = traj[big] if traj is not None else rollout(state, v[big], w[big], p)
             clearance[big], collision[big] = self._sampled_clearance(tr_b, v[big], w[big], obstacles)
+        if braking is not None and np.isfinite(braking.ahead).any():
+            # paths that stop and back off: their forward stretch too (the same circle)
+            fw = np.flatnonzero(np.isfinite(braking.ahead))
+            v_f = braking.ahead[fw] / horizon
+            w_f = w[fw] / np.where(np.abs(v[fw]) > 1e-12, v[fw], 1e-12) * v_f
+            wide = np.abs(w_f) * horizon >= math.pi  # (not with Eq (10)'s curvatures): dropped, not checked
+            c_f = np.full(fw.size, -math.inf)
+            c_f[~wide] = (
+                obstacles.arc_distance(state, v_f[~wide], w_f[~wide], horizon, r + p.clearance_cap) - r
+            )
+            clearance[fw] = np.minimum(clearance[fw], c_f)
+            collision[fw] |= c_f <= 0.0
         first_contact: np.ndarray | None = None
         static_ok = ~collision
         if moving is not None and len(moving):
-            mc, first_contact = moving_clearance(state, v, w, p, moving, brake_from)
+            mc, first_contact = moving_clearance(state, v, w, p, moving, braking)
             clearance = np.minimum(clearance, mc)
             collision = collision | (mc <= 0.0)
         # Fox et al.'s braking condition: the robot must be able to stop within the checked free distance.
         # v^2 / (2 a) > |v| T  <=>  |v| > 2 a T
         brake = np.abs(v) > 2.0 * p.accel_v * horizon
-        mask = ~(collision | brake)
+        # paths that stop and back off are ways out (evasion below), not ways to drive: with them a robot
+        # creeping at a carton could always promise to back off later
+        retreat = np.isfinite(braking.ahead) if braking is not None else np.zeros(v.shape, dtype=bool)
+        mask = ~(collision | brake | retreat)
         end = np.stack([state.x + geo[4], state.y + geo[5], state.yaw + w * horizon], axis=1)
         ctx = CriticContext(state, goal, v, w, end, clearance, p, traj)
         wts = (weights.alpha, weights.beta, weights.gamma)
@@ -1066,7 +1141,12 @@ class IDWA:
             fz = self.fuzzy.evaluate(gd, hd, od)
             weights = DWAWeights(fz.alpha, fz.beta, fz.gamma)
         decision = self.planner.plan(
-            state, (gx, gy), obstacles, weights, self.angular_correction, keep_trajectories=keep_trajectories,
+            state,
+            (gx, gy),
+            obstacles,
+            weights,
+            self.angular_correction,
+            keep_trajectories=keep_trajectories,
             moving=moving,
         )
         return IDWAStep(decision, weights, fz, gd, hd, od)

@@ -157,7 +157,9 @@ class AgentConfig:
 
     def __post_init__(self) -> None:
         if self.predict_mode not in ("strip", "velocity"):
-            raise ParameterError(f"AgentConfig.predict_mode must be 'strip' or 'velocity', got {self.predict_mode!r}")
+            raise ParameterError(
+                f"AgentConfig.predict_mode must be 'strip' or 'velocity', got {self.predict_mode!r}"
+            )
         for name in ("predict_margin", "predict_map_margin"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
@@ -330,9 +332,9 @@ class IdwaAgent:
             pts = np.asarray(obs.scan_points, dtype=float).reshape(-1, 2)
             off = ~self._on_map(pts)
             hits, vel, is_moving = self._predictor.moving_points(obs.t, pts[off])
-            still = np.ones(len(pts), dtype=bool)
-            still[np.flatnonzero(off)[is_moving]] = False
-            remembered = self._memory.update(obs.t, pts[still], (x, y))
+            keep = np.ones(len(pts), dtype=bool)
+            keep[np.flatnonzero(off)[is_moving]] = False
+            remembered = self._memory.update(obs.t, pts[keep], (x, y))
             stop = self._stop_at_map(hits, vel)
             # at a wall a walker stops or turns back: check the candidates against both
             moving = MovingPoints(

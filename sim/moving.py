@@ -29,7 +29,16 @@ from sim.robot import element_id, raw_mujoco
 from sim.scene import OBSTACLE_GROUP
 from sim.sensors import RangeRingParams, Scan
 
-__all__ = ["MovingObstacles", "MovingParams", "corridor_grid", "positions_at", "two_route_grid"]
+__all__ = [
+    "MotionPredictor",
+    "MovingContact",
+    "MovingObstacles",
+    "MovingParams",
+    "corridor_grid",
+    "moving_contact",
+    "positions_at",
+    "two_route_grid",
+]
 
 _RGBA = [0.85, 0.25, 0.2, 1.0]
 
@@ -255,3 +264,62 @@ class MotionPredictor:
         if not hits:
             return np.zeros((0, 2)), np.zeros((0, 2)), mask
         return np.concatenate(hits), np.concatenate(vels), mask
+
+
+@dataclass(frozen=True)
+class MovingContact:
+    """Who moved into whom when an episode ended in a collision with a moving obstacle.
+
+    Attributes:
+        obstacle: Index of the moving obstacle nearest the robot at the end.
+        gap: Distance [m] from the robot's disc (radius ``robot_radius``) to that cylinder at the end.
+        robot_closing: Mean speed [m/s] at which the robot moved towards the obstacle over the ``window``
+            seconds before the last tick (negative: away from it).
+        obstacle_closing: The same for the obstacle moving towards the robot [m/s].
+        robot_still: True when the robot was standing still or backing away (``robot_closing <= still``): the
+            obstacle (scripted, it never yields) ran into it.
+    """
+
+    obstacle: int
+    gap: float
+    robot_closing: float
+    obstacle_closing: float
+    robot_still: bool
+
+
+def moving_contact(
+    params: MovingParams,
+    trajectory: np.ndarray,
+    robot_radius: float = 0.175,
+    window: float = 0.5,
+    still: float = 0.05,
+) -> MovingContact | None:
+    """The contact at the end of an episode's ``trajectory`` ``(N, 6)`` (t, x, y, yaw, v, w) with a moving
+    obstacle of ``params``, or None when no moving obstacle is within 2 cm of the robot's disc at the end.
+
+    Closing speeds are averaged over the ticks in ``[t_end - window, t_end)`` (the last tick is left out: the
+    impact itself pushes the robot).
+    """
+    tr = np.asarray(trajectory, dtype=float)
+    moving = [k for k, o in enumerate(params.obstacles) if o[4] > 0]
+    if len(tr) < 2 or not moving:
+        return None
+    t_end = float(tr[-1, 0])
+    radii = np.array([o[5] for o in params.obstacles])
+    end = positions_at(params, t_end)
+    gaps = np.hypot(end[:, 0] - tr[-1, 1], end[:, 1] - tr[-1, 2]) - radii - robot_radius
+    k = min(moving, key=lambda j: gaps[j])
+    if gaps[k] > 0.02:
+        return None
+    rows = tr[(tr[:, 0] >= t_end - window - 1e-9) & (tr[:, 0] < t_end - 1e-9)]
+    if len(rows) == 0:
+        rows = tr[-2:-1]
+    rc, oc = [], []
+    for t, x, y, yaw, v, _ in rows:
+        p = positions_at(params, float(t))[k]
+        u = (p - (x, y)) / max(float(np.hypot(*(p - (x, y)))), 1e-9)  # robot -> obstacle
+        rc.append(v * (math.cos(yaw) * u[0] + math.sin(yaw) * u[1]))
+        vel = (positions_at(params, float(t) + 0.05)[k] - positions_at(params, float(t) - 0.05)[k]) / 0.1
+        oc.append(-float(vel @ u))
+    robot_closing, obstacle_closing = float(np.mean(rc)), float(np.mean(oc))
+    return MovingContact(k, float(gaps[k]), robot_closing, obstacle_closing, robot_closing <= still)

@@ -410,6 +410,11 @@ def barn_scenario(world: Any, time_limit: float = 100.0, planner: str = "iaco-dw
 #: 0.5 m blind zone, which memory cannot cover for things that move), so old hits are kept only within 0.2 m.
 #: The DWA uses the bare body radius: the static scenes' margin leaves it no way out of a crossing obstacle's
 #: path (with a 4 cm margin 9 of 9 carton_crossing runs collided, without it 0 of 9; 3 speeds x 3 seeds).
+#: The DWA sees moving clusters as points moving at their estimated velocity (``agent.predict_mode =
+#: "velocity"``, :func:`iaco_dwa.dwa.moving_clearance`; stopping or turning back where they meet the map's
+#: walls), with braking paths and evasion, and may back off at up to 0.2 m/s (``dwa.v_min``; reversing earns
+#: no velocity score). With still strips and no reversing, bench_robust counted 6 (seeds 0-4) and 12 (seeds
+#: 5-9) collisions in 60 crossing and overtaking runs, and every corridor head-on run collided.
 MOVING_PARAMS: dict[str, Any] = {
     "agent.memory_s": 1.0,
     "agent.memory_blind": 0.2,

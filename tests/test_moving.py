@@ -12,7 +12,14 @@ import pytest
 from iaco_dwa.errors import ParameterError
 from sim.episode import run_episode
 from sim.log import read_log
-from sim.moving import MotionPredictor, MovingObstacles, MovingParams, corridor_grid, positions_at
+from sim.moving import (
+    MotionPredictor,
+    MovingObstacles,
+    MovingParams,
+    corridor_grid,
+    moving_contact,
+    positions_at,
+)
 from sim.robot import QBot
 from sim.scenarios import get_scenario, moving_scenario
 from sim.scene import build_scene, compile_scene
@@ -110,3 +117,39 @@ def test_unavoidable_collision_is_reported() -> None:
     r = run_episode(s)
     assert r.outcome == "collision" and r.collisions >= 1
     assert _gap_to_movers(s, r)[-1] < 0.02  # it is the moving obstacle the robot touches
+
+
+#: The configuration of the moving scenes before ``agent.predict_mode = "velocity"`` (still strips, no reversing).
+STRIP = {"agent.predict_mode": "strip", "dwa.v_min": 0.0, "dwa.velocity_score": "abs"}
+
+
+def _bench_case(name: str, speed: float, seed: int, **params: object):  # type: ignore[no-untyped-def]
+    """The bench_robust episode: seed k starts every obstacle 0.5 k s later."""
+    s = moving_scenario(name, speed)
+    obs = [[*o[:6], o[6] + 0.5 * seed] for o in s.params["moving.obstacles"]]
+    return s.with_(params={**s.params, "moving.obstacles": obs, **params})
+
+
+def test_crossing_that_hit_a_waiting_robot_is_now_avoided() -> None:
+    # carton_crossing at 0.35 m/s, bench seed 1: with still strips the robot waited inside the walker's sweep
+    # and was hit; checked against the walker's motion it keeps clear and arrives
+    old = _bench_case("carton_crossing", 0.35, 1, **STRIP)
+    r_old = run_episode(old, seed=1)
+    assert r_old.outcome == "collision"
+    contact = moving_contact(MovingParams(old.params["moving.obstacles"], pingpong=True), r_old.trajectory)
+    assert contact is not None and contact.robot_still  # the walker ran into a robot that stood still
+    s = _bench_case("carton_crossing", 0.35, 1)
+    r = run_episode(s, seed=1)
+    assert r.outcome == "reached" and r.collisions == 0
+
+
+def test_corridor_head_on_the_robot_yields_and_arrives() -> None:
+    # a walker down the middle of the corridor at 0.5 m/s: before, the robot stopped in its way and was hit
+    s = _bench_case("corridor_headon", 0.5, 0)
+    r = run_episode(s, seed=0)
+    assert r.outcome == "reached" and r.collisions == 0
+    gap = _gap_to_movers(s, r)
+    assert gap.min() > 0.0
+    # it stepped aside: at the moment of passing it was off the walker's line by more than the two radii
+    t_pass = int(np.argmin(gap))
+    assert abs(r.trajectory[t_pass, 2] - 1.0) > 0.2 + 0.175

@@ -8,7 +8,10 @@
 2. Moving obstacles (sim/moving.py): the crossing and overtaking scenarios of the carton room and the
    corridor with the obstacle at 0.2, 0.35 and 0.5 m/s, 5 seeds each (seed k also starts every obstacle
    0.5 k s later): collision rate and rate reached; the
-   head-on scenarios the same way, for the record; the squeeze scenario (no way out) once.
+   head-on scenarios the same way, for the record; the squeeze scenario (no way out) once. A collision where
+   the robot stood still or backed away while the (scripted, never yielding) obstacle ran into it is counted
+   as a collision all the same, and also in the column "hit while still" (:func:`sim.moving.moving_contact`).
+   ``IACO_DWA_ROBUST_SEED0=5`` runs the moving rows on seeds 5..9 instead of 0..4.
 
 Run: ``python -m experiments.bench robust`` (part of ``make bench``); writes ``runs/bench/robust.md``. Two
 worker processes.
@@ -18,6 +21,7 @@ from __future__ import annotations
 
 import math
 import multiprocessing as mp
+import os
 import time
 from pathlib import Path
 from typing import Any
@@ -69,8 +73,17 @@ def _moving_run(job: tuple[str, float, int]) -> dict[str, Any]:
     obs = [[*o[:6], o[6] + 0.5 * seed] for o in s.params.get("moving.obstacles", ())]
     s = s.with_(params={**s.params, "moving.obstacles": obs})
     r = run_episode(s, seed=seed)
+    still = False
+    if r.outcome == "collision":
+        from sim.moving import MovingParams, moving_contact
+
+        mp_ = MovingParams(
+            obstacles=tuple(tuple(o) for o in obs), pingpong=bool(s.params.get("moving.pingpong", False))
+        )
+        contact = moving_contact(mp_, r.trajectory)
+        still = contact is not None and contact.robot_still
     return {"scenario": name, "speed": speed, "seed": seed, "outcome": r.outcome, "time": r.time,
-            "limit": s.time_limit, "wall": r.wall_time}  # fmt: skip
+            "limit": s.time_limit, "wall": r.wall_time, "still_hit": still}  # fmt: skip
 
 
 def _summarise(rows: list[dict[str, Any]], key: tuple[str, ...], limit: float | None) -> list[dict[str, Any]]:
@@ -88,6 +101,7 @@ def _summarise(rows: list[dict[str, Any]], key: tuple[str, ...], limit: float | 
             "runs": n,
             "reached": f"{len(reached)}/{n}",
             "collisions": f"{sum(r['outcome'] == 'collision' for r in rs)}/{n}",
+            "still_hit": sum(bool(r.get("still_hit")) for r in rs),
             "other": ", ".join(f"{o} {sum(r['outcome'] == o for r in rs)}" for o in others) or "-",
             "mean_time": sum(r["time"] for r in reached) / len(reached) if reached else None,
             "max_time": max(r["time"] for r in rs),
@@ -103,7 +117,10 @@ def main(out: Path) -> None:
     fault_jobs = [(name, k) for name in FAULTS for k in range(RUNS)]
     moving_names = ["carton_crossing", "carton_overtaking", "corridor_crossing", "corridor_overtaking",
                     "carton_headon", "corridor_headon"]  # fmt: skip
-    moving_jobs = [(n, v, k) for n in moving_names for v in SPEEDS for k in range(MOVING_SEEDS)]
+    seed0 = int(os.environ.get("IACO_DWA_ROBUST_SEED0", "0"))
+    moving_jobs = [
+        (n, v, k) for n in moving_names for v in SPEEDS for k in range(seed0, seed0 + MOVING_SEEDS)
+    ]
     moving_jobs += [("corridor_squeeze", 0.5, 0)]
     with ctx.Pool(2) as pool:
         fault_rows = pool.map(_fault_run, fault_jobs, chunksize=4)
@@ -117,7 +134,8 @@ def main(out: Path) -> None:
     ]  # fmt: skip
     mcols = [
         Column("scenario"), Column("speed", "obstacle [m/s]", ".2f"), Column("runs"), Column("reached"),
-        Column("collisions"), Column("other"), Column("mean_time", "mean time reached [s]", ".1f"),
+        Column("collisions"), Column("still_hit", "of them hit while still"), Column("other"),
+        Column("mean_time", "mean time reached [s]", ".1f"),
         Column("max_time", "longest [s]", ".1f"), Column("limit", "limit [s]", ".0f"),
         Column("within", "all within limit"),
     ]  # fmt: skip
@@ -127,7 +145,7 @@ def main(out: Path) -> None:
     n_target = sum(r["runs"] for r in target)
     n_coll = sum(int(r["collisions"].split("/")[0]) for r in target)
     title_f = f"Faults in the carton room ({RUNS} seeds each, time limit {FAULT_LIMIT:g} s)"
-    title_m = f"Moving obstacles ({MOVING_SEEDS} seeds per speed)"
+    title_m = f"Moving obstacles ({MOVING_SEEDS} seeds per speed: {seed0}..{seed0 + MOVING_SEEDS - 1})"
     note = (f"Crossing and overtaking, all speeds up to 0.5 m/s: {n_coll} collisions in {n_target} runs. "
             f"Wall time {wall:.0f} s with 2 worker processes.")  # fmt: skip
     print(to_terminal(ftab, fcols, title=title_f))
