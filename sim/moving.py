@@ -276,15 +276,15 @@ class MovingContact:
         robot_closing: Mean speed [m/s] at which the robot moved towards the obstacle over the ``window``
             seconds before the last tick (negative: away from it).
         obstacle_closing: The same for the obstacle moving towards the robot [m/s].
-        robot_still: True when the robot was standing still or backing away (``robot_closing <= still``): the
-            obstacle (scripted, it never yields) ran into it.
+        robot_not_closing: True when the robot was not closing in (standing still, backing away or moving
+            across: ``robot_closing <= still``): the obstacle (scripted, it never yields) ran into it.
     """
 
     obstacle: int
     gap: float
     robot_closing: float
     obstacle_closing: float
-    robot_still: bool
+    robot_not_closing: bool
 
 
 def moving_contact(

@@ -137,7 +137,9 @@ def test_crossing_that_hit_a_waiting_robot_is_now_avoided() -> None:
     r_old = run_episode(old, seed=1)
     assert r_old.outcome == "collision"
     contact = moving_contact(MovingParams(old.params["moving.obstacles"], pingpong=True), r_old.trajectory)
-    assert contact is not None and contact.robot_still  # the walker ran into a robot that stood still
+    assert (
+        contact is not None and contact.robot_not_closing
+    )  # the walker ran into a robot that was not closing in
     s = _bench_case("carton_crossing", 0.35, 1)
     r = run_episode(s, seed=1)
     assert r.outcome == "reached" and r.collisions == 0

@@ -9,8 +9,9 @@
    corridor with the obstacle at 0.2, 0.35 and 0.5 m/s, 5 seeds each (seed k also starts every obstacle
    0.5 k s later): collision rate and rate reached; the
    head-on scenarios the same way, for the record; the squeeze scenario (no way out) once. A collision where
-   the robot stood still or backed away while the (scripted, never yielding) obstacle ran into it is counted
-   as a collision all the same, and also in the column "hit while still" (:func:`sim.moving.moving_contact`).
+   the robot was not closing in (stood still, backed away or moved across) while the (scripted, never
+   yielding) obstacle ran into it is counted as a collision all the same, and also in the column "of them
+   robot not closing in" (:func:`sim.moving.moving_contact`).
    ``IACO_DWA_ROBUST_SEED0=5`` runs the moving rows on seeds 5..9 instead of 0..4.
 
 Run: ``python -m experiments.bench robust`` (part of ``make bench``); writes ``runs/bench/robust.md``. Two
@@ -81,7 +82,7 @@ def _moving_run(job: tuple[str, float, int]) -> dict[str, Any]:
             obstacles=tuple(tuple(o) for o in obs), pingpong=bool(s.params.get("moving.pingpong", False))
         )
         contact = moving_contact(mp_, r.trajectory)
-        still = contact is not None and contact.robot_still
+        still = contact is not None and contact.robot_not_closing
     return {"scenario": name, "speed": speed, "seed": seed, "outcome": r.outcome, "time": r.time,
             "limit": s.time_limit, "wall": r.wall_time, "still_hit": still}  # fmt: skip
 
@@ -134,7 +135,7 @@ def main(out: Path) -> None:
     ]  # fmt: skip
     mcols = [
         Column("scenario"), Column("speed", "obstacle [m/s]", ".2f"), Column("runs"), Column("reached"),
-        Column("collisions"), Column("still_hit", "of them hit while still"), Column("other"),
+        Column("collisions"), Column("still_hit", "of them robot not closing in"), Column("other"),
         Column("mean_time", "mean time reached [s]", ".1f"),
         Column("max_time", "longest [s]", ".1f"), Column("limit", "limit [s]", ".0f"),
         Column("within", "all within limit"),
