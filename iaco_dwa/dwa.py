@@ -41,6 +41,7 @@ from iaco_dwa.grid import GridMap
 
 __all__ = [
     "IDWA",
+    "BrakingPaths",
     "ClearanceCritic",
     "Critic",
     "CriticContext",
@@ -51,10 +52,13 @@ __all__ = [
     "DWAWeights",
     "HeadingCritic",
     "IDWAStep",
+    "MovingPoints",
     "Obstacles",
     "RobotState",
     "VelocityCritic",
+    "braking_candidates",
     "dynamic_window",
+    "moving_clearance",
     "rollout",
     "wrap_angle",
 ]
@@ -88,6 +92,10 @@ class DWAParams:
     clearance_cap: float = 1.0  # [m] the Dist critic saturates at this clearance
     clearance_stride: int = 1  # [steps] sampled fallback only (sweeps >= pi): check every this many steps
     normalisation: str = "sum"  # delta of Eq (9): "sum" (score / sum over candidates) or "minmax"
+    velocity_score: str = (
+        "abs"  # Vel of Eq (9): "abs" (|v|) or "forward" (max(v, 0): reversing earns nothing)
+    )
+    moving_step: float = 0.05  # [s] time step of the check against moving obstacles (moving_clearance)
 
     def __post_init__(self) -> None:
         positive = ("v_max", "accel_v", "w_max", "accel_w", "v_resolution", "w_resolution", "dt", "horizon")
@@ -111,6 +119,18 @@ class DWAParams:
         if not (isinstance(self.clearance_stride, int) and self.clearance_stride >= 1):
             raise ParameterError(
                 f"DWAParams.clearance_stride must be an int >= 1, got {self.clearance_stride!r}"
+            )
+        if self.velocity_score not in ("abs", "forward"):
+            raise ParameterError(
+                f"DWAParams.velocity_score must be 'abs' or 'forward', got {self.velocity_score!r}"
+            )
+        if not (
+            isinstance(self.moving_step, int | float)
+            and math.isfinite(self.moving_step)
+            and self.moving_step > 0
+        ):
+            raise ParameterError(
+                f"DWAParams.moving_step must be a positive finite number, got {self.moving_step!r}"
             )
         if self.normalisation not in ("sum", "minmax"):
             raise ParameterError(
@@ -349,6 +369,146 @@ class Obstacles:
         return float(self.distance(np.array([x, y]))[()])
 
 
+@dataclass(frozen=True, eq=False)
+class MovingPoints:
+    """Obstacle points that move at constant velocity: the constant-velocity model of tracked scan clusters.
+
+    Point ``k`` is at ``points[k] + t * velocities[k]`` at time ``t`` [s] from now, a disc of ``radius``.
+
+    Attributes:
+        points: ``(M, 2)`` world ``(x, y)`` now [m].
+        velocities: ``(M, 2)`` world velocity [m/s].
+        radius: Radius of every disc [m] (a margin for the velocity estimate's error).
+        stop_after: ``(M,)`` time [s] after which each point stands still (``inf``: never; default), e.g.
+            where its path meets a wall of the map.
+        turn_back: ``(M,)`` bool: at ``stop_after`` the point turns back (velocity ``-velocities``) instead
+            of standing still (default False).
+    """
+
+    points: np.ndarray
+    velocities: np.ndarray
+    radius: float = 0.0
+    stop_after: np.ndarray | None = None
+    turn_back: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        pts = np.array(self.points, dtype=float, copy=True).reshape(-1, 2)
+        vel = np.array(self.velocities, dtype=float, copy=True).reshape(-1, 2)
+        if pts.shape != vel.shape:
+            raise ParameterError(f"MovingPoints: {len(pts)} points but {len(vel)} velocities")
+        stop = (
+            np.full(len(pts), math.inf)
+            if self.stop_after is None
+            else np.array(self.stop_after, dtype=float, copy=True).reshape(-1)
+        )
+        if stop.shape != (len(pts),) or np.isnan(stop).any() or (stop < 0).any():
+            raise ParameterError("MovingPoints.stop_after must hold one time >= 0 [s] per point")
+        back = (
+            np.zeros(len(pts), dtype=bool)
+            if self.turn_back is None
+            else np.array(self.turn_back, dtype=bool, copy=True).reshape(-1)
+        )
+        if back.shape != (len(pts),):
+            raise ParameterError("MovingPoints.turn_back must hold one bool per point")
+        stop.setflags(write=False)
+        back.setflags(write=False)
+        object.__setattr__(self, "stop_after", stop)
+        object.__setattr__(self, "turn_back", back)
+        if not (np.isfinite(pts).all() and np.isfinite(vel).all()):
+            raise ParameterError("MovingPoints: points and velocities must be finite")
+        if not (math.isfinite(self.radius) and self.radius >= 0):
+            raise ParameterError(f"MovingPoints.radius must be finite and >= 0, got {self.radius!r}")
+        pts.setflags(write=False)
+        vel.setflags(write=False)
+        object.__setattr__(self, "points", pts)
+        object.__setattr__(self, "velocities", vel)
+
+    def __len__(self) -> int:
+        return int(self.points.shape[0])
+
+    def nearest_distance(self, x: float, y: float) -> float:
+        """Distance [m] from one world point to the nearest disc surface now (``inf`` if there is none)."""
+        if not len(self):
+            return math.inf
+        return float(np.hypot(self.points[:, 0] - x, self.points[:, 1] - y).min()) - self.radius
+
+
+def moving_clearance(
+    state: RobotState,
+    v: np.ndarray,
+    w: np.ndarray,
+    params: DWAParams,
+    moving: MovingPoints,
+    braking: BrakingPaths | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Clearance of each candidate path against obstacles moving at constant velocity.
+
+    The robot follows the exact arc of :func:`rollout` (or, for the braking paths of ``braking``, the same
+    circle with the braking timing), obstacle point ``k`` the line ``p_k + t u_k``; both are
+    sampled every ``h = params.moving_step`` over ``[0, horizon]`` (``t = 0`` included). Between two samples
+    ``d_j``, ``d_{j+1}`` of their distance the relative position moves at most ``S h`` with
+    ``S = |v| + |u_k|`` (``|v|``: the path's top speed; ``|u_k|`` is 0 in intervals after it stopped), so by
+    the triangle inequality the distance over the interval is at least ``(d_j + d_{j+1} - S h) / 2``: the
+    result is a lower bound of the true continuous clearance (never optimistic; at most ``S h / 2``
+    pessimistic, 2.5 cm at 0.5 + 0.5 m/s and h = 0.05 s, and exact when the distance changes at the full
+    rate ``S``, as head-on).
+
+    Args:
+        state: Start pose.
+        v, w: ``(N,)`` commands [m/s], [rad/s].
+        params: ``horizon``, ``moving_step``, ``accel_v`` and ``robot_radius``.
+        moving: The moving obstacles (each stops at its ``stop_after``, or turns back with ``turn_back``).
+        braking: Which candidates are braking paths (:func:`braking_candidates`): path ``i`` brakes from
+            ``b`` at ``a = accel_v``, then backs off to ``reverse_to``; its arc length at ``t`` is
+            ``b t' - a t'^2 / 2`` (``t' = min(t, b / a)``) less what it backed off since the stop, on the
+            circle of curvature ``w / v``.
+
+    Returns:
+        ``(clearance, first_contact)``, each ``(N,)``: the smallest robot-surface-to-disc-surface distance
+        bound [m] (``inf`` without moving obstacles), and the start time [s] of the first interval whose bound
+        reaches 0 (``inf``: no contact within the horizon).
+    """
+    v = np.asarray(v, dtype=float)
+    w = np.asarray(w, dtype=float)
+    n = v.size
+    if not len(moving) or n == 0:
+        return np.full(n, math.inf), np.full(n, math.inf)
+    horizon = params.steps * params.dt
+    k = max(1, math.ceil(horizon / params.moving_step - 1e-9))
+    h = horizon / k
+    t = h * np.arange(k + 1)  # (K+1,)
+    robot = _arcs(state, v, w, t)[..., :2]  # (N, K+1, 2)
+    vmax = np.abs(v)
+    if braking is not None and np.isfinite(braking.brake_from).any():
+        br = np.isfinite(braking.brake_from)
+        b, vr = braking.brake_from[br, None], braking.reverse_to[br, None]
+        a = params.accel_v
+        ts = np.minimum(t[None, :], b / a)
+        arc_len = b * ts - 0.5 * a * ts * ts - _reverse_length(t[None, :] - b / a, vr, a)
+        vb = np.where(np.abs(v[br]) > 1e-12, v[br], 1e-12)
+        robot[br] = _arcs_at(state, np.ones(int(br.sum())), w[br] / vb, arc_len)[..., :2]
+        vmax = vmax.copy()
+        vmax[br] = np.maximum(b[:, 0], vr[:, 0])
+    stop = np.asarray(moving.stop_after, dtype=float)[:, None]
+    # (M, K+1) signed travel time: forward until stop_after, then standing, or walking back with turn_back
+    tm = np.minimum(t[None, :], stop) - np.where(
+        np.asarray(moving.turn_back, dtype=bool)[:, None], np.maximum(t[None, :] - stop, 0.0), 0.0
+    )
+    obs = moving.points[:, None, :] + moving.velocities[:, None, :] * tm[..., None]  # (M, K+1, 2)
+    d = np.hypot(robot[:, None, :, 0] - obs[None, :, :, 0], robot[:, None, :, 1] - obs[None, :, :, 1])
+    # (M, K) obstacle speed in each interval: 0 once it stands still at stop_after
+    standing = ~np.asarray(moving.turn_back, dtype=bool)[:, None] & (t[None, :-1] >= stop - 1e-12)
+    u_speed = np.where(standing, 0.0, np.hypot(*moving.velocities.T)[:, None])
+    speed = vmax[:, None, None] + u_speed[None]  # (N, M, K)
+    low = 0.5 * (d[..., :-1] + d[..., 1:] - speed * h)  # (N, M, K)
+    low = np.minimum(low, np.minimum(d[..., :-1], d[..., 1:]))  # never above a sampled distance
+    gap = low - params.robot_radius - moving.radius
+    clearance = gap.min(axis=(1, 2))
+    hit = (gap <= 0.0).any(axis=1)  # (N, K)
+    first = np.where(hit.any(axis=1), t[np.argmax(hit, axis=1)], math.inf)
+    return clearance, first
+
+
 # ---------------------------------------------------------------------------------------------- window, rollout
 def dynamic_window(state: RobotState, params: DWAParams) -> tuple[float, float, float, float]:
     """The dynamic window ``(v_lo, v_hi, w_lo, w_hi)`` [m/s, rad/s].
@@ -459,6 +619,102 @@ def _arcs(state: RobotState, v: np.ndarray, w: np.ndarray, times: np.ndarray) ->
     return np.stack([x, y, yaw], axis=-1)
 
 
+def _arcs_at(state: RobotState, v: np.ndarray, w: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """``(N, K, 3)`` poses of constant ``(v, w)`` arcs, candidate ``i`` at its own ``times[i]`` ``(N, K)`` [s]."""
+    v = np.asarray(v, dtype=float)[:, None]
+    w = np.asarray(w, dtype=float)[:, None]
+    t = np.asarray(times, dtype=float)
+    yaw = state.yaw + w * t
+    straight = np.abs(w) < _STRAIGHT
+    w_safe = np.where(straight, 1.0, w)
+    s0, c0 = math.sin(state.yaw), math.cos(state.yaw)
+    x = np.where(straight, state.x + v * t * c0, state.x + v / w_safe * (np.sin(yaw) - s0))
+    y = np.where(straight, state.y + v * t * s0, state.y - v / w_safe * (np.cos(yaw) - c0))
+    return np.stack([x, y, yaw], axis=-1)
+
+
+@dataclass(frozen=True, eq=False)
+class BrakingPaths:
+    """Which candidates of a set are braking paths (:func:`braking_candidates`), and how they run.
+
+    Attributes:
+        brake_from: ``(N,)`` NaN for constant-``(v, w)`` paths, else the speed [m/s] the path brakes from.
+        reverse_to: ``(N,)`` reversing speed [m/s] (``>= 0``) the path backs off at after stopping (0: it
+            stays stopped).
+        ahead: ``(N,)`` for a path that stops and then backs off, the arc length [m] it runs forwards first
+            (its candidate ``(v, w)`` is the backward arc; the forward one is checked too); else NaN.
+    """
+
+    brake_from: np.ndarray
+    reverse_to: np.ndarray
+    ahead: np.ndarray
+
+
+def braking_candidates(
+    state: RobotState, params: DWAParams, v: np.ndarray, w: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, BrakingPaths]:
+    """Add braking paths to a candidate set (used with moving obstacles; not part of the paper).
+
+    A constant-``(v, w)`` rollout cannot stop: moving fast, every candidate of the window keeps its speed for
+    the whole horizon, and an obstacle crossing ahead leaves none admissible. A braking path starts at the
+    robot's speed ``b = state.v > 0``, decelerates at ``accel_v`` to a stop and holds the curvature ``w / v``
+    of one of the window's slowest candidates (``v = v_lo``). Its first command is that candidate's, and it runs
+    along the same circle, so geometrically it *is* the constant arc ``(L / T, (w / v) L / T)`` with ``L`` the
+    braking distance (within the horizon ``T``): the static clearance and the critics take it as that arc
+    (exact), :func:`moving_clearance` with its true timing. With ``v_min < 0`` and a stop within the horizon,
+    a second path per curvature stops and then backs off along the same circle (accelerating at ``accel_v``
+    to ``|v_min|``); its ``(v, w)`` is the backward arc from the start to where it ends (what the critics
+    score), and the forward arc of length ``L`` is checked for clearance as well.
+
+    Returns:
+        ``(v, w, cmd_v, cmd_w, braking)``: the arcs to check and the commands to send, each ``(N + B,)``, and
+        which of them brake.
+    """
+    nan = np.full(v.shape, math.nan)
+    v_lo = float(v.min()) if v.size else 0.0
+    b = float(state.v)
+    if not v.size or v_lo <= 0.0 or b <= 0.0:
+        return v, w, v, w, BrakingPaths(nan, np.zeros(v.shape), nan)
+    row = np.flatnonzero(v == v_lo)
+    kappa = w[row] / v_lo  # [1/m]
+    horizon = params.steps * params.dt
+    a = params.accel_v
+    t_stop = min(b / a, horizon)
+    length = b * t_stop - 0.5 * a * t_stop * t_stop
+    v_eq = np.full(row.size, length / horizon)
+    vs, ws, cv, cw = [v, v_eq], [w, kappa * v_eq], [v, v[row]], [w, w[row]]
+    bf, rt, ah = (
+        [nan, np.full(row.size, b)],
+        [np.zeros(v.shape), np.zeros(row.size)],
+        [nan, np.full(row.size, math.nan)],
+    )
+    vr = -params.v_min
+    if vr > 0 and b / a < horizon:
+        back = _reverse_length(horizon - b / a, vr, a)  # [m] backed off after the stop
+        end = length - back  # arc length at the horizon (negative: behind the start)
+        if abs(end) > 1e-9:
+            v_b = np.full(row.size, end / horizon)
+            vs.append(v_b)
+            ws.append(kappa * v_b)
+            cv.append(v[row])
+            cw.append(w[row])
+            bf.append(np.full(row.size, b))
+            rt.append(np.full(row.size, vr))
+            ah.append(np.full(row.size, length))
+    return (
+        np.concatenate(vs), np.concatenate(ws), np.concatenate(cv), np.concatenate(cw),
+        BrakingPaths(np.concatenate(bf), np.concatenate(rt), np.concatenate(ah)),
+    )  # fmt: skip
+
+
+def _reverse_length(tau: np.ndarray | float, vr: np.ndarray | float, a: float) -> np.ndarray:
+    """Distance [m] backed off ``tau`` [s] after a stop, accelerating at ``a`` to the speed ``vr``."""
+    tau = np.maximum(np.asarray(tau, dtype=float), 0.0)
+    vr = np.asarray(vr, dtype=float)
+    ramp = vr / a
+    return np.asarray(0.5 * a * np.minimum(tau, ramp) ** 2 + vr * np.maximum(tau - ramp, 0.0))
+
+
 # ---------------------------------------------------------------------------------------------- critics
 @dataclass(frozen=True)
 class CriticContext:
@@ -525,11 +781,17 @@ class ClearanceCritic:
 
 @dataclass(frozen=True)
 class VelocityCritic:
-    """``Vel(v, w)`` of Eq (9): the candidate's linear speed ``|v|`` [m/s]."""
+    """``Vel(v, w)`` of Eq (9): the candidate's linear speed ``|v|`` [m/s].
+
+    With ``params.velocity_score = "forward"`` it is ``max(v, 0)``: a window that reaches into reversing
+    (``v_min < 0``) then offers backing off as a way out, never as progress.
+    """
 
     name: str = "velocity"
 
     def score(self, ctx: CriticContext) -> np.ndarray:
+        if ctx.params.velocity_score == "forward":
+            return np.maximum(ctx.v, 0.0)
         return np.abs(ctx.v)
 
 
@@ -621,6 +883,7 @@ class DWAPlanner:
         weights: DWAWeights,
         angular_correction: bool = False,
         keep_trajectories: bool = False,
+        moving: MovingPoints | None = None,
     ) -> DWADecision:
         """One control step; see the module docstring for the method.
 
@@ -631,6 +894,12 @@ class DWAPlanner:
             weights: ``alpha, beta, gamma`` of Eq (9).
             angular_correction: Apply Eq (10) to the candidates.
             keep_trajectories: Return every candidate's trajectory (for logs and plots).
+            moving: Obstacles moving at constant velocity (not part of the paper): a candidate is admissible
+                only if it also keeps clear of where they will be at every moment of the horizon
+                (:func:`moving_clearance`), and its clearance is the smaller of the two. When then nothing
+                is admissible, the planner evades instead of stopping: of the candidates clear of the still
+                obstacles it drives the one whose first contact with a moving one comes latest (ties: the
+                larger clearance), reported as ``admissible=False`` with reason ``"evade: ..."``.
 
         Returns:
             The decision with its full breakdown. Deterministic: same inputs, same decision.
@@ -638,6 +907,9 @@ class DWAPlanner:
         p = self.params
         goal = np.asarray(goal_xy, dtype=float).reshape(2)
         v, w = candidates(state, p, angular_correction)
+        cmd_v, cmd_w, braking = v, w, None
+        if moving is not None and len(moving):
+            v, w, cmd_v, cmd_w, braking = braking_candidates(state, p, v, w)
         r = p.robot_radius
         traj = rollout(state, v, w, p) if keep_trajectories else None
         horizon = p.steps * p.dt
@@ -663,9 +935,31 @@ class DWAPlanner:
             big = ~small
             tr_b = traj[big] if traj is not None else rollout(state, v[big], w[big], p)
             clearance[big], collision[big] = self._sampled_clearance(tr_b, v[big], w[big], obstacles)
+        if braking is not None and np.isfinite(braking.ahead).any():
+            # paths that stop and back off: their forward stretch too (the same circle)
+            fw = np.flatnonzero(np.isfinite(braking.ahead))
+            v_f = braking.ahead[fw] / horizon
+            w_f = w[fw] / np.where(np.abs(v[fw]) > 1e-12, v[fw], 1e-12) * v_f
+            wide = np.abs(w_f) * horizon >= math.pi  # (not with Eq (10)'s curvatures): dropped, not checked
+            c_f = np.full(fw.size, -math.inf)
+            c_f[~wide] = (
+                obstacles.arc_distance(state, v_f[~wide], w_f[~wide], horizon, r + p.clearance_cap) - r
+            )
+            clearance[fw] = np.minimum(clearance[fw], c_f)
+            collision[fw] |= c_f <= 0.0
+        first_contact: np.ndarray | None = None
+        static_ok = ~collision
+        if moving is not None and len(moving):
+            mc, first_contact = moving_clearance(state, v, w, p, moving, braking)
+            clearance = np.minimum(clearance, mc)
+            collision = collision | (mc <= 0.0)
         # Fox et al.'s braking condition: the robot must be able to stop within the checked free distance.
         # v^2 / (2 a) > |v| T  <=>  |v| > 2 a T
-        mask = ~(collision | (np.abs(v) > 2.0 * p.accel_v * horizon))
+        brake = np.abs(v) > 2.0 * p.accel_v * horizon
+        # paths that stop and back off are ways out (evasion below), not ways to drive: with them a robot
+        # creeping at a carton could always promise to back off later
+        retreat = np.isfinite(braking.ahead) if braking is not None else np.zeros(v.shape, dtype=bool)
+        mask = ~(collision | brake | retreat)
         end = np.stack([state.x + geo[4], state.y + geo[5], state.yaw + w * horizon], axis=1)
         ctx = CriticContext(state, goal, v, w, end, clearance, p, traj)
         wts = (weights.alpha, weights.beta, weights.gamma)
@@ -683,8 +977,8 @@ class DWAPlanner:
             i = int(np.argmax(total))
             chosen = traj[i] if traj is not None else _single_arc(state, float(v[i]), float(w[i]), p)
             return DWADecision(
-                float(v[i]),
-                float(w[i]),
+                float(cmd_v[i]),
+                float(cmd_w[i]),
                 True,
                 "ok",
                 chosen,
@@ -696,6 +990,17 @@ class DWAPlanner:
                 i,
                 traj if keep_trajectories else None,
             )
+        if first_contact is not None and (static_ok & ~brake).any():
+            ok = static_ok & ~brake
+            key = np.where(ok, first_contact, -np.inf)
+            best = np.flatnonzero(key == key.max())
+            i = int(best[np.argmax(clearance[best])])
+            return DWADecision(
+                float(cmd_v[i]), float(cmd_w[i]), False,
+                f"evade: every candidate meets a moving obstacle, the latest after {first_contact[i]:.2f} s",
+                _single_arc(state, float(v[i]), float(w[i]), p), cand, mask, clearance, scores, total, i,
+                traj if keep_trajectories else None,
+            )  # fmt: skip
         w_rot = self._rotate_in_place(state, goal)
         stop = _single_arc(state, 0.0, w_rot, p)
         reason = "no admissible candidate (all collide or cannot brake): stop and turn in place"
@@ -807,6 +1112,7 @@ class IDWA:
         obstacles: Obstacles,
         keep_trajectories: bool = False,
         goal_distance: float | None = None,
+        moving: MovingPoints | None = None,
     ) -> IDWAStep:
         """The command for this tick: fuzzy inputs, weights, one DWA step.
 
@@ -818,11 +1124,16 @@ class IDWA:
             goal_distance: The fuzzy input Gd [m]; default the straight distance to ``goal_xy``. The hybrid
                 passes the remaining path length to the final goal, so that the robot does not slow down as
                 for a target at every intermediate sub-goal (section 3.2.1's phase 3 is about the target).
+            moving: Obstacles moving at constant velocity (see :meth:`DWAPlanner.plan`); they count for the
+                fuzzy input Od too.
         """
         gx, gy = float(goal_xy[0]), float(goal_xy[1])
         gd = math.hypot(gx - state.x, gy - state.y) if goal_distance is None else float(goal_distance)
         hd = abs(float(wrap_angle(math.atan2(gy - state.y, gx - state.x) - state.yaw))) if gd > 0 else 0.0
-        od = max(obstacles.nearest_distance(state.x, state.y) - self.params.robot_radius, 0.0)
+        near = obstacles.nearest_distance(state.x, state.y)
+        if moving is not None:
+            near = min(near, moving.nearest_distance(state.x, state.y))
+        od = max(near - self.params.robot_radius, 0.0)
         fz: FuzzyOutput | None = None
         if self.fixed_weights is not None:
             weights = self.fixed_weights
@@ -830,6 +1141,12 @@ class IDWA:
             fz = self.fuzzy.evaluate(gd, hd, od)
             weights = DWAWeights(fz.alpha, fz.beta, fz.gamma)
         decision = self.planner.plan(
-            state, (gx, gy), obstacles, weights, self.angular_correction, keep_trajectories=keep_trajectories
+            state,
+            (gx, gy),
+            obstacles,
+            weights,
+            self.angular_correction,
+            keep_trajectories=keep_trajectories,
+            moving=moving,
         )
         return IDWAStep(decision, weights, fz, gd, hd, od)

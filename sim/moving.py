@@ -29,7 +29,16 @@ from sim.robot import element_id, raw_mujoco
 from sim.scene import OBSTACLE_GROUP
 from sim.sensors import RangeRingParams, Scan
 
-__all__ = ["MovingObstacles", "MovingParams", "corridor_grid", "positions_at", "two_route_grid"]
+__all__ = [
+    "MotionPredictor",
+    "MovingContact",
+    "MovingObstacles",
+    "MovingParams",
+    "corridor_grid",
+    "moving_contact",
+    "positions_at",
+    "two_route_grid",
+]
 
 _RGBA = [0.85, 0.25, 0.2, 1.0]
 
@@ -180,24 +189,18 @@ class MotionPredictor:
     _prev: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)  # (centroid, velocity)
     _t: float = -math.inf
 
-    def update(
-        self, t: float, points: np.ndarray, robot_xy: tuple[float, float], keep_out: float
-    ) -> np.ndarray:
-        """Predicted hit points ``(K, 2)`` world [m] from a scan's hits ``(N, 2)`` (in ray order) at ``t`` [s].
-
-        Predicted points within ``keep_out`` [m] of the robot are left out: a planner that finds its own
-        position blocked could not move out of the way.
-        """
-        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    def _track(self, t: float, pts: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """Clusters of this scan no wider than ``max_extent``: ``(hit indices, hits, velocity)`` each."""
         dt = t - self._t
         self._t = t
-        clusters: list[np.ndarray] = []
+        groups: list[np.ndarray] = []
         if len(pts):
             cut = np.flatnonzero(np.hypot(*np.diff(pts, axis=0).T) > self.gap) + 1
-            clusters = [c for c in np.split(pts, cut) if len(c)]
+            groups = [g for g in np.split(np.arange(len(pts)), cut) if len(g)]
         current: list[tuple[np.ndarray, np.ndarray]] = []
-        out: list[np.ndarray] = []
-        for c in clusters:
+        out: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        for g in groups:
+            c = pts[g]
             extent = float(np.hypot(*(c.max(axis=0) - c.min(axis=0))))
             if extent > self.max_extent:
                 continue
@@ -212,12 +215,111 @@ class MotionPredictor:
                         + (1 - self.smoothing) * self._prev[k][1]
                     )
             current.append((centre, vel))
+            out.append((g, c, vel))
+        self._prev = current
+        return out
+
+    def update(
+        self, t: float, points: np.ndarray, robot_xy: tuple[float, float], keep_out: float
+    ) -> np.ndarray:
+        """Predicted hit points ``(K, 2)`` world [m] from a scan's hits ``(N, 2)`` (in ray order) at ``t`` [s].
+
+        Predicted points within ``keep_out`` [m] of the robot are left out: a planner that finds its own
+        position blocked could not move out of the way.
+        """
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        out: list[np.ndarray] = []
+        for _, c, vel in self._track(t, pts):
             if self.horizon > 0 and float(np.hypot(*vel)) >= self.min_speed:
                 for s in np.arange(self.step, self.horizon + 1e-9, self.step):
                     out.append(c + s * vel)
-        self._prev = current
         if not out:
             return np.zeros((0, 2))
         pred = np.concatenate(out)
         far = np.hypot(pred[:, 0] - robot_xy[0], pred[:, 1] - robot_xy[1]) > keep_out
         return pred[far]
+
+    def moving_points(self, t: float, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The hits of clusters moving faster than ``min_speed``, with their velocity (``agent.predict_mode =
+        "velocity"``): the DWA checks its candidates against where they will be (constant velocity) instead
+        of against a still strip.
+
+        Args:
+            t: Scan time [s].
+            points: ``(N, 2)`` the scan's hits (in ray order), world [m].
+
+        Returns:
+            ``(hits (K, 2) [m], velocities (K, 2) [m/s], moving (N,) bool)``: ``moving`` marks which of
+            ``points`` belong to a moving cluster (the rest are still obstacles).
+        """
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        mask = np.zeros(len(pts), dtype=bool)
+        hits: list[np.ndarray] = []
+        vels: list[np.ndarray] = []
+        for g, c, vel in self._track(t, pts):
+            if float(np.hypot(*vel)) >= self.min_speed:
+                mask[g] = True
+                hits.append(c)
+                vels.append(np.broadcast_to(vel, c.shape))
+        if not hits:
+            return np.zeros((0, 2)), np.zeros((0, 2)), mask
+        return np.concatenate(hits), np.concatenate(vels), mask
+
+
+@dataclass(frozen=True)
+class MovingContact:
+    """Who moved into whom when an episode ended in a collision with a moving obstacle.
+
+    Attributes:
+        obstacle: Index of the moving obstacle nearest the robot at the end.
+        gap: Distance [m] from the robot's disc (radius ``robot_radius``) to that cylinder at the end.
+        robot_closing: Mean speed [m/s] at which the robot moved towards the obstacle over the ``window``
+            seconds before the last tick (negative: away from it).
+        obstacle_closing: The same for the obstacle moving towards the robot [m/s].
+        robot_not_closing: True when the robot was not closing in (standing still, backing away or moving
+            across: ``robot_closing <= still``): the obstacle (scripted, it never yields) ran into it.
+    """
+
+    obstacle: int
+    gap: float
+    robot_closing: float
+    obstacle_closing: float
+    robot_not_closing: bool
+
+
+def moving_contact(
+    params: MovingParams,
+    trajectory: np.ndarray,
+    robot_radius: float = 0.175,
+    window: float = 0.5,
+    still: float = 0.05,
+) -> MovingContact | None:
+    """The contact at the end of an episode's ``trajectory`` ``(N, 6)`` (t, x, y, yaw, v, w) with a moving
+    obstacle of ``params``, or None when no moving obstacle is within 2 cm of the robot's disc at the end.
+
+    Closing speeds are averaged over the ticks in ``[t_end - window, t_end)`` (the last tick is left out: the
+    impact itself pushes the robot).
+    """
+    tr = np.asarray(trajectory, dtype=float)
+    moving = [k for k, o in enumerate(params.obstacles) if o[4] > 0]
+    if len(tr) < 2 or not moving:
+        return None
+    t_end = float(tr[-1, 0])
+    radii = np.array([o[5] for o in params.obstacles])
+    end = positions_at(params, t_end)
+    gaps = np.hypot(end[:, 0] - tr[-1, 1], end[:, 1] - tr[-1, 2]) - radii - robot_radius
+    k = min(moving, key=lambda j: gaps[j])
+    if gaps[k] > 0.02:
+        return None
+    rows = tr[(tr[:, 0] >= t_end - window - 1e-9) & (tr[:, 0] < t_end - 1e-9)]
+    if len(rows) == 0:
+        rows = tr[-2:-1]
+    rc, oc = [], []
+    for t, x, y, yaw, v, _ in rows:
+        p = positions_at(params, float(t))[k]
+        u = (p - (x, y)) / max(float(np.hypot(*(p - (x, y)))), 1e-9)  # robot -> obstacle
+        rc.append(v * (math.cos(yaw) * u[0] + math.sin(yaw) * u[1]))
+        vel = (positions_at(params, float(t) + 0.05)[k] - positions_at(params, float(t) - 0.05)[k]) / 0.1
+        oc.append(-float(vel @ u))
+    robot_closing, obstacle_closing = float(np.mean(rc)), float(np.mean(oc))
+    return MovingContact(k, float(gaps[k]), robot_closing, obstacle_closing, robot_closing <= still)
