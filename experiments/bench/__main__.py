@@ -3,10 +3,15 @@
 from __future__ import annotations
 
 import importlib
+import os
 import pkgutil
 import sys
 import time
 from pathlib import Path
+
+# MuJoCo reads MUJOCO_GL when it is imported (as the command line does): headless EGL unless asked otherwise.
+# Without it the video measurement of bench_episode found no GL context and timed frames never rendered.
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 import experiments.bench as pkg
 
@@ -23,6 +28,11 @@ def main(argv: list[str]) -> int:
             file=sys.stderr,
         )
         return 2
+    from experiments.gl import load_mujoco
+
+    problem = load_mujoco()  # a GL backend that cannot load must not stop the benches that need no GL
+    if problem:
+        print(f"bench: {problem}; the video measurement is skipped", file=sys.stderr)
     out = Path("runs/bench")
     out.mkdir(parents=True, exist_ok=True)
     for n in chosen:

@@ -129,6 +129,7 @@ def _video_fps(out: Path) -> dict[str, Any]:
         "wall_s": r.wall_time,
         "fps": frames / r.wall_time,
         "video": r.video_path or r.video_error,
+        "rendered": r.video_path is not None,
     }
 
 
@@ -156,9 +157,11 @@ def main(out: Path, runner: Callable[..., Any] | None = None) -> None:
         )
     )
     v = _video_fps(out)
-    print(
-        f"\nvideo: {v['frames']} frames at 640x480 in {v['wall_s']:.2f} s of episode: {v['fps']:.1f} frames/s ({v['video']})"
-    )
+    if v["rendered"]:
+        video = f"{v['frames']} frames (640x480, 20 fps, EGL on the CPU) in {v['wall_s']:.2f} s: {v['fps']:.1f} frames/s."
+    else:  # no frame was rendered: there is no rate to report
+        video = f"not measured: {v['video']}"
+    print(f"\nvideo: {video}")
     md = [
         "# Closed-loop episodes\n",
         "Command: `python -m experiments.bench episode`.\n",
@@ -167,6 +170,6 @@ def main(out: Path, runner: Callable[..., Any] | None = None) -> None:
         f"## Per-tick breakdown, carton room with MCAP log ({ticks} ticks, RTF {rtf:.1f})\n",
         to_markdown(br, bcols),
         "## Video\n",
-        f"{v['frames']} frames (640x480, 20 fps, EGL on the CPU) in {v['wall_s']:.2f} s: {v['fps']:.1f} frames/s.\n",
+        video + "\n",
     ]
     (out / "episode.md").write_text("\n".join(md))
