@@ -191,16 +191,25 @@ class NavigationPhysics(dm_mujoco.Physics):
     hook: Callable[[mujoco.MjModel, mujoco.MjData], object] | None = None
     hook_every: int = 0
     _count: int = 0
+    #: Called after every MuJoCo step; True means the robot touches an obstacle (see ``first_contact``).
+    contact_check: Callable[[], bool] | None = None
+    #: Simulated time [s] of the first physics step at which ``contact_check`` held, or None. Checked on every
+    #: step, not once a control tick: a graze shorter than a tick (0.1 s) would otherwise go unseen.
+    first_contact: float | None = None
 
     def step(self, nstep: int = 1) -> None:
         m, d = self.model.ptr, self.data.ptr
         wheels, hook, every = self.wheels, self.hook, self.hook_every
+        check = self.contact_check if self.first_contact is None else None
         with self.check_invalid_state():
             for _ in range(nstep):
                 if wheels is not None:
                     wheels.update(m, d)
                 mujoco.mj_step(m, d)
                 self._count += 1
+                if check is not None and check():
+                    self.first_contact = float(d.time)
+                    check = None
                 if hook is not None and every and self._count % every == 0:
                     hook(m, d)
 
@@ -239,6 +248,8 @@ class NavigationTask(control.Task):
         self.wheels = WheelPID(m, self.robot_params)
         if isinstance(physics, NavigationPhysics):
             physics.wheels = self.wheels
+            physics.contact_check = self.qbot.touching_obstacle
+            physics.first_contact = None
         self.outcome = None
         self.collision_ticks = 0
         self._history.clear()
@@ -261,7 +272,8 @@ class NavigationTask(control.Task):
     def after_step(self, physics: dm_mujoco.Physics) -> None:
         t = float(physics.data.time)
         x, y, _ = self.qbot.pose()
-        if self.qbot.touching_obstacle():
+        touched = isinstance(physics, NavigationPhysics) and physics.first_contact is not None
+        if touched or self.qbot.touching_obstacle():
             self.collision_ticks += 1
             self.outcome = "collision"
         elif math.hypot(x - self.scenario.goal[0], y - self.scenario.goal[1]) <= self.scenario.goal_tolerance:

@@ -133,3 +133,17 @@ def test_short_episode_video_has_one_frame_per_20th_second(tmp_path) -> None:
 def test_ground_truth_option_drives_on_the_true_map() -> None:
     r = run_episode(get_scenario("carton_room").with_(ground_truth=True))
     assert r.outcome == "reached" and r.collisions == 0
+
+
+def test_a_contact_shorter_than_a_control_tick_is_a_collision(monkeypatch: pytest.MonkeyPatch) -> None:
+    # contacts are checked after every physics step (2 ms), not once a control tick (0.1 s): a contact that
+    # lasts two physics steps in the middle of a tick ends the episode as a collision at the end of that tick
+    from sim.robot import QBot
+
+    def graze(self: QBot) -> bool:
+        return 1.2339 < float(self.data.time) < 1.2381  # the steps ending at 1.234 and 1.236 s
+
+    monkeypatch.setattr(QBot, "touching_obstacle", graze)
+    r = run_episode(get_scenario("carton_room"))
+    assert r.outcome == "collision"
+    assert r.time == pytest.approx(1.3)
