@@ -36,6 +36,7 @@ from sim.agents import Action, Agent, AgentConfig, Observation, make_agent
 from sim.control import WheelPID
 from sim.faults import EpisodeHook
 from sim.mapping import grid_from_points
+from sim.moving import MovingContact, MovingObstacles, moving_contact
 from sim.robot import QBot, RobotParams
 from sim.scenarios import Scenario
 from sim.scene import build_scene, compile_scene
@@ -128,6 +129,10 @@ class EpisodeResult:
         log_path: The MCAP file written, or None.
         video_path: The mp4 written, or None.
         video_error: Why no video was written although one was asked for, or "".
+        contact: For a ``collision`` with a moving obstacle (``moving.*``): who moved into whom
+            (:func:`sim.moving.moving_contact` over the last 0.5 s: the robot's and the obstacle's closing
+            speeds, and whether the robot was closing in at all); None otherwise. The outcome stays
+            ``collision`` either way: a scripted obstacle never yields, so the robot must keep clear.
     """
 
     scenario: str
@@ -152,6 +157,7 @@ class EpisodeResult:
     log_path: str | None = None
     video_path: str | None = None
     video_error: str = ""
+    contact: MovingContact | None = None
 
     @property
     def reached(self) -> bool:
@@ -178,6 +184,14 @@ class EpisodeResult:
             "real_time_factor": round(self.real_time_factor, 1),
             "log": self.log_path,
             "video": self.video_path,
+            "contact_obstacle": None if self.contact is None else self.contact.obstacle,
+            "contact_robot_closing_in": None if self.contact is None else not self.contact.robot_not_closing,
+            "contact_robot_closing_mps": None
+            if self.contact is None
+            else round(self.contact.robot_closing, 4),
+            "contact_obstacle_closing_mps": (
+                None if self.contact is None else round(self.contact.obstacle_closing, 4)
+            ),
         }
 
 
@@ -480,9 +494,14 @@ def run_episode(
         rows.append((float(physics.data.time), x, y, yaw, v, w))
         clear = min(clear, _clearance(scenario.grid, x, y, robot.radius, scenario.walls))
         wall = time.perf_counter() - wall0
+        contact = (
+            _moving_contact(hooks, np.array(rows, dtype=float), robot.radius)
+            if outcome == "collision"
+            else None
+        )
         if logger is not None:
             logger.pose(float(physics.data.time), x, y, yaw, v, w)
-            logger.event(float(physics.data.time), outcome, f"episode ended: {outcome}", "warning"
+            logger.event(float(physics.data.time), outcome, _end_text(outcome, contact), "warning"
                          if outcome != "reached" else "info")  # fmt: skip
     except BaseException:
         if logger is not None:
@@ -495,6 +514,7 @@ def run_episode(
     result = _result(scenario, planner, seed, outcome, traj, np.array(cmds, float).reshape(-1, 2),
                      np.array(weights, float).reshape(-1, 3), plan, clear, task.collision_ticks, switches,
                      wall, log, video if recorder is not None else None, video_error, opts)  # fmt: skip
+    result = replace(result, contact=contact)
     if recorder is not None:
         try:
             recorder.close()
@@ -527,6 +547,29 @@ def _open_video(
     physics.hook = lambda m, d: rec.add_frame(d, overlay_paths=overlay)
     physics.hook_every = every
     return rec, ""
+
+
+def _moving_contact(hooks: Sequence[Any], traj: np.ndarray, radius: float) -> MovingContact | None:
+    """Who moved into whom, if the episode's collision is with a moving obstacle (else None)."""
+    for h in hooks:
+        if isinstance(h, MovingObstacles):
+            return moving_contact(h.params, traj, robot_radius=radius)
+    return None
+
+
+def _end_text(outcome: str, contact: MovingContact | None) -> str:
+    """The text of the episode's last event: the outcome, and for a moving obstacle who moved into whom."""
+    if contact is None:
+        return f"episode ended: {outcome}"
+    who = (
+        "the robot drove into it"
+        if not contact.robot_not_closing
+        else "it ran into the robot, which was not closing in"
+    )
+    return (
+        f"episode ended: {outcome} with moving obstacle {contact.obstacle}: {who} (closing speeds over the last "
+        f"0.5 s: robot {contact.robot_closing:+.2f} m/s, obstacle {contact.obstacle_closing:+.2f} m/s)"
+    )
 
 
 def _log_tick(
