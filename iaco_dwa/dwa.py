@@ -884,6 +884,7 @@ class DWAPlanner:
         angular_correction: bool = False,
         keep_trajectories: bool = False,
         moving: MovingPoints | None = None,
+        v_cap: float = math.inf,
     ) -> DWADecision:
         """One control step; see the module docstring for the method.
 
@@ -900,6 +901,9 @@ class DWAPlanner:
                 is admissible, the planner evades instead of stopping: of the candidates clear of the still
                 obstacles it drives the one whose first contact with a moving one comes latest (ties: the
                 larger clearance), reported as ``admissible=False`` with reason ``"evade: ..."``.
+            v_cap: A speed limit [m/s] for this tick (not part of the paper; e.g. near an occlusion):
+                candidates whose command is faster than ``v_cap`` (or than the window's slowest, if that is
+                faster: the robot brakes as hard as it can) are not admissible.
 
         Returns:
             The decision with its full breakdown. Deterministic: same inputs, same decision.
@@ -960,6 +964,8 @@ class DWAPlanner:
         # creeping at a carton could always promise to back off later
         retreat = np.isfinite(braking.ahead) if braking is not None else np.zeros(v.shape, dtype=bool)
         mask = ~(collision | brake | retreat)
+        if math.isfinite(v_cap) and cmd_v.size:
+            mask &= cmd_v <= max(v_cap, float(cmd_v.min())) + 1e-9
         end = np.stack([state.x + geo[4], state.y + geo[5], state.yaw + w * horizon], axis=1)
         ctx = CriticContext(state, goal, v, w, end, clearance, p, traj)
         wts = (weights.alpha, weights.beta, weights.gamma)
@@ -1113,6 +1119,7 @@ class IDWA:
         keep_trajectories: bool = False,
         goal_distance: float | None = None,
         moving: MovingPoints | None = None,
+        v_cap: float = math.inf,
     ) -> IDWAStep:
         """The command for this tick: fuzzy inputs, weights, one DWA step.
 
@@ -1126,6 +1133,7 @@ class IDWA:
                 for a target at every intermediate sub-goal (section 3.2.1's phase 3 is about the target).
             moving: Obstacles moving at constant velocity (see :meth:`DWAPlanner.plan`); they count for the
                 fuzzy input Od too.
+            v_cap: Speed limit [m/s] for this tick (see :meth:`DWAPlanner.plan`).
         """
         gx, gy = float(goal_xy[0]), float(goal_xy[1])
         gd = math.hypot(gx - state.x, gy - state.y) if goal_distance is None else float(goal_distance)
@@ -1148,5 +1156,6 @@ class IDWA:
             self.angular_correction,
             keep_trajectories=keep_trajectories,
             moving=moving,
+            v_cap=v_cap,
         )
         return IDWAStep(decision, weights, fz, gd, hd, od)

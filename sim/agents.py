@@ -148,6 +148,9 @@ class AgentConfig:
             (BARN world 294: 20-40 deg off the aim, crawling for 15 s into a corner).
         crawl_turn: The angle [rad] between the aim point and the heading that starts a turn on the spot
             while crawling (between ``sharp_turn_exit`` and ``sharp_turn``).
+        sharp_turn_moving_gap: No turn on the spot (``sharp_turn``) while a moving hit lies within this
+            distance [m] of the robot (0: no such check): it ignores the moving obstacles, and a robot turning
+            on the spot in a walker's way is run into (carton_crossing, 0.35 m/s).
         predict_mode: How the DWA sees moving clusters (with ``predict_s > 0``): ``"strip"`` as still copies
             of their hits along the predicted path up to ``predict_s``; ``"velocity"`` as points moving at
             their estimated constant velocity, checked against every candidate at every moment of the DWA's
@@ -159,6 +162,27 @@ class AgentConfig:
         predict_map_margin: In ``"velocity"`` mode, hits within this distance [m] of an obstacle of the map
             (or of its edge, or off it) are still obstacles and never tracked: as the robot moves, the visible
             part of a carton shifts and its cluster seems to move.
+        predict_occlusion: In ``"velocity"`` mode, a cluster partly hidden behind something nearer (an end of
+            it next to a nearer hit, :func:`sim.moving.occluded_ends`) is tracked by its free end instead of
+            its centroid: a walker stepping out from behind a carton shows more of itself every scan, and its
+            centroid runs towards the robot (carton_crossing at 0.5 m/s: first estimates of (-0.4, +0.25)
+            m/s for a walker going (0, +0.5)).
+        occlusion_reaction: Occlusion-aware speed (the "phantom obstacle"; 0: off): where the scan jumps by
+            more than ``occlusion_jump`` [m] between adjacent rays, something may stand hidden behind the
+            nearer hit (a carton's corner). A phantom walker of ``phantom_radius`` [m] stepping out from it at
+            ``phantom_speed`` [m/s] must not meet the robot: unless the robot at ``dwa.v_max`` would be past
+            the corner before the phantom reaches its way, its speed is capped so that, after a reaction
+            time of ``occlusion_reaction`` [s] (the tracker needs a few scans), it can stop before the corner
+            (``v t_r + v^2 / (2 a) <= x - r``, ``x`` the corner's distance ahead, ``r`` the two radii), but
+            never below ``occlusion_floor`` [m/s]. See :meth:`IdwaAgent._occlusion_cap`.
+        occlusion_floor: The occlusion cap never goes below this [m/s] (a robot stopped at every corner would
+            never get round it).
+        occlusion_jump: Smallest range jump [m] between adjacent rays that counts as an occlusion (room for a
+            walker behind).
+        phantom_speed: Walking speed [m/s] of the phantom behind an occlusion.
+        phantom_radius: Radius [m] of the phantom.
+        occlusion_by_movers: A moving cluster (a walker) hides what is behind it too, so the robot also
+            slows next to a walker; off, only still things count as occluders.
     """
 
     aco: dict[str, Any] = field(default_factory=dict)
@@ -181,9 +205,17 @@ class AgentConfig:
     sharp_turn_exit: float = math.radians(5.0)  # [rad]
     crawl_speed: float = 0.0  # [m/s]
     crawl_turn: float = math.radians(20.0)  # [rad]
+    sharp_turn_moving_gap: float = 0.0  # [m]
     predict_mode: str = "strip"
     predict_margin: float = 0.05  # [m]
     predict_map_margin: float = 0.1  # [m]
+    predict_occlusion: bool = False
+    occlusion_reaction: float = 0.0  # [s]
+    occlusion_floor: float = 0.15  # [m/s]
+    occlusion_jump: float = 0.6  # [m]
+    phantom_speed: float = 0.5  # [m/s]
+    phantom_radius: float = 0.2  # [m]
+    occlusion_by_movers: bool = True
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.sharp_turn) and 0.0 <= self.sharp_turn <= math.pi):
@@ -207,7 +239,10 @@ class AgentConfig:
             raise ParameterError(
                 f"AgentConfig.predict_mode must be 'strip' or 'velocity', got {self.predict_mode!r}"
             )
-        for name in ("predict_margin", "predict_map_margin"):
+        for name in (
+            "predict_margin", "predict_map_margin", "occlusion_reaction", "occlusion_floor",
+            "occlusion_jump", "phantom_speed", "phantom_radius", "sharp_turn_moving_gap",
+        ):  # fmt: skip
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
                 raise ParameterError(f"AgentConfig.{name} must be a finite number >= 0 m, got {v!r}")
@@ -374,15 +409,20 @@ class IdwaAgent:
         upd = self._tracker.update((x, y), can_see=self._can_see)
         replanned = False
         moving: MovingPoints | None = None
+        mover_hits: np.ndarray | None = None  # (N,) bool: which scan hits belong to moving clusters
         if self._truth is not None:
             obstacles = self._truth
         else:
             if self._predictor is not None and self.cfg.predict_mode == "velocity":
                 pts = np.asarray(obs.scan_points, dtype=float).reshape(-1, 2)
                 off = ~self._on_map(pts)
-                hits, vel, is_moving = self._predictor.moving_points(obs.t, pts[off])
+                from sim.moving import occluded_ends
+
+                occl = occluded_ends(pts, (x, y))[off] if self.cfg.predict_occlusion else None
+                hits, vel, is_moving = self._predictor.moving_points(obs.t, pts[off], occl)
                 keep = np.ones(len(pts), dtype=bool)
                 keep[np.flatnonzero(off)[is_moving]] = False
+                mover_hits = ~keep
                 remembered = self._memory.update(obs.t, pts[keep], (x, y))
                 stop = self._stop_at_map(hits, vel)
                 # at a wall a walker stops or turns back: check the candidates against both
@@ -404,13 +444,15 @@ class IdwaAgent:
                 upd = replace(self._tracker.update((x, y), can_see=self._can_see), switched=True)
         state = RobotState(x, y, yaw, obs.velocity[0], obs.velocity[1])
         aim = self._tracker.target((x, y), can_see=self._can_see)
+        v_cap = self._occlusion_cap(obs, mover_hits) if self._truth is None else math.inf
         step = self._idwa.command(
             state, aim, obstacles, keep_trajectories=self.log_candidates and self.cfg.max_candidates_logged > 0,
-            goal_distance=self._tracker.remaining((x, y)), moving=moving,
+            goal_distance=self._tracker.remaining((x, y)), moving=moving, v_cap=v_cap,
         )  # fmt: skip
         d = step.decision
         v_cmd, w_cmd = float(d.v), float(d.w)
-        sharp = self._sharp_turn(state, aim, float(d.v))
+        near_mover = moving is not None and moving.nearest_distance(x, y) < self.cfg.sharp_turn_moving_gap
+        sharp = None if near_mover else self._sharp_turn(state, aim, float(d.v))
         if sharp is not None:
             v_cmd, w_cmd = sharp
         # Recovery: Eq (10) scales w with v, so a robot that has come to a stop facing away from its sub-goal
@@ -450,6 +492,53 @@ class IdwaAgent:
             admissible=bool(d.admissible),
             replanned=replanned,
         )
+
+    def _occlusion_cap(self, obs: Observation, mover_hits: np.ndarray | None = None) -> float:
+        """Speed limit [m/s] for this tick from the occlusions of the scan (``cfg.occlusion_reaction``).
+
+        An occlusion is a pair of adjacent rays (bearings within 0.1 rad) whose ranges differ by more than
+        ``occlusion_jump``; its nearer hit ``E`` is a corner something may stand behind. In the robot frame
+        (``x`` ahead, ``y`` left), a corner ahead (``x > 0``) is a threat when a phantom stepping out of it at
+        ``phantom_speed`` reaches the robot's way (``|y| - r``, ``r`` = robot plus phantom radius) before the
+        robot, at ``dwa.v_max``, is past it (``(x + r) / v_max``). For each threat the robot must be able to
+        stop short of it after the reaction time ``t_r``: ``v t_r + v^2 / (2 a) <= x - r`` (``a`` =
+        ``dwa.accel_v``). Returns the smallest such speed, at least ``occlusion_floor`` (``inf``: no threat).
+        With ``occlusion_by_movers`` off, occlusions whose nearer hit belongs to a moving cluster
+        (``mover_hits``, ``(N,)`` bool over the scan's hits) do not count.
+        """
+        cfg = self.cfg
+        if cfg.occlusion_reaction <= 0:
+            return math.inf
+        x, y, yaw = obs.pose
+        pts = np.asarray(obs.scan_points, dtype=float).reshape(-1, 2)
+        if len(pts) < 2:
+            return math.inf
+        rel = pts - (x, y)
+        rng = np.hypot(rel[:, 0], rel[:, 1])
+        bearing = np.arctan2(rel[:, 1], rel[:, 0])
+        adjacent = np.abs(wrap_angle(np.diff(bearing))) <= 0.1
+        jump = adjacent & (np.abs(np.diff(rng)) > cfg.occlusion_jump)
+        i = np.flatnonzero(jump)
+        if not i.size:
+            return math.inf
+        near = np.where(rng[i] < rng[i + 1], i, i + 1)
+        if not cfg.occlusion_by_movers and mover_hits is not None and len(mover_hits) == len(pts):
+            near = near[~mover_hits[near]]
+            if not near.size:
+                return math.inf
+        c, s_ = math.cos(yaw), math.sin(yaw)
+        ex = rel[near, 0] * c + rel[near, 1] * s_
+        ey = -rel[near, 0] * s_ + rel[near, 1] * c
+        r = cfg.robot_radius + cfg.phantom_radius
+        p = cfg.dwa
+        t_w = np.maximum(np.abs(ey) - r, 0.0) / max(cfg.phantom_speed, 1e-9)
+        threat = (ex > 0) & ((ex + r) / p.v_max > t_w)
+        if not threat.any():
+            return math.inf
+        room = np.maximum(ex[threat] - r, 0.0)
+        a, tr = p.accel_v, cfg.occlusion_reaction
+        v_stop = a * (np.sqrt(tr * tr + 2.0 * room / a) - tr)
+        return max(float(v_stop.min()), cfg.occlusion_floor)
 
     def _sharp_turn(
         self, state: RobotState, aim: tuple[float, float], v_dwa: float

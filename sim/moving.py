@@ -36,6 +36,7 @@ __all__ = [
     "MovingParams",
     "corridor_grid",
     "moving_contact",
+    "occluded_ends",
     "positions_at",
     "two_route_grid",
 ]
@@ -189,15 +190,27 @@ class MotionPredictor:
     _prev: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)  # (centroid, velocity)
     _t: float = -math.inf
 
-    def _track(self, t: float, pts: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-        """Clusters of this scan no wider than ``max_extent``: ``(hit indices, hits, velocity)`` each."""
+    _ends: list[tuple[np.ndarray, np.ndarray, bool, bool]] = field(default_factory=list)
+
+    def _track(
+        self, t: float, pts: np.ndarray, occluded: np.ndarray | None = None
+    ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """Clusters of this scan no wider than ``max_extent``: ``(hit indices, hits, velocity)`` each.
+
+        ``occluded`` ``(N, 2)`` bool (None: all False) says for each hit whether the ray before / after it (in
+        ray order) is blocked by something nearer: a cluster whose end is occluded may be only part of the
+        thing, and its centroid moves as more of it comes into view. Its displacement is then taken from its
+        other, free end (the silhouette's edge), if that end was free in the previous scan too.
+        """
         dt = t - self._t
         self._t = t
         groups: list[np.ndarray] = []
         if len(pts):
             cut = np.flatnonzero(np.hypot(*np.diff(pts, axis=0).T) > self.gap) + 1
             groups = [g for g in np.split(np.arange(len(pts)), cut) if len(g)]
+        occ = np.zeros((len(pts), 2), dtype=bool) if occluded is None else np.asarray(occluded, dtype=bool)
         current: list[tuple[np.ndarray, np.ndarray]] = []
+        ends: list[tuple[np.ndarray, np.ndarray, bool, bool]] = []
         out: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         for g in groups:
             c = pts[g]
@@ -210,13 +223,20 @@ class MotionPredictor:
                 d = [float(np.hypot(*(centre - pc))) for pc, _ in self._prev]
                 k = int(np.argmin(d))
                 if d[k] <= self.match:
-                    vel = (
-                        self.smoothing * (centre - self._prev[k][0]) / dt
-                        + (1 - self.smoothing) * self._prev[k][1]
-                    )
+                    shift = centre - self._prev[k][0]
+                    o0, o1 = bool(occ[g[0], 0]), bool(occ[g[-1], 1])
+                    if (o0 or o1) and k < len(self._ends):
+                        p0, p1, q0, q1 = self._ends[k]
+                        if not o0 and not q0:
+                            shift = c[0] - p0
+                        elif not o1 and not q1:
+                            shift = c[-1] - p1
+                    vel = self.smoothing * shift / dt + (1 - self.smoothing) * self._prev[k][1]
             current.append((centre, vel))
+            ends.append((c[0], c[-1], bool(occ[g[0], 0]), bool(occ[g[-1], 1])))
             out.append((g, c, vel))
         self._prev = current
+        self._ends = ends
         return out
 
     def update(
@@ -239,7 +259,9 @@ class MotionPredictor:
         far = np.hypot(pred[:, 0] - robot_xy[0], pred[:, 1] - robot_xy[1]) > keep_out
         return pred[far]
 
-    def moving_points(self, t: float, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def moving_points(
+        self, t: float, points: np.ndarray, occluded: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The hits of clusters moving faster than ``min_speed``, with their velocity (``agent.predict_mode =
         "velocity"``): the DWA checks its candidates against where they will be (constant velocity) instead
         of against a still strip.
@@ -247,6 +269,8 @@ class MotionPredictor:
         Args:
             t: Scan time [s].
             points: ``(N, 2)`` the scan's hits (in ray order), world [m].
+            occluded: ``(N, 2)`` bool or None: is the ray before / after each hit blocked nearer (see
+                :meth:`_track` and :func:`occluded_ends`).
 
         Returns:
             ``(hits (K, 2) [m], velocities (K, 2) [m/s], moving (N,) bool)``: ``moving`` marks which of
@@ -256,7 +280,7 @@ class MotionPredictor:
         mask = np.zeros(len(pts), dtype=bool)
         hits: list[np.ndarray] = []
         vels: list[np.ndarray] = []
-        for g, c, vel in self._track(t, pts):
+        for g, c, vel in self._track(t, pts, occluded):
             if float(np.hypot(*vel)) >= self.min_speed:
                 mask[g] = True
                 hits.append(c)
@@ -264,6 +288,27 @@ class MotionPredictor:
         if not hits:
             return np.zeros((0, 2)), np.zeros((0, 2)), mask
         return np.concatenate(hits), np.concatenate(vels), mask
+
+
+def occluded_ends(
+    points: np.ndarray, origin: tuple[float, float], nearer: float = 0.1, max_angle: float = 0.1
+) -> np.ndarray:
+    """``(N, 2)`` bool: for each hit of a scan ``points`` ``(N, 2)`` (world [m], in ray order, misses left
+    out), whether its previous / next hit is on an adjacent ray (bearings from ``origin`` within
+    ``max_angle`` [rad]) and at least ``nearer`` [m] nearer ``origin``: something in front hides what lies
+    beyond that side of it."""
+    p = np.asarray(points, dtype=float).reshape(-1, 2)
+    out = np.zeros((len(p), 2), dtype=bool)
+    if len(p) < 2:
+        return out
+    rel = p - np.asarray(origin, dtype=float)
+    r = np.hypot(rel[:, 0], rel[:, 1])
+    a = np.arctan2(rel[:, 1], rel[:, 0])
+    da = np.abs((np.diff(a) + math.pi) % (2 * math.pi) - math.pi)
+    adj = da <= max_angle
+    out[1:, 0] = adj & (r[:-1] < r[1:] - nearer)
+    out[:-1, 1] = adj & (r[1:] < r[:-1] - nearer)
+    return out
 
 
 @dataclass(frozen=True)

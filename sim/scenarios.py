@@ -424,7 +424,12 @@ def barn_scenario(world: Any, time_limit: float = 100.0, planner: str = "iaco-dw
 #: "velocity"``, :func:`iaco_dwa.dwa.moving_clearance`; stopping or turning back where they meet the map's
 #: walls), with braking paths and evasion, and may back off at up to 0.2 m/s (``dwa.v_min``; reversing earns
 #: no velocity score). With still strips and no reversing, bench_robust counted 6 (seeds 0-4) and 12 (seeds
-#: 5-9) collisions in 60 crossing and overtaking runs, and every corridor head-on run collided.
+#: 5-9) collisions in 60 crossing and overtaking runs, and every corridor head-on run collided; with velocities
+#: 2 and 1. The rest were a walker coming out from behind a carton while the robot drove at 0.4 m/s (its
+#: centroid estimate pointed at the robot until too late) and a robot passing just ahead of a crossing walker
+#: and pinned to the wall. Occlusion-aware tracking and speed (the phantom walker; the walker itself is an
+#: occluder too, so the robot also slows next to it), with the turn on the spot while crawling except near a
+#: walker: 0 of 120 (seeds 0-9) in bench_robust's crossing and overtaking runs. Chosen on those seeds.
 MOVING_PARAMS: dict[str, Any] = {
     "agent.memory_s": 1.0,
     "agent.memory_blind": 0.2,
@@ -434,6 +439,14 @@ MOVING_PARAMS: dict[str, Any] = {
     "agent.predict_mode": "velocity",
     "dwa.v_min": -0.2,
     "dwa.velocity_score": "forward",
+    # a walker stepping out from behind a carton: track it by its free edge, and drive slowly enough past
+    # corners to stop for one (sim.agents.AgentConfig.occlusion_reaction); crawling round a carton's corner
+    # then needs the turn on the spot of BARN_PARAMS, but never next to a walker
+    "agent.predict_occlusion": True,
+    "agent.occlusion_reaction": 0.3,
+    "agent.sharp_turn": math.radians(60.0),
+    "agent.crawl_speed": 0.1,
+    "agent.sharp_turn_moving_gap": 1.0,
 }
 
 
