@@ -119,8 +119,10 @@ def test_unavoidable_collision_is_reported() -> None:
     assert _gap_to_movers(s, r)[-1] < 0.02  # it is the moving obstacle the robot touches
 
 
-#: The configuration of the moving scenes before ``agent.predict_mode = "velocity"`` (still strips, no reversing).
-STRIP = {"agent.predict_mode": "strip", "dwa.v_min": 0.0, "dwa.velocity_score": "abs"}
+#: The configuration of the moving scenes before ``agent.predict_mode = "velocity"`` (still strips, no reversing,
+#: no occlusion-aware tracking or speed, no turn on the spot).
+STRIP = {"agent.predict_mode": "strip", "dwa.v_min": 0.0, "dwa.velocity_score": "abs",
+         "agent.predict_occlusion": False, "agent.occlusion_reaction": 0.0, "agent.sharp_turn": 0.0}  # fmt: skip
 
 
 def _bench_case(name: str, speed: float, seed: int, **params: object):  # type: ignore[no-untyped-def]
@@ -155,3 +157,30 @@ def test_corridor_head_on_the_robot_yields_and_arrives() -> None:
     # it stepped aside: at the moment of passing it was off the walker's line by more than the two radii
     t_pass = int(np.argmin(gap))
     assert abs(r.trajectory[t_pass, 2] - 1.0) > 0.2 + 0.175
+
+
+#: What the moving scenes had before occlusion-aware tracking and speed (sim.scenarios.MOVING_PARAMS).
+NO_OCCLUSION = {"agent.predict_occlusion": False, "agent.occlusion_reaction": 0.0, "agent.sharp_turn": 0.0}
+
+
+@pytest.mark.parametrize(
+    ("name", "speed", "seed"),
+    [
+        (
+            "carton_crossing",
+            0.5,
+            5,
+        ),  # a walker steps out from behind a carton 1.1 m ahead of a robot at 0.4 m/s
+        ("corridor_crossing", 0.2, 0),  # the robot passed just ahead of the walker and was pinned to the wall
+    ],
+)
+def test_crossings_that_hit_a_robot_not_closing_in_are_now_avoided(
+    name: str, speed: float, seed: int
+) -> None:
+    old = _bench_case(name, speed, seed, **NO_OCCLUSION)
+    r_old = run_episode(old, seed=seed)
+    assert r_old.outcome == "collision" and r_old.contact is not None and r_old.contact.robot_not_closing
+    s = _bench_case(name, speed, seed)
+    r = run_episode(s, seed=seed)
+    assert r.outcome == "reached" and r.collisions == 0
+    assert _gap_to_movers(s, r).min() > 0.0
