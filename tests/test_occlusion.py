@@ -94,3 +94,15 @@ def test_occlusion_fields_are_checked() -> None:
         AgentConfig(occlusion_reaction=-1.0)
     with pytest.raises(ParameterError, match="sharp_turn_moving_gap"):
         AgentConfig(sharp_turn_moving_gap=math.nan)
+
+
+def test_a_walker_as_occluder_counts_unless_switched_off() -> None:
+    walker = np.array([False, True, False, False])  # the corner's hit belongs to a moving cluster
+    on = make_agent("iaco-dwa", AgentConfig(occlusion_reaction=0.3, occlusion_floor=0.05))
+    off = make_agent(
+        "iaco-dwa", AgentConfig(occlusion_reaction=0.3, occlusion_floor=0.05, occlusion_by_movers=False)
+    )
+    obs = _corner_obs((0.0, 0.0, 0.0))
+    assert on._occlusion_cap(obs, walker) < 0.5  # type: ignore[attr-defined]
+    assert off._occlusion_cap(obs, walker) == math.inf  # type: ignore[attr-defined]
+    assert off._occlusion_cap(obs, ~walker) < 0.5  # type: ignore[attr-defined]
