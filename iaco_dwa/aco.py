@@ -111,7 +111,7 @@ class ACOParams:
         dead_end: ``"drop"``: an ant with no allowed move is dropped and counted; ``"punish"``: also set the
             pheromone of the edge that led it into the dead end to ``tau_min``; ``"backtrack"`` (a departure
             from the paper, for large maze-like maps): the ant steps back along its path and chooses again,
-            the dead-end cell staying in its tabu list (:func:`_walk_back_numpy`), so it is not lost.
+            the dead-end cell staying in its tabu list (:func:`_walk_numpy`), so it is not lost.
         shortcut: Local search (a departure from the paper; ACO + local search as in Dorigo and Stuetzle's
             book): before the pheromone update every arrived ant's grid path is shortened by cutting out
             detours whose ends are one move apart (:func:`_shortcut_loop`). Off in every paper preset.
@@ -342,11 +342,18 @@ def _walk_numpy(
     length: np.ndarray,
     nsteps: np.ndarray,
     arrived: np.ndarray,
+    backtrack: bool = False,
 ) -> None:
     """All ants step together. Fills ``nodes (A, N)``, ``moves (A, N)``, ``length``, ``nsteps``, ``arrived``.
 
     Each step draws ``(active, 2)`` uniforms: column 0 decides arg-max vs roulette (Eq 3), column 1 is the
-    roulette draw of Eq (2).
+    roulette draw of Eq (2). An ant with no allowed move is dropped; with ``backtrack``
+    (``dead_end="backtrack"``, a departure from the paper) it steps back to the previous cell of its path
+    instead (the dead-end cell stays in its tabu list, so it is never entered again) and chooses again from
+    there; it is dropped only when it is back at the start with no allowed move (which cannot happen when the
+    goal is reachable). That walk is a randomised depth-first search, so it ends after at most ``2 N`` steps;
+    ``nodes``/``moves`` hold the path without the abandoned branches, and a stuck ant consumes its draws of
+    that step like a moving one.
     """
     n = w.shape[0]
     visited = np.zeros((n_ants, n), dtype=bool)
@@ -375,6 +382,16 @@ def _walk_numpy(
         last = 7 - (ww[:, ::-1] > 0.0).argmax(axis=1)
         kr = np.minimum(kr, last)
         k = np.where(u[:, 0] < q0, kg, kr)
+        keep = alive.copy()
+        if backtrack:  # stuck ants step back one cell
+            st = act[~alive]
+            sb = nsteps[st] - 1
+            back = sb >= 0
+            st, sb = st[back], sb[back]
+            keep[np.flatnonzero(~alive)[back]] = True
+            nsteps[st] = sb
+            length[st] -= step[moves[st, sb]]
+            pos[st] = nodes[st, sb]
         a = act[alive]
         k = k[alive]
         nxt = nb[alive, k]
@@ -387,7 +404,8 @@ def _walk_numpy(
         pos[a] = nxt
         done = nxt == goal
         arrived[a[done]] = True
-        act = a[~done]
+        keep[np.flatnonzero(alive)[done]] = False
+        act = act[keep]
 
 
 def _walk_loop(
@@ -404,6 +422,7 @@ def _walk_loop(
     length: np.ndarray,
     nsteps: np.ndarray,
     arrived: np.ndarray,
+    backtrack: bool,
 ) -> None:  # pragma: no cover - compiled by numba; its equality with _walk_numpy is tested
     """The same steps as :func:`_walk_numpy`, as loops for numba (identical draws and arithmetic)."""
     n = w.shape[0]
@@ -447,176 +466,14 @@ def _walk_loop(
                 if wk > 0.0:
                     last = k
             if not tot > 0.0:
-                continue  # dead end: dropped
-            if u[i, 0] < q0:
-                k = kg
-            else:
-                r = u[i, 1] * tot
-                k = 0
-                for m in range(8):
-                    if c[m] <= r:
-                        k += 1
-                if k > last:
-                    k = last
-            nxt = nbr[p, k]
-            s = nsteps[a]
-            moves[a, s] = k
-            nodes[a, s + 1] = nxt
-            nsteps[a] = s + 1
-            length[a] += step[k]
-            visited[a, nxt] = True
-            pos[a] = nxt
-            if nxt == goal:
-                arrived[a] = True
-            else:
-                act[nn] = a
-                nn += 1
-        na = nn
-
-
-def _walk_back_numpy(
-    w: np.ndarray,
-    nbr: np.ndarray,
-    step: np.ndarray,
-    start: int,
-    goal: int,
-    n_ants: int,
-    q0: float,
-    rng: np.random.Generator,
-    nodes: np.ndarray,
-    moves: np.ndarray,
-    length: np.ndarray,
-    nsteps: np.ndarray,
-    arrived: np.ndarray,
-) -> None:
-    """:func:`_walk_numpy` with backtracking (``dead_end="backtrack"``, a departure from the paper).
-
-    An ant with no allowed move steps back to the previous cell of its path (the dead-end cell stays in its
-    tabu list, so it is never entered again) and chooses again from there; it is dropped only when it is
-    back at the start with no allowed move (which cannot happen when the goal is reachable). The walk is a
-    randomised depth-first search, so it ends after at most ``2 N`` steps. ``nodes``/``moves`` hold the path
-    without the abandoned branches. A stuck ant consumes its draws of that step like a moving one.
-    """
-    n = w.shape[0]
-    visited = np.zeros((n_ants, n), dtype=bool)
-    visited[:, start] = True
-    nodes[:, 0] = start
-    length[:] = 0.0
-    nsteps[:] = 0
-    arrived[:] = False
-    pos = np.full(n_ants, start, dtype=np.int64)
-    act = np.arange(n_ants)
-    if start == goal:
-        arrived[:] = True
-        return
-    while act.size:
-        p = pos[act]
-        nb = nbr[p]
-        ok = nb >= 0
-        ok &= ~visited[act[:, None], np.where(ok, nb, 0)]
-        ww = np.where(ok, w[p], 0.0)
-        u = rng.random((act.size, 2))
-        c = np.cumsum(ww, axis=1)
-        tot = c[:, -1]
-        alive = tot > 0.0
-        kg = ww.argmax(axis=1)
-        kr = np.count_nonzero(c <= (u[:, 1] * tot)[:, None], axis=1)
-        last = 7 - (ww[:, ::-1] > 0.0).argmax(axis=1)
-        kr = np.minimum(kr, last)
-        k = np.where(u[:, 0] < q0, kg, kr)
-        keep = alive.copy()
-        # stuck ants step back one cell
-        st = act[~alive]
-        sb = nsteps[st] - 1
-        back = sb >= 0
-        st, sb = st[back], sb[back]
-        keep[np.flatnonzero(~alive)[back]] = True
-        nsteps[st] = sb
-        length[st] -= step[moves[st, sb]]
-        pos[st] = nodes[st, sb]
-        # the others move
-        a = act[alive]
-        k = k[alive]
-        nxt = nb[alive, k]
-        s = nsteps[a]
-        moves[a, s] = k
-        nodes[a, s + 1] = nxt
-        nsteps[a] = s + 1
-        length[a] += step[k]
-        visited[a, nxt] = True
-        pos[a] = nxt
-        done = nxt == goal
-        arrived[a[done]] = True
-        keep[np.flatnonzero(alive)[done]] = False
-        act = act[keep]
-
-
-def _walk_back_loop(
-    w: np.ndarray,
-    nbr: np.ndarray,
-    step: np.ndarray,
-    start: int,
-    goal: int,
-    n_ants: int,
-    q0: float,
-    rng: np.random.Generator,
-    nodes: np.ndarray,
-    moves: np.ndarray,
-    length: np.ndarray,
-    nsteps: np.ndarray,
-    arrived: np.ndarray,
-) -> None:  # pragma: no cover - compiled by numba; its equality with _walk_back_numpy is tested
-    """The same steps as :func:`_walk_back_numpy`, as loops for numba (identical draws and arithmetic)."""
-    n = w.shape[0]
-    visited = np.zeros((n_ants, n), dtype=np.bool_)
-    pos = np.empty(n_ants, dtype=np.int64)
-    act = np.empty(n_ants, dtype=np.int64)
-    c = np.empty(8)
-    for a in range(n_ants):
-        visited[a, start] = True
-        nodes[a, 0] = start
-        length[a] = 0.0
-        nsteps[a] = 0
-        arrived[a] = False
-        pos[a] = start
-        act[a] = a
-    if start == goal:
-        for a in range(n_ants):
-            arrived[a] = True
-        return
-    na = n_ants
-    while na > 0:
-        u = rng.random((na, 2))
-        nn = 0
-        for i in range(na):
-            a = act[i]
-            p = pos[a]
-            tot = 0.0
-            kg = 0
-            wg = -1.0
-            last = 0
-            for k in range(8):
-                j = nbr[p, k]
-                wk = 0.0
-                if j >= 0 and not visited[a, j]:
-                    wk = w[p, k]
-                tot += wk
-                c[k] = tot
-                if wk > wg:
-                    wg = wk
-                    kg = k
-                if wk > 0.0:
-                    last = k
-            if not tot > 0.0:
                 s = nsteps[a] - 1
-                if s < 0:
-                    continue  # back at the start with no move: dropped
-                nsteps[a] = s
-                length[a] -= step[moves[a, s]]
-                pos[a] = nodes[a, s]
-                act[nn] = a
-                nn += 1
-                continue
+                if backtrack and s >= 0:  # step back one cell and choose again next step
+                    nsteps[a] = s
+                    length[a] -= step[moves[a, s]]
+                    pos[a] = nodes[a, s]
+                    act[nn] = a
+                    nn += 1
+                continue  # otherwise a dead end (or back at the start with no move): dropped
             if u[i, 0] < q0:
                 k = kg
             else:
@@ -644,22 +501,24 @@ def _walk_back_loop(
 
 
 _walk_numba: Any = None
-_walk_back_numba: Any = None
 
 
 def _get_walk(backend: str, backtrack: bool = False) -> Any:
-    """The ant walk of ``backend``; ``backtrack``: the variant of ``dead_end="backtrack"``."""
-    global _walk_numba, _walk_back_numba
+    """The ant walk of ``backend`` with the 13 arguments of :func:`_walk_numpy`; ``backtrack``: the walk of
+    ``dead_end="backtrack"``."""
+    global _walk_numba
     if backend == "numpy" or (backend == "auto" and not HAVE_NUMBA):
-        return _walk_back_numpy if backtrack else _walk_numpy
-    assert _numba is not None
-    if backtrack:
-        if _walk_back_numba is None:
-            _walk_back_numba = _numba.njit(cache=True, nogil=True)(_walk_back_loop)
-        return _walk_back_numba
-    if _walk_numba is None:
-        _walk_numba = _numba.njit(cache=True, nogil=True)(_walk_loop)
-    return _walk_numba
+        fn: Any = _walk_numpy
+    else:
+        assert _numba is not None
+        if _walk_numba is None:
+            _walk_numba = _numba.njit(cache=True, nogil=True)(_walk_loop)
+        fn = _walk_numba
+
+    def walk(*args: Any) -> None:
+        fn(*args, backtrack)
+
+    return walk
 
 
 def _recount_lengths(
