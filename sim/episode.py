@@ -249,7 +249,6 @@ class NavigationTask(control.Task):
         self.outcome: str | None = None
         self.collision_ticks = 0
         self._history: collections.deque[tuple[float, float, float]] = collections.deque()
-        self._next_sample = 0.0
 
     # -- dm_control Task API
     def initialize_episode(self, physics: dm_mujoco.Physics) -> None:
@@ -267,7 +266,6 @@ class NavigationTask(control.Task):
         self.outcome = None
         self.collision_ticks = 0
         self._history.clear()
-        self._next_sample = 0.0
         for h in self.hooks:
             h.attach(physics, self)
         self.last_scan: Scan = self._scan()
@@ -286,22 +284,26 @@ class NavigationTask(control.Task):
     def after_step(self, physics: dm_mujoco.Physics) -> None:
         t = float(physics.data.time)
         x, y, _ = self.qbot.pose()
-        touched = isinstance(physics, NavigationPhysics) and physics.first_contact is not None
-        if touched or self.qbot.touching_obstacle():
+        # NavigationPhysics tests contacts after every physics step; any other Physics only here, once a tick
+        if isinstance(physics, NavigationPhysics):
+            touched = physics.first_contact is not None
+        else:
+            touched = self.qbot.touching_obstacle()
+        if touched:
             self.collision_ticks += 1
             self.outcome = "collision"
         elif math.hypot(x - self.scenario.goal[0], y - self.scenario.goal[1]) <= self.scenario.goal_tolerance:
             self.outcome = "reached"
-        elif self.options.stuck_window > 0 and t >= self._next_sample - 1e-9:
+        elif self.options.stuck_window > 0:
             self._check_stuck(t, x, y)
         self.last_scan = self._scan()
 
     def _check_stuck(self, t: float, x: float, y: float) -> None:
-        """Sample the position at the control rate; end the episode as ``stuck`` when every sample of the last
+        """Sample the position (once a control tick: dm_control calls ``after_step`` after all the physics steps
+        of a tick); end the episode as ``stuck`` when every sample of the last
         ``stuck_window`` seconds lies within ``stuck_distance`` of the first of them, or every sample of the last
         ``confined_window`` seconds within ``confined_distance`` (see :class:`EpisodeOptions`)."""
         o = self.options
-        self._next_sample = t + o.control_dt
         h = self._history
         h.append((t, x, y))
         longest = max(o.stuck_window, o.confined_window)

@@ -74,15 +74,7 @@ def _moving_run(job: tuple[str, float, int]) -> dict[str, Any]:
     obs = [[*o[:6], o[6] + 0.5 * seed] for o in s.params.get("moving.obstacles", ())]
     s = s.with_(params={**s.params, "moving.obstacles": obs})
     r = run_episode(s, seed=seed)
-    still = False
-    if r.outcome == "collision":
-        from sim.moving import MovingParams, moving_contact
-
-        mp_ = MovingParams(
-            obstacles=tuple(tuple(o) for o in obs), pingpong=bool(s.params.get("moving.pingpong", False))
-        )
-        contact = moving_contact(mp_, r.trajectory)
-        still = contact is not None and contact.robot_not_closing
+    still = r.contact is not None and r.contact.robot_not_closing  # who moved into whom, from the episode
     return {"scenario": name, "speed": speed, "seed": seed, "outcome": r.outcome, "time": r.time,
             "limit": s.time_limit, "wall": r.wall_time, "still_hit": still}  # fmt: skip
 
