@@ -96,6 +96,13 @@ class DWAParams:
         "abs"  # Vel of Eq (9): "abs" (|v|) or "forward" (max(v, 0): reversing earns nothing)
     )
     moving_step: float = 0.05  # [s] time step of the check against moving obstacles (moving_clearance)
+    # [s] the check against moving obstacles goes on this long past the horizon, the robot standing where its
+    # path ended (0: off; not part of the paper): a path that ends in a walker's way is refused although the
+    # walker gets there only after the horizon
+    moving_rest: float = 0.0
+    berth_speed: float = (
+        0.1  # [m/s] MovingPoints.berth is kept only while a candidate that keeps it is this fast
+    )
 
     def __post_init__(self) -> None:
         positive = ("v_max", "accel_v", "w_max", "accel_w", "v_resolution", "w_resolution", "dt", "horizon")
@@ -103,7 +110,7 @@ class DWAParams:
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
                 raise ParameterError(f"DWAParams.{name} must be a positive finite number, got {v!r}")
-        for name in ("robot_radius", "clearance_cap"):
+        for name in ("robot_radius", "clearance_cap", "moving_rest", "berth_speed"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
                 raise ParameterError(f"DWAParams.{name} must be a finite number >= 0, got {v!r}")
@@ -383,6 +390,8 @@ class MovingPoints:
             where its path meets a wall of the map.
         turn_back: ``(M,)`` bool: at ``stop_after`` the point turns back (velocity ``-velocities``) instead
             of standing still (default False).
+        berth: ``(M,)`` extra distance [m] the robot should keep from each point on top of ``radius``
+            (default 0): a preference, not a limit (see :meth:`DWAPlanner.plan`).
     """
 
     points: np.ndarray
@@ -390,6 +399,8 @@ class MovingPoints:
     radius: float = 0.0
     stop_after: np.ndarray | None = None
     turn_back: np.ndarray | None = None
+    berth: np.ndarray | None = None
+    rest_check: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         pts = np.array(self.points, dtype=float, copy=True).reshape(-1, 2)
@@ -410,10 +421,28 @@ class MovingPoints:
         )
         if back.shape != (len(pts),):
             raise ParameterError("MovingPoints.turn_back must hold one bool per point")
+        berth = (
+            np.zeros(len(pts))
+            if self.berth is None
+            else np.array(self.berth, dtype=float, copy=True).reshape(-1)
+        )
+        if berth.shape != (len(pts),) or not np.isfinite(berth).all() or (berth < 0).any():
+            raise ParameterError("MovingPoints.berth must hold one finite distance >= 0 [m] per point")
+        rest = (
+            np.ones(len(pts), dtype=bool)
+            if self.rest_check is None
+            else np.array(self.rest_check, dtype=bool, copy=True).reshape(-1)
+        )
+        if rest.shape != (len(pts),):
+            raise ParameterError("MovingPoints.rest_check must hold one bool per point")
+        rest.setflags(write=False)
+        object.__setattr__(self, "rest_check", rest)
         stop.setflags(write=False)
         back.setflags(write=False)
+        berth.setflags(write=False)
         object.__setattr__(self, "stop_after", stop)
         object.__setattr__(self, "turn_back", back)
+        object.__setattr__(self, "berth", berth)
         if not (np.isfinite(pts).all() and np.isfinite(vel).all()):
             raise ParameterError("MovingPoints: points and velocities must be finite")
         if not (math.isfinite(self.radius) and self.radius >= 0):
@@ -440,7 +469,8 @@ def moving_clearance(
     params: DWAParams,
     moving: MovingPoints,
     braking: BrakingPaths | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
+    with_berth: bool = False,
+) -> tuple[np.ndarray, ...]:
     """Clearance of each candidate path against obstacles moving at constant velocity.
 
     The robot follows the exact arc of :func:`rollout` (or, for the braking paths of ``braking``, the same
@@ -462,20 +492,24 @@ def moving_clearance(
             ``b`` at ``a = accel_v``, then backs off to ``reverse_to``; its arc length at ``t`` is
             ``b t' - a t'^2 / 2`` (``t' = min(t, b / a)``) less what it backed off since the stop, on the
             circle of curvature ``w / v``.
+        with_berth: Also return the clearance less each point's ``moving.berth``.
 
     Returns:
         ``(clearance, first_contact)``, each ``(N,)``: the smallest robot-surface-to-disc-surface distance
         bound [m] (``inf`` without moving obstacles), and the start time [s] of the first interval whose bound
-        reaches 0 (``inf``: no contact within the horizon).
+        reaches 0 (``inf``: no contact within the horizon); with ``with_berth``, a third ``(N,)``: the
+        smallest of those bounds less the point's berth.
     """
     v = np.asarray(v, dtype=float)
     w = np.asarray(w, dtype=float)
     n = v.size
     if not len(moving) or n == 0:
-        return np.full(n, math.inf), np.full(n, math.inf)
+        none = np.full(n, math.inf)
+        return (none, none.copy(), none.copy()) if with_berth else (none, none.copy())
     horizon = params.steps * params.dt
     k = max(1, math.ceil(horizon / params.moving_step - 1e-9))
     h = horizon / k
+    k_rest = math.ceil(params.moving_rest / h - 1e-9) if params.moving_rest > 0 else 0
     t = h * np.arange(k + 1)  # (K+1,)
     robot = _arcs(state, v, w, t)[..., :2]  # (N, K+1, 2)
     vmax = np.abs(v)
@@ -489,24 +523,54 @@ def moving_clearance(
         robot[br] = _arcs_at(state, np.ones(int(br.sum())), w[br] / vb, arc_len)[..., :2]
         vmax = vmax.copy()
         vmax[br] = np.maximum(b[:, 0], vr[:, 0])
-    stop = np.asarray(moving.stop_after, dtype=float)[:, None]
-    # (M, K+1) signed travel time: forward until stop_after, then standing, or walking back with turn_back
-    tm = np.minimum(t[None, :], stop) - np.where(
-        np.asarray(moving.turn_back, dtype=bool)[:, None], np.maximum(t[None, :] - stop, 0.0), 0.0
+    robot_speed = np.repeat(vmax[:, None], k, axis=1)  # (N, K) the path's top speed in each interval
+    gap = _moving_gaps(
+        robot, robot_speed, t, h, moving, params.robot_radius, np.ones(len(moving), dtype=bool)
     )
-    obs = moving.points[:, None, :] + moving.velocities[:, None, :] * tm[..., None]  # (M, K+1, 2)
-    d = np.hypot(robot[:, None, :, 0] - obs[None, :, :, 0], robot[:, None, :, 1] - obs[None, :, :, 1])
-    # (M, K) obstacle speed in each interval: 0 once it stands still at stop_after
-    standing = ~np.asarray(moving.turn_back, dtype=bool)[:, None] & (t[None, :-1] >= stop - 1e-12)
-    u_speed = np.where(standing, 0.0, np.hypot(*moving.velocities.T)[:, None])
-    speed = vmax[:, None, None] + u_speed[None]  # (N, M, K)
-    low = 0.5 * (d[..., :-1] + d[..., 1:] - speed * h)  # (N, M, K)
-    low = np.minimum(low, np.minimum(d[..., :-1], d[..., 1:]))  # never above a sampled distance
-    gap = low - params.robot_radius - moving.radius
     clearance = gap.min(axis=(1, 2))
-    hit = (gap <= 0.0).any(axis=1)  # (N, K)
+    hit = np.asarray(np.asarray(gap <= 0.0).any(axis=1))  # (N, K)
+    by_point = gap.min(axis=2) if with_berth else None  # (N, M)
+    rest = np.asarray(moving.rest_check, dtype=bool)
+    if k_rest and rest.any():
+        # past the horizon the robot stands where its path ended while the obstacles go on
+        t = h * np.arange(k + k_rest + 1)
+        g_r = _moving_gaps(robot[:, -1:], np.zeros((n, k_rest)), t[k:], h, moving, params.robot_radius, rest)
+        clearance = np.minimum(clearance, g_r.min(axis=(1, 2)))
+        hit = np.concatenate([hit, np.asarray(np.asarray(g_r <= 0.0).any(axis=1))], axis=1)
+        if by_point is not None:
+            by_point[:, rest] = np.minimum(by_point[:, rest], g_r.min(axis=2))
     first = np.where(hit.any(axis=1), t[np.argmax(hit, axis=1)], math.inf)
+    if by_point is not None:
+        return clearance, first, (by_point - np.asarray(moving.berth)[None, :]).min(axis=1)
     return clearance, first
+
+
+def _moving_gaps(
+    robot: np.ndarray,
+    robot_speed: np.ndarray,
+    t: np.ndarray,
+    h: float,
+    moving: MovingPoints,
+    robot_radius: float,
+    which: np.ndarray,
+) -> np.ndarray:
+    """``(N, M', K)`` lower bound of the gap [m] between robot and each chosen point (``which``, ``(M,)`` bool)
+    over the ``K`` intervals of the times ``t`` ``(K+1,)`` [s]; ``robot`` ``(N, K+1, 2)`` (or ``(N, 1, 2)``: it
+    stands) and ``robot_speed`` ``(N, K)`` its top speed in each interval (see :func:`moving_clearance`)."""
+    pts, vel = moving.points[which], moving.velocities[which]
+    stop = np.asarray(moving.stop_after, dtype=float)[which, None]
+    back = np.asarray(moving.turn_back, dtype=bool)[which, None]
+    # (M', K+1) signed travel time: forward until stop_after, then standing, or walking back with turn_back
+    tm = np.minimum(t[None, :], stop) - np.where(back, np.maximum(t[None, :] - stop, 0.0), 0.0)
+    obs = pts[:, None, :] + vel[:, None, :] * tm[..., None]  # (M', K+1, 2)
+    d = np.hypot(robot[:, None, :, 0] - obs[None, :, :, 0], robot[:, None, :, 1] - obs[None, :, :, 1])
+    # (M', K) obstacle speed in each interval: 0 once it stands still at stop_after
+    standing = ~back & (t[None, :-1] >= stop - 1e-12)
+    u_speed = np.where(standing, 0.0, np.hypot(*vel.T)[:, None])
+    speed = robot_speed[:, None, :] + u_speed[None]  # (N, M', K)
+    low = 0.5 * (d[..., :-1] + d[..., 1:] - speed * h)  # (N, M', K)
+    low = np.minimum(low, np.minimum(d[..., :-1], d[..., 1:]))  # never above a sampled distance
+    return np.asarray(low - robot_radius - moving.radius)
 
 
 # ---------------------------------------------------------------------------------------------- window, rollout
@@ -952,11 +1016,14 @@ class DWAPlanner:
             clearance[fw] = np.minimum(clearance[fw], c_f)
             collision[fw] |= c_f <= 0.0
         first_contact: np.ndarray | None = None
+        berth_ok: np.ndarray | None = None
         static_ok = ~collision
         if moving is not None and len(moving):
-            mc, first_contact = moving_clearance(state, v, w, p, moving, braking)
+            mc, first_contact, mb = moving_clearance(state, v, w, p, moving, braking, with_berth=True)
             clearance = np.minimum(clearance, mc)
             collision = collision | (mc <= 0.0)
+            if (np.asarray(moving.berth) > 0).any():
+                berth_ok = mb > 0.0
         # Fox et al.'s braking condition: the robot must be able to stop within the checked free distance.
         # v^2 / (2 a) > |v| T  <=>  |v| > 2 a T
         brake = np.abs(v) > 2.0 * p.accel_v * horizon
@@ -966,6 +1033,10 @@ class DWAPlanner:
         mask = ~(collision | brake | retreat)
         if math.isfinite(v_cap) and cmd_v.size:
             mask &= cmd_v <= max(v_cap, float(cmd_v.min())) + 1e-9
+        if berth_ok is not None and (mask & berth_ok & (v >= p.berth_speed)).any():
+            mask &= (
+                berth_ok  # keep the berth while a candidate that keeps it also gets on (MovingPoints.berth)
+            )
         end = np.stack([state.x + geo[4], state.y + geo[5], state.yaw + w * horizon], axis=1)
         ctx = CriticContext(state, goal, v, w, end, clearance, p, traj)
         wts = (weights.alpha, weights.beta, weights.gamma)
@@ -998,7 +1069,10 @@ class DWAPlanner:
             )
         if first_contact is not None and (static_ok & ~brake).any():
             ok = static_ok & ~brake
-            key = np.where(ok, first_contact, -np.inf)
+            # contacts after the horizon (moving_rest) assumed the robot would stand still there; an evading
+            # robot goes on evading, so they do not rank the ways out (they made head-on walkers worse)
+            within = np.where(first_contact <= horizon + 1e-9, first_contact, math.inf)
+            key = np.where(ok, within, -np.inf)
             best = np.flatnonzero(key == key.max())
             i = int(best[np.argmax(clearance[best])])
             return DWADecision(

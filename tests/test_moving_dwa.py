@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -164,3 +165,60 @@ def test_forward_velocity_score_and_validation() -> None:
         MovingPoints([[0.0, 0.0]], np.zeros((2, 2)))
     with pytest.raises(ParameterError, match="stop_after"):
         MovingPoints([[0.0, 0.0]], [[0.0, 0.0]], stop_after=[-1.0])
+
+
+def test_rest_past_the_horizon_by_hand() -> None:
+    # the robot stays put (v = w = 0); a point 3.5 m ahead walks in at 1 m/s. Within the 3 s horizon it gets
+    # to 0.5 m (closing at the full rate S = 1 m/s: the bound is exact); standing there 1 s longer, the robot
+    # is reached at 3.5 s, and the first interval whose bound reaches the robot's radius starts at 3.3 s
+    s = RobotState(0.0, 0.0, 0.0)
+    v, w = np.array([0.0]), np.array([0.0])
+    mp = MovingPoints([[3.5, 0.0]], [[-1.0, 0.0]])
+    c, first = moving_clearance(s, v, w, P, mp)
+    assert c[0] == pytest.approx(0.5 - R) and math.isinf(first[0])
+    c, first = moving_clearance(s, v, w, DWAParams(moving_rest=1.0), mp)
+    assert c[0] == pytest.approx(-R) and first[0] == pytest.approx(3.3)
+    # a point left out of the check past the horizon (rest_check False) counts within the horizon only
+    c, first = moving_clearance(s, v, w, DWAParams(moving_rest=1.0), replace(mp, rest_check=[False]))
+    assert c[0] == pytest.approx(0.5 - R) and math.isinf(first[0])
+    # a path across a walker's way that is out of it (0.9 m on) before the walker (on x = 0.3 m) comes by at
+    # 3 s stays clear however long it then stands; one that stops in the way (0.3 m on) does not
+    lane = MovingPoints([[0.3, 3.0]], [[0.0, -1.0]])
+    c, _ = moving_clearance(s, np.array([0.3, 0.1]), np.array([0.0, 0.0]), DWAParams(moving_rest=5.0), lane)
+    tt = np.linspace(0.0, 8.0, 80001)
+    true = float(np.hypot(np.minimum(0.3 * tt, 0.9) - 0.3, 3.0 - tt).min()) - R  # 0.576 m at 2.84 s, less R
+    assert true - 1.3 * 0.05 / 2 - 1e-9 <= c[0] <= true + 1e-9 and c[1] < 0.0
+
+
+def test_berth_is_kept_while_a_candidate_can_keep_it() -> None:
+    # a person stands 0.6 m right of the way, 1.2 m ahead; at 0.3 m/s straight on the robot would pass 0.6 m
+    # from them. With a 0.6 m berth the planner keeps 0.175 + 0.6 m away; with a berth nobody can keep it
+    # drives as if there were none
+    p = DWAParams(w_max=math.radians(90.0), accel_w=math.radians(180.0))
+    s = RobotState(0.0, 0.0, 0.0, v=0.3)
+    none = Obstacles.from_points(np.zeros((0, 2)))
+    person = [[1.2, -0.6]]
+    wt = DWAWeights(0.8, 0.0, 0.2)  # heading and speed only: the clearance critic would turn away by itself
+
+    def nearest(d) -> float:  # type: ignore[no-untyped-def]
+        return float(np.hypot(*(np.asarray(d.trajectory)[:, :2] - person[0]).T).min())
+
+    free = DWAPlanner(p).plan(s, (5.0, 0.0), none, wt, moving=MovingPoints(person, [[0.0, 0.0]]))
+    assert free.admissible and nearest(free) < R + 0.6
+    kept = DWAPlanner(p).plan(s, (5.0, 0.0), none, wt, moving=MovingPoints(person, [[0.0, 0.0]], berth=[0.6]))
+    assert kept.admissible and nearest(kept) >= R + 0.6 - 1e-9 and kept.v >= p.berth_speed
+    huge = DWAPlanner(p).plan(s, (5.0, 0.0), none, wt, moving=MovingPoints(person, [[0.0, 0.0]], berth=[5.0]))
+    assert huge.admissible and (huge.v, huge.w) == (free.v, free.w)
+
+
+def test_rest_and_berth_validation() -> None:
+    with pytest.raises(ParameterError, match="moving_rest"):
+        DWAParams(moving_rest=-1.0)
+    with pytest.raises(ParameterError, match="berth_speed"):
+        DWAParams(berth_speed=math.nan)
+    with pytest.raises(ParameterError, match="berth"):
+        MovingPoints([[0.0, 0.0]], [[0.0, 0.0]], berth=[-0.1])
+    with pytest.raises(ParameterError, match="berth"):
+        MovingPoints([[0.0, 0.0]], [[0.0, 0.0]], berth=[0.1, 0.2])
+    with pytest.raises(ParameterError, match="rest_check"):
+        MovingPoints([[0.0, 0.0]], [[0.0, 0.0]], rest_check=[True, False])
