@@ -183,6 +183,13 @@ class AgentConfig:
         phantom_radius: Radius [m] of the phantom.
         occlusion_by_movers: A moving cluster (a walker) hides what is behind it too, so the robot also
             slows next to a walker; off, only still things count as occluders.
+        standing_berth: In ``"velocity"`` mode, keep this much further [m] from the still clusters off the map
+            that could move (:attr:`sim.moving.MotionPredictor.standing`: a person standing) while some
+            candidate that keeps it drives on at ``dwa.berth_speed`` or faster (0: off; not part of the
+            paper; :attr:`iaco_dwa.dwa.MovingPoints.berth`). Someone who starts to walk is seen moving a scan
+            or two later; a robot passing close by is then already in their way and, at the paper's
+            0.2 m/s^2, cannot get out of it (corridor_crossing at 0.5 m/s, walker starting at 9.5 s: the
+            robot passed 0.75 m from the standing walker and was hit).
     """
 
     aco: dict[str, Any] = field(default_factory=dict)
@@ -216,6 +223,7 @@ class AgentConfig:
     phantom_speed: float = 0.5  # [m/s]
     phantom_radius: float = 0.2  # [m]
     occlusion_by_movers: bool = True
+    standing_berth: float = 0.0  # [m]
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.sharp_turn) and 0.0 <= self.sharp_turn <= math.pi):
@@ -241,7 +249,7 @@ class AgentConfig:
             )
         for name in (
             "predict_margin", "predict_map_margin", "occlusion_reaction", "occlusion_floor",
-            "occlusion_jump", "phantom_speed", "phantom_radius", "sharp_turn_moving_gap",
+            "occlusion_jump", "phantom_speed", "phantom_radius", "sharp_turn_moving_gap", "standing_berth",
         ):  # fmt: skip
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
@@ -426,9 +434,28 @@ class IdwaAgent:
                 remembered = self._memory.update(obs.t, pts[keep], (x, y))
                 stop = self._stop_at_map(hits, vel)
                 # at a wall a walker stops or turns back: check the candidates against both
+                # (a point that meets no wall within the horizon needs no turning-back copy: it is the same)
+                wall = np.isfinite(stop)
+                parts = [(hits, vel, stop, False, 0.0), (hits[wall], vel[wall], stop[wall], True, 0.0)]
+                # walkers along the robot's way (head-on, overtaking) are left out of the check past the
+                # horizon: anywhere the robot stood in a corridor they would reach it, so every path was refused
+                speed = np.hypot(vel[:, 0], vel[:, 1]) if len(vel) else np.zeros(0)
+                along = np.abs(vel[:, 0] * math.cos(yaw) + vel[:, 1] * math.sin(yaw)) if len(vel) else speed
+                across = along < math.cos(math.radians(45.0)) * speed
+                if self.cfg.standing_berth > 0:
+                    # whoever stands off the map may start to walk: keep a berth from them where we can
+                    still = pts[off][self._predictor.standing]
+                    parts.append((still, np.zeros_like(still), np.full(len(still), math.inf), False,
+                                  self.cfg.standing_berth))  # fmt: skip
+                rest = [across, across[wall]] + (
+                    [np.ones(len(parts[2][0]), dtype=bool)] if len(parts) > 2 else []
+                )
                 moving = MovingPoints(
-                    np.concatenate([hits, hits]), np.concatenate([vel, vel]), self.cfg.predict_margin,
-                    np.concatenate([stop, stop]), np.repeat([False, True], len(hits)),
+                    np.concatenate([q[0] for q in parts]), np.concatenate([q[1] for q in parts]),
+                    self.cfg.predict_margin, np.concatenate([q[2] for q in parts]),
+                    np.concatenate([np.full(len(q[0]), q[3]) for q in parts]),
+                    np.concatenate([np.full(len(q[0]), q[4]) for q in parts]),
+                    np.concatenate(rest),
                 )  # fmt: skip
                 obstacles = Obstacles.from_points(remembered)
             else:

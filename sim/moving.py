@@ -178,6 +178,10 @@ class MotionPredictor:
         match: Largest centroid shift [m] between scans that counts as the same cluster.
         min_speed: Slower clusters count as standing still [m/s].
         smoothing: Weight of the newest velocity estimate [-].
+        min_hits: A still cluster of fewer hits (a stray hit) is not counted in :attr:`standing`.
+        standing: After each :meth:`moving_points`: ``(N,)`` bool over its points, the hits of clusters that
+            could move (no wider than ``max_extent``, at least ``min_hits`` hits) but stand still: a person
+            standing, say, who may start to walk.
     """
 
     horizon: float = 1.5  # [s]
@@ -187,6 +191,8 @@ class MotionPredictor:
     match: float = 0.3  # [m]
     min_speed: float = 0.1  # [m/s]
     smoothing: float = 0.5  # [-]
+    min_hits: int = 3
+    standing: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     _prev: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)  # (centroid, velocity)
     _t: float = -math.inf
 
@@ -274,10 +280,11 @@ class MotionPredictor:
 
         Returns:
             ``(hits (K, 2) [m], velocities (K, 2) [m/s], moving (N,) bool)``: ``moving`` marks which of
-            ``points`` belong to a moving cluster (the rest are still obstacles).
+            ``points`` belong to a moving cluster (the rest are still obstacles). Sets :attr:`standing`.
         """
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         mask = np.zeros(len(pts), dtype=bool)
+        standing = np.zeros(len(pts), dtype=bool)
         hits: list[np.ndarray] = []
         vels: list[np.ndarray] = []
         for g, c, vel in self._track(t, pts, occluded):
@@ -285,6 +292,9 @@ class MotionPredictor:
                 mask[g] = True
                 hits.append(c)
                 vels.append(np.broadcast_to(vel, c.shape))
+            elif len(g) >= self.min_hits:
+                standing[g] = True
+        self.standing = standing
         if not hits:
             return np.zeros((0, 2)), np.zeros((0, 2)), mask
         return np.concatenate(hits), np.concatenate(vels), mask

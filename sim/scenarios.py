@@ -447,6 +447,10 @@ MOVING_PARAMS: dict[str, Any] = {
     "agent.sharp_turn": math.radians(60.0),
     "agent.crawl_speed": 0.1,
     "agent.sharp_turn_moving_gap": 1.0,
+    # no path that ends in a walker's way, even where the walker gets there after the 3 s horizon; and keep
+    # away from people standing, who may start to walk (issue 6: crossing and overtaking collisions)
+    "dwa.moving_rest": 2.0,
+    "agent.standing_berth": 0.9,
 }
 
 

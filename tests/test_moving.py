@@ -86,6 +86,46 @@ def test_motion_predictor_extrapolates_small_moving_clusters_only() -> None:
     np.testing.assert_allclose(out, want, atol=1e-9)
 
 
+def test_motion_predictor_marks_who_stands_and_could_move() -> None:
+    pred = MotionPredictor(smoothing=1.0)
+    person = np.array([[2.0, 0.0], [2.0, 0.05], [2.0, 0.1], [2.0, 0.15]])
+    walker = np.array([[1.0, -1.0], [1.05, -1.0], [1.1, -1.0]])
+    stray = np.array([[0.0, 2.0]])
+    wall = np.stack([np.full(30, 5.0), np.linspace(-1.5, 1.5, 30)], axis=1)
+    pred.moving_points(0.0, np.vstack([person, walker, stray, wall]))
+    _, _, moving = pred.moving_points(0.1, np.vstack([person, walker + np.array([0.0, 0.05]), stray, wall]))
+    want = np.zeros(len(moving), dtype=bool)
+    want[:4] = True  # the person: compact and still; the walker moves, the stray hit is one, the wall is wide
+    np.testing.assert_array_equal(pred.standing, want)
+    np.testing.assert_array_equal(moving[4:7], True)
+
+
+def test_standing_berth_is_checked() -> None:
+    from sim.agents import AgentConfig
+
+    with pytest.raises(ParameterError, match="standing_berth"):
+        AgentConfig(standing_berth=-0.5)
+
+
+@pytest.mark.parametrize(
+    ("name", "speed", "seed"),
+    [
+        ("corridor_crossing", 0.5, 7),  # a walker standing at the wall starts across as the robot passes it
+        ("carton_crossing", 0.5, 9),  # the robot stopped at the end of its horizon in the walker's way
+    ],
+)
+def test_crossings_that_caught_the_robot_in_the_way_are_now_avoided(
+    name: str, speed: float, seed: int
+) -> None:
+    old = _bench_case(name, speed, seed, **NO_REST)
+    r_old = run_episode(old, seed=seed)
+    assert r_old.outcome == "collision" and r_old.contact is not None and r_old.contact.robot_not_closing
+    s = _bench_case(name, speed, seed)
+    r = run_episode(s, seed=seed)
+    assert r.outcome == "reached" and r.collisions == 0
+    assert _gap_to_movers(s, r).min() > 0.0
+
+
 def test_crossing_obstacle_is_avoided() -> None:
     s = moving_scenario("carton_crossing", 0.5)
     r = run_episode(s)
@@ -159,8 +199,12 @@ def test_corridor_head_on_the_robot_yields_and_arrives() -> None:
     assert abs(r.trajectory[t_pass, 2] - 1.0) > 0.2 + 0.175
 
 
+#: What the moving scenes had before the check past the horizon and the berth from people standing.
+NO_REST = {"dwa.moving_rest": 0.0, "agent.standing_berth": 0.0}
+
 #: What the moving scenes had before occlusion-aware tracking and speed (sim.scenarios.MOVING_PARAMS).
-NO_OCCLUSION = {"agent.predict_occlusion": False, "agent.occlusion_reaction": 0.0, "agent.sharp_turn": 0.0}
+NO_OCCLUSION = {"agent.predict_occlusion": False, "agent.occlusion_reaction": 0.0, "agent.sharp_turn": 0.0,
+                **NO_REST}  # fmt: skip
 
 
 @pytest.mark.parametrize(
