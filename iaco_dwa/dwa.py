@@ -392,6 +392,8 @@ class MovingPoints:
             of standing still (default False).
         berth: ``(M,)`` extra distance [m] the robot should keep from each point on top of ``radius``
             (default 0): a preference, not a limit (see :meth:`DWAPlanner.plan`).
+        rest_check: ``(M,)`` bool: which points :attr:`DWAParams.moving_rest` checks past the horizon
+            (default all).
     """
 
     points: np.ndarray

@@ -190,6 +190,12 @@ class AgentConfig:
             or two later; a robot passing close by is then already in their way and, at the paper's
             0.2 m/s^2, cannot get out of it (corridor_crossing at 0.5 m/s, walker starting at 9.5 s: the
             robot passed 0.75 m from the standing walker and was hit).
+
+    With ``dwa.moving_rest`` > 0, walkers that come head-on down the robot's way (within 45 deg of the
+    direction from its sub-goal to it) are left out of the check past the horizon
+    (:attr:`iaco_dwa.dwa.MovingPoints.rest_check`): in a corridor they would reach the robot wherever it
+    stood, so that check refused every path (head-on, seeds 0..14: 22 collisions in 90 runs with it, 14 without;
+    18 before either).
     """
 
     aco: dict[str, Any] = field(default_factory=dict)
@@ -437,11 +443,12 @@ class IdwaAgent:
                 # (a point that meets no wall within the horizon needs no turning-back copy: it is the same)
                 wall = np.isfinite(stop)
                 parts = [(hits, vel, stop, False, 0.0), (hits[wall], vel[wall], stop[wall], True, 0.0)]
-                # walkers along the robot's way (head-on, overtaking) are left out of the check past the
+                # walkers coming head-on down the robot's way to its sub-goal are left out of the check past the
                 # horizon: anywhere the robot stood in a corridor they would reach it, so every path was refused
+                way = math.atan2(upd.subgoal[1] - y, upd.subgoal[0] - x)
                 speed = np.hypot(vel[:, 0], vel[:, 1]) if len(vel) else np.zeros(0)
-                along = np.abs(vel[:, 0] * math.cos(yaw) + vel[:, 1] * math.sin(yaw)) if len(vel) else speed
-                across = along < math.cos(math.radians(45.0)) * speed
+                along = vel[:, 0] * math.cos(way) + vel[:, 1] * math.sin(way) if len(vel) else speed
+                across = along > -math.cos(math.radians(45.0)) * speed
                 if self.cfg.standing_berth > 0:
                     # whoever stands off the map may start to walk: keep a berth from them where we can
                     still = pts[off][self._predictor.standing]
