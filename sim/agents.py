@@ -448,13 +448,13 @@ class IdwaAgent:
                 way = math.atan2(upd.subgoal[1] - y, upd.subgoal[0] - x)
                 speed = np.hypot(vel[:, 0], vel[:, 1]) if len(vel) else np.zeros(0)
                 along = vel[:, 0] * math.cos(way) + vel[:, 1] * math.sin(way) if len(vel) else speed
-                across = along > -math.cos(math.radians(45.0)) * speed
+                not_head_on = along > -math.cos(math.radians(45.0)) * speed
                 if self.cfg.standing_berth > 0:
                     # whoever stands off the map may start to walk: keep a berth from them where we can
                     still = pts[off][self._predictor.standing]
                     parts.append((still, np.zeros_like(still), np.full(len(still), math.inf), False,
                                   self.cfg.standing_berth))  # fmt: skip
-                rest = [across, across[wall]] + (
+                rest = [not_head_on, not_head_on[wall]] + (
                     [np.ones(len(parts[2][0]), dtype=bool)] if len(parts) > 2 else []
                 )
                 moving = MovingPoints(
