@@ -409,42 +409,11 @@ class MovingPoints:
         vel = np.array(self.velocities, dtype=float, copy=True).reshape(-1, 2)
         if pts.shape != vel.shape:
             raise ParameterError(f"MovingPoints: {len(pts)} points but {len(vel)} velocities")
-        stop = (
-            np.full(len(pts), math.inf)
-            if self.stop_after is None
-            else np.array(self.stop_after, dtype=float, copy=True).reshape(-1)
-        )
-        if stop.shape != (len(pts),) or np.isnan(stop).any() or (stop < 0).any():
-            raise ParameterError("MovingPoints.stop_after must hold one time >= 0 [s] per point")
-        back = (
-            np.zeros(len(pts), dtype=bool)
-            if self.turn_back is None
-            else np.array(self.turn_back, dtype=bool, copy=True).reshape(-1)
-        )
-        if back.shape != (len(pts),):
-            raise ParameterError("MovingPoints.turn_back must hold one bool per point")
-        berth = (
-            np.zeros(len(pts))
-            if self.berth is None
-            else np.array(self.berth, dtype=float, copy=True).reshape(-1)
-        )
-        if berth.shape != (len(pts),) or not np.isfinite(berth).all() or (berth < 0).any():
-            raise ParameterError("MovingPoints.berth must hold one finite distance >= 0 [m] per point")
-        rest = (
-            np.ones(len(pts), dtype=bool)
-            if self.rest_check is None
-            else np.array(self.rest_check, dtype=bool, copy=True).reshape(-1)
-        )
-        if rest.shape != (len(pts),):
-            raise ParameterError("MovingPoints.rest_check must hold one bool per point")
-        rest.setflags(write=False)
-        object.__setattr__(self, "rest_check", rest)
-        stop.setflags(write=False)
-        back.setflags(write=False)
-        berth.setflags(write=False)
-        object.__setattr__(self, "stop_after", stop)
-        object.__setattr__(self, "turn_back", back)
-        object.__setattr__(self, "berth", berth)
+        n = len(pts)
+        self._per_point("stop_after", n, math.inf, "one time >= 0 [s]")
+        self._per_point("turn_back", n, False, "one bool")
+        self._per_point("berth", n, 0.0, "one finite distance >= 0 [m]")
+        self._per_point("rest_check", n, True, "one bool")
         if not (np.isfinite(pts).all() and np.isfinite(vel).all()):
             raise ParameterError("MovingPoints: points and velocities must be finite")
         if not (math.isfinite(self.radius) and self.radius >= 0):
@@ -453,6 +422,23 @@ class MovingPoints:
         vel.setflags(write=False)
         object.__setattr__(self, "points", pts)
         object.__setattr__(self, "velocities", vel)
+
+    def _per_point(self, name: str, n: int, default: float | bool, what: str) -> None:
+        """Make field ``name`` a read-only ``(n,)`` array of ``default``'s type (``default`` everywhere when
+        None); a float field must be >= 0, and finite unless its default is ``inf``."""
+        value = getattr(self, name)
+        dtype = bool if isinstance(default, bool) else float
+        a: np.ndarray = np.full(n, default, dtype=dtype) if value is None else np.array(value, dtype=dtype)
+        a = a.reshape(-1)
+        ok = a.shape == (n,)
+        if ok and dtype is float:
+            ok = bool(
+                not np.isnan(a).any() and (a >= 0).all() and (math.isinf(default) or np.isfinite(a).all())
+            )
+        if not ok:
+            raise ParameterError(f"MovingPoints.{name} must hold {what} per point")
+        a.setflags(write=False)
+        object.__setattr__(self, name, a)
 
     def __len__(self) -> int:
         return int(self.points.shape[0])
@@ -1021,11 +1007,13 @@ class DWAPlanner:
         berth_ok: np.ndarray | None = None
         static_ok = ~collision
         if moving is not None and len(moving):
-            mc, first_contact, mb = moving_clearance(state, v, w, p, moving, braking, with_berth=True)
+            if (np.asarray(moving.berth) > 0).any():
+                mc, first_contact, mb = moving_clearance(state, v, w, p, moving, braking, with_berth=True)
+                berth_ok = mb > 0.0
+            else:
+                mc, first_contact = moving_clearance(state, v, w, p, moving, braking)
             clearance = np.minimum(clearance, mc)
             collision = collision | (mc <= 0.0)
-            if (np.asarray(moving.berth) > 0).any():
-                berth_ok = mb > 0.0
         # Fox et al.'s braking condition: the robot must be able to stop within the checked free distance.
         # v^2 / (2 a) > |v| T  <=>  |v| > 2 a T
         brake = np.abs(v) > 2.0 * p.accel_v * horizon

@@ -442,28 +442,27 @@ class IdwaAgent:
                 # at a wall a walker stops or turns back: check the candidates against both
                 # (a point that meets no wall within the horizon needs no turning-back copy: it is the same)
                 wall = np.isfinite(stop)
-                parts = [(hits, vel, stop, False, 0.0), (hits[wall], vel[wall], stop[wall], True, 0.0)]
                 # walkers coming head-on down the robot's way to its sub-goal are left out of the check past the
                 # horizon: anywhere the robot stood in a corridor they would reach it, so every path was refused
                 way = math.atan2(upd.subgoal[1] - y, upd.subgoal[0] - x)
-                speed = np.hypot(vel[:, 0], vel[:, 1]) if len(vel) else np.zeros(0)
-                along = vel[:, 0] * math.cos(way) + vel[:, 1] * math.sin(way) if len(vel) else speed
-                not_head_on = along > -math.cos(math.radians(45.0)) * speed
+                along = vel @ np.array([math.cos(way), math.sin(way)])
+                not_head_on = along > -math.cos(math.radians(45.0)) * np.hypot(vel[:, 0], vel[:, 1])
+                # (points, velocities, stop_after, turn_back, berth, rest_check) of each part
+                parts = [(hits, vel, stop, False, 0.0, not_head_on),
+                         (hits[wall], vel[wall], stop[wall], True, 0.0, not_head_on[wall])]  # fmt: skip
                 if self.cfg.standing_berth > 0:
                     # whoever stands off the map may start to walk: keep a berth from them where we can
                     still = pts[off][self._predictor.standing]
                     parts.append((still, np.zeros_like(still), np.full(len(still), math.inf), False,
-                                  self.cfg.standing_berth))  # fmt: skip
-                rest = [not_head_on, not_head_on[wall]] + (
-                    [np.ones(len(parts[2][0]), dtype=bool)] if len(parts) > 2 else []
-                )
-                moving = MovingPoints(
-                    np.concatenate([q[0] for q in parts]), np.concatenate([q[1] for q in parts]),
-                    self.cfg.predict_margin, np.concatenate([q[2] for q in parts]),
-                    np.concatenate([np.full(len(q[0]), q[3]) for q in parts]),
-                    np.concatenate([np.full(len(q[0]), q[4]) for q in parts]),
-                    np.concatenate(rest),
-                )  # fmt: skip
+                                  self.cfg.standing_berth, True))  # fmt: skip
+
+                def joined(k: int) -> np.ndarray:
+                    return np.concatenate(
+                        [np.broadcast_to(q[k], (len(q[0]), *np.shape(q[k])[1:])) for q in parts]
+                    )
+
+                moving = MovingPoints(joined(0), joined(1), self.cfg.predict_margin, joined(2), joined(3),
+                                      joined(4), joined(5))  # fmt: skip
                 obstacles = Obstacles.from_points(remembered)
             else:
                 remembered = self._memory.update(obs.t, obs.scan_points, (x, y))

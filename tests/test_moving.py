@@ -107,25 +107,6 @@ def test_standing_berth_is_checked() -> None:
         AgentConfig(standing_berth=-0.5)
 
 
-@pytest.mark.parametrize(
-    ("name", "speed", "seed"),
-    [
-        ("corridor_crossing", 0.5, 7),  # a walker standing at the wall starts across as the robot passes it
-        ("carton_crossing", 0.5, 9),  # the robot stopped at the end of its horizon in the walker's way
-    ],
-)
-def test_crossings_that_caught_the_robot_in_the_way_are_now_avoided(
-    name: str, speed: float, seed: int
-) -> None:
-    old = _bench_case(name, speed, seed, **NO_REST)
-    r_old = run_episode(old, seed=seed)
-    assert r_old.outcome == "collision" and r_old.contact is not None and r_old.contact.robot_not_closing
-    s = _bench_case(name, speed, seed)
-    r = run_episode(s, seed=seed)
-    assert r.outcome == "reached" and r.collisions == 0
-    assert _gap_to_movers(s, r).min() > 0.0
-
-
 def test_crossing_obstacle_is_avoided() -> None:
     s = moving_scenario("carton_crossing", 0.5)
     r = run_episode(s)
@@ -208,20 +189,22 @@ NO_OCCLUSION = {"agent.predict_occlusion": False, "agent.occlusion_reaction": 0.
 
 
 @pytest.mark.parametrize(
-    ("name", "speed", "seed"),
+    ("name", "speed", "seed", "before"),
     [
-        (
-            "carton_crossing",
-            0.5,
-            5,
-        ),  # a walker steps out from behind a carton 1.1 m ahead of a robot at 0.4 m/s
-        ("corridor_crossing", 0.2, 0),  # the robot passed just ahead of the walker and was pinned to the wall
+        # before occlusion-aware tracking and speed: a walker steps out from behind a carton 1.1 m ahead of a
+        # robot at 0.4 m/s; the robot passed just ahead of the walker and was pinned to the wall
+        ("carton_crossing", 0.5, 5, NO_OCCLUSION),
+        ("corridor_crossing", 0.2, 0, NO_OCCLUSION),
+        # before the check past the horizon and the berth: a walker standing at the wall starts across as the
+        # robot passes it; the robot stopped at the end of its horizon in the walker's way
+        ("corridor_crossing", 0.5, 7, NO_REST),
+        ("carton_crossing", 0.5, 9, NO_REST),
     ],
 )
 def test_crossings_that_hit_a_robot_not_closing_in_are_now_avoided(
-    name: str, speed: float, seed: int
+    name: str, speed: float, seed: int, before: dict[str, object]
 ) -> None:
-    old = _bench_case(name, speed, seed, **NO_OCCLUSION)
+    old = _bench_case(name, speed, seed, **before)
     r_old = run_episode(old, seed=seed)
     assert r_old.outcome == "collision" and r_old.contact is not None and r_old.contact.robot_not_closing
     s = _bench_case(name, speed, seed)
