@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
@@ -106,24 +106,14 @@ def simulate(
     Returns:
         The trace. Deterministic: same inputs, same trace.
     """
-    if not (math.isfinite(goal_tolerance) and goal_tolerance > 0):
-        raise ParameterError(f"simulate: goal_tolerance must be positive, got {goal_tolerance!r}")
-    if not (math.isfinite(max_time) and max_time > 0):
-        raise ParameterError(f"simulate: max_time must be positive, got {max_time!r}")
-    if substeps < 1:
-        raise ParameterError(f"simulate: substeps must be >= 1, got {substeps!r}")
+    _check_run(goal_tolerance, max_time, substeps)
     p = controller.params
     g = np.asarray(goal, dtype=float).reshape(2)
     r = p.robot_radius
     sub = DWAParams(**{**p.__dict__, "dt": p.dt / substeps, "horizon": p.dt})
     n_max = int(math.ceil(max_time / p.dt - 1e-9))
     state = start_state
-    states = [state.as_array()]
-    commands: list[tuple[float, float]] = []
-    weights: list[tuple[float, float, float]] = []
-    cs: list[float] = []
-    inputs: list[tuple[float, float, float]] = []
-    adm: list[bool] = []
+    rec = _Record([state.as_array()])
     min_clear = obstacles.nearest_distance(state.x, state.y) - r
     outcome = "timeout"
     length = 0.0
@@ -136,36 +126,78 @@ def simulate(
             outcome = "reached"
             break
         step = controller.command(state, g, obstacles)
-        v, w = step.decision.v, step.decision.w
-        commands.append((v, w))
-        weights.append((step.weights.alpha, step.weights.beta, step.weights.gamma))
-        cs.append(step.fuzzy.c if step.fuzzy is not None else math.nan)
-        inputs.append((step.gd, step.hd, step.od))
-        adm.append(step.decision.admissible)
-        arc = rollout(state, np.array([v]), np.array([w]), sub)[0]  # (substeps, 3)
-        clear = obstacles.distance(arc[:, :2]) - r
-        min_clear = min(min_clear, float(clear.min()))
-        prev = np.array([state.x, state.y])
-        length += float(np.hypot(*np.diff(np.vstack([prev, arc[:, :2]]), axis=0).T).sum())
-        x, y, yaw = arc[-1]
-        state = RobotState(float(x), float(y), float(np.arctan2(np.sin(yaw), np.cos(yaw))), v, w)
-        states.append(state.as_array())
-        if clear.min() < -_CONTACT:
+        rec.tick(step)
+        state, clear, driven = _follow(state, step.decision.v, step.decision.w, sub, obstacles, r)
+        min_clear = min(min_clear, clear)
+        length += driven
+        rec.states.append(state.as_array())
+        if clear < -_CONTACT:
             outcome = "collision"
     else:
         if math.hypot(g[0] - state.x, g[1] - state.y) < goal_tolerance:
             outcome = "reached"
-    k = len(commands)
-    return UnicycleTrace(
-        times=p.dt * np.arange(k + 1),
-        states=np.array(states),
-        commands=np.array(commands, dtype=float).reshape(k, 2),
-        weights=np.array(weights, dtype=float).reshape(k, 3),
-        fuzzy_c=np.array(cs, dtype=float),
-        fuzzy_inputs=np.array(inputs, dtype=float).reshape(k, 3),
-        admissible=np.array(adm, dtype=bool),
-        outcome=outcome,
-        path_length=length,
-        min_clearance=float(min_clear),
-        time=p.dt * k,
-    )
+    return rec.trace(p.dt, outcome, length, float(min_clear))
+
+
+def _check_run(goal_tolerance: float, max_time: float, substeps: int) -> None:
+    """Raise :class:`ParameterError` unless the arguments of :func:`simulate` make a run."""
+    if not (math.isfinite(goal_tolerance) and goal_tolerance > 0):
+        raise ParameterError(f"simulate: goal_tolerance must be positive, got {goal_tolerance!r}")
+    if not (math.isfinite(max_time) and max_time > 0):
+        raise ParameterError(f"simulate: max_time must be positive, got {max_time!r}")
+    if substeps < 1:
+        raise ParameterError(f"simulate: substeps must be >= 1, got {substeps!r}")
+
+
+def _follow(
+    state: RobotState, v: float, w: float, sub: DWAParams, obstacles: Obstacles, r: float
+) -> tuple[RobotState, float, float]:
+    """Drive ``(v, w)`` exactly for one control period, checked at ``sub``'s sample times.
+
+    Returns:
+        The state after it, the smallest clearance [m] at the samples, and the length driven [m].
+    """
+    arc = rollout(state, np.array([v]), np.array([w]), sub)[0]  # (substeps, 3)
+    clear = obstacles.distance(arc[:, :2]) - r
+    prev = np.array([state.x, state.y])
+    driven = float(np.hypot(*np.diff(np.vstack([prev, arc[:, :2]]), axis=0).T).sum())
+    x, y, yaw = arc[-1]
+    after = RobotState(float(x), float(y), float(np.arctan2(np.sin(yaw), np.cos(yaw))), v, w)
+    return after, float(clear.min()), driven
+
+
+@dataclass
+class _Record:
+    """What :func:`simulate` records, a tick at a time."""
+
+    states: list[np.ndarray]
+    commands: list[tuple[float, float]] = field(default_factory=list)
+    weights: list[tuple[float, float, float]] = field(default_factory=list)
+    cs: list[float] = field(default_factory=list)
+    inputs: list[tuple[float, float, float]] = field(default_factory=list)
+    adm: list[bool] = field(default_factory=list)
+
+    def tick(self, step: IDWAStep) -> None:
+        """Record one tick's command, weights, fuzzy coefficient, fuzzy inputs and admissibility."""
+        self.commands.append((step.decision.v, step.decision.w))
+        self.weights.append((step.weights.alpha, step.weights.beta, step.weights.gamma))
+        self.cs.append(step.fuzzy.c if step.fuzzy is not None else math.nan)
+        self.inputs.append((step.gd, step.hd, step.od))
+        self.adm.append(step.decision.admissible)
+
+    def trace(self, dt: float, outcome: str, length: float, min_clear: float) -> UnicycleTrace:
+        """The record as a :class:`UnicycleTrace` (control period ``dt`` [s])."""
+        k = len(self.commands)
+        return UnicycleTrace(
+            times=dt * np.arange(k + 1),
+            states=np.array(self.states),
+            commands=np.array(self.commands, dtype=float).reshape(k, 2),
+            weights=np.array(self.weights, dtype=float).reshape(k, 3),
+            fuzzy_c=np.array(self.cs, dtype=float),
+            fuzzy_inputs=np.array(self.inputs, dtype=float).reshape(k, 3),
+            admissible=np.array(self.adm, dtype=bool),
+            outcome=outcome,
+            path_length=length,
+            min_clearance=min_clear,
+            time=dt * k,
+        )

@@ -335,7 +335,7 @@ def test_normalisation_over_admissible_only_and_minmax() -> None:
 
 
 def test_compiled_arc_distance_equals_the_numpy_one(monkeypatch) -> None:
-    import iaco_dwa.dwa as dwa_mod
+    import iaco_dwa.dwa.obstacles as dwa_mod
     from iaco_dwa.dwa import DWAParams, Obstacles, RobotState, _arc_geometry, candidates
 
     rng = np.random.default_rng(11)

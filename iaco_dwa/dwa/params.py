@@ -1,0 +1,137 @@
+"""The parameters and the state of the dynamic window approach (paper section 3.2, Table 3; Eq (9)'s weights)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from iaco_dwa.errors import ParameterError
+
+__all__ = ["DWAParams", "DWAWeights", "RobotState", "wrap_angle"]
+
+
+def wrap_angle(a: np.ndarray | float) -> np.ndarray:
+    """Angles wrapped to ``[-pi, pi)`` [rad]."""
+    return (np.asarray(a, dtype=float) + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@dataclass(frozen=True)
+class DWAParams:
+    """Kinematic limits, resolutions and horizon of the dynamic window (Table 3 defaults).
+
+    Angles are stored in radians; the defaults are Table 3's degrees converted.
+    """
+
+    v_max: float = 0.5  # [m/s] maximum linear speed
+    v_min: float = 0.0  # [m/s] minimum linear speed (0: no reversing)
+    accel_v: float = 0.2  # [m/s^2] linear acceleration limit v_a
+    w_max: float = math.radians(20.0)  # [rad/s] maximum |angular speed| (20 deg/s)
+    accel_w: float = math.radians(50.0)  # [rad/s^2] angular acceleration limit w_a (50 deg/s^2)
+    v_resolution: float = 0.01  # [m/s] linear velocity resolution
+    w_resolution: float = math.radians(1.0)  # [rad/s] angular velocity resolution (1 deg/s)
+    dt: float = 0.1  # [s] time resolution: rollout step and control period of the window
+    horizon: float = 3.0  # [s] forecast period
+    robot_radius: float = 0.175  # [m] collision radius of the robot disc (QBot 2e: 0.35 m diameter)
+    clearance_cap: float = 1.0  # [m] the Dist critic saturates at this clearance
+    clearance_stride: int = 1  # [steps] sampled fallback only (sweeps >= pi): check every this many steps
+    normalisation: str = "sum"  # delta of Eq (9): "sum" (score / sum over candidates) or "minmax"
+    velocity_score: str = (
+        "abs"  # Vel of Eq (9): "abs" (|v|) or "forward" (max(v, 0): reversing earns nothing)
+    )
+    moving_step: float = 0.05  # [s] time step of the check against moving obstacles (moving_clearance)
+    # [s] the check against moving obstacles goes on this long past the horizon, the robot standing where its
+    # path ended (0: off; not part of the paper): a path that ends in a walker's way is refused although the
+    # walker gets there only after the horizon
+    moving_rest: float = 0.0
+    berth_speed: float = (
+        0.1  # [m/s] MovingPoints.berth is kept only while a candidate that keeps it is this fast
+    )
+
+    def __post_init__(self) -> None:
+        positive = ("v_max", "accel_v", "w_max", "accel_w", "v_resolution", "w_resolution", "dt", "horizon")
+        for name in positive:
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise ParameterError(f"DWAParams.{name} must be a positive finite number, got {v!r}")
+        for name in ("robot_radius", "clearance_cap", "moving_rest", "berth_speed"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+                raise ParameterError(f"DWAParams.{name} must be a finite number >= 0, got {v!r}")
+        if not (math.isfinite(self.v_min) and -self.v_max <= self.v_min < self.v_max):
+            raise ParameterError(f"DWAParams.v_min must lie in [-v_max, v_max), got {self.v_min!r}")
+        if self.v_min > 0.0:
+            # the robot starts at rest and must be able to stop: the velocity space must contain v = 0
+            raise ParameterError(
+                f"DWAParams.v_min must be <= 0 so the window contains v = 0 (stopping), got {self.v_min!r}"
+            )
+        if self.horizon < self.dt:
+            raise ParameterError(f"DWAParams.horizon ({self.horizon} s) is shorter than dt ({self.dt} s)")
+        if not (isinstance(self.clearance_stride, int) and self.clearance_stride >= 1):
+            raise ParameterError(
+                f"DWAParams.clearance_stride must be an int >= 1, got {self.clearance_stride!r}"
+            )
+        if self.velocity_score not in ("abs", "forward"):
+            raise ParameterError(
+                f"DWAParams.velocity_score must be 'abs' or 'forward', got {self.velocity_score!r}"
+            )
+        if not (
+            isinstance(self.moving_step, int | float)
+            and math.isfinite(self.moving_step)
+            and self.moving_step > 0
+        ):
+            raise ParameterError(
+                f"DWAParams.moving_step must be a positive finite number, got {self.moving_step!r}"
+            )
+        if self.normalisation not in ("sum", "minmax"):
+            raise ParameterError(
+                f"DWAParams.normalisation must be 'sum' or 'minmax', got {self.normalisation!r}"
+            )
+
+    @property
+    def steps(self) -> int:
+        """Number of rollout steps T = round(horizon / dt)."""
+        return max(1, round(self.horizon / self.dt))
+
+
+@dataclass(frozen=True)
+class DWAWeights:
+    """Weights of Eq (9): heading ``alpha``, clearance ``beta``, velocity ``gamma`` (dimensionless, >= 0)."""
+
+    alpha: float
+    beta: float
+    gamma: float
+
+    def __post_init__(self) -> None:
+        for name in ("alpha", "beta", "gamma"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+                raise ParameterError(f"DWAWeights.{name} must be a finite number >= 0, got {v!r}")
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """Pose and velocity of the robot (world frame).
+
+    Attributes:
+        x, y: Position [m].
+        yaw: Heading [rad], counter-clockwise from +x.
+        v: Linear speed [m/s].
+        w: Angular speed [rad/s], counter-clockwise positive.
+    """
+
+    x: float
+    y: float
+    yaw: float
+    v: float = 0.0
+    w: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("x", "y", "yaw", "v", "w"):
+            if not math.isfinite(getattr(self, name)):
+                raise ParameterError(f"RobotState.{name} must be finite, got {getattr(self, name)!r}")
+
+    def as_array(self) -> np.ndarray:
+        """``(5,)`` ``[x, y, yaw, v, w]``."""
+        return np.array([self.x, self.y, self.yaw, self.v, self.w])
