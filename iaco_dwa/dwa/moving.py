@@ -54,7 +54,9 @@ def moving_clearance(
     Args:
         state: Start pose.
         v, w: ``(N,)`` commands [m/s], [rad/s].
-        params: ``horizon``, ``moving_step``, ``accel_v`` and ``robot_radius``.
+        params: ``horizon``, ``moving_step``, ``accel_v``, ``robot_radius`` and ``moving_rest`` (the check
+            goes on this long past the horizon for the points of ``moving.rest_check``, the robot standing
+            where its path ended).
         moving: The moving obstacles (each stops at its ``stop_after``, or turns back with ``turn_back``).
         braking: Which candidates are braking paths (:func:`braking_candidates`; see :func:`_robot_path`).
         with_berth: Also return the clearance less each point's ``moving.berth``.
@@ -78,9 +80,8 @@ def moving_clearance(
     t = h * np.arange(k + 1)  # (K+1,)
     robot, vmax = _robot_path(state, v, w, t, params.accel_v, braking)
     robot_speed = np.repeat(vmax[:, None], k, axis=1)  # (N, K) the path's top speed in each interval
-    gap = _moving_gaps(
-        robot, robot_speed, t, h, moving, params.robot_radius, np.ones(len(moving), dtype=bool)
-    )
+    every = np.ones(len(moving), dtype=bool)
+    gap = _moving_gaps(robot, robot_speed, t, h, moving, params.robot_radius, every)  # (N, M, K)
     clearance = gap.min(axis=(1, 2))
     hit = np.asarray(np.asarray(gap <= 0.0).any(axis=1))  # (N, K)
     by_point = gap.min(axis=2) if with_berth else None  # (N, M)

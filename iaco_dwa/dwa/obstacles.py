@@ -246,7 +246,7 @@ class MovingPoints:
         turn_back: ``(M,)`` bool: at ``stop_after`` the point turns back (velocity ``-velocities``) instead
             of standing still (default False).
         berth: ``(M,)`` extra distance [m] the robot should keep from each point on top of ``radius``
-            (default 0): a preference, not a limit (see :meth:`DWAPlanner.plan`).
+            (default 0): a preference, not a limit (see :class:`~iaco_dwa.dwa.moving.Berth`).
         rest_check: ``(M,)`` bool: which points :attr:`DWAParams.moving_rest` checks past the horizon
             (default all).
     """
