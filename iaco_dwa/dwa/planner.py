@@ -33,7 +33,7 @@ from iaco_dwa.dwa.parts import (
 from iaco_dwa.dwa.trajectories import _single_arc, dynamic_window
 from iaco_dwa.errors import PlanningError
 
-__all__ = ["PAPER_DWA", "DWAPlanner", "StopAndTurn", "rotate_in_place"]
+__all__ = ["PAPER_DWA", "DWAPlanner", "StopAndTurn", "best_candidate", "rotate_in_place"]
 
 
 def rotate_in_place(state: RobotState, goal: np.ndarray, params: DWAParams) -> float:
