@@ -10,7 +10,8 @@ import pytest
 
 from iaco_dwa.dwa import DWAParams, DWAPlanner, DWAWeights, Obstacles, RobotState
 from iaco_dwa.errors import ParameterError
-from sim.agents import AgentConfig, Observation, make_agent
+from sim.agents import AgentConfig, Observation
+from sim.agents.behaviours import OcclusionSlowdown
 from sim.moving import MotionPredictor, occluded_ends
 
 
@@ -73,20 +74,20 @@ def _corner_obs(pose: tuple[float, float, float]) -> Observation:
 
 def test_phantom_behind_a_corner_caps_the_speed() -> None:
     cfg = AgentConfig(occlusion_reaction=0.3, occlusion_floor=0.05)
-    agent = make_agent("iaco-dwa", cfg)
-    cap = agent._occlusion_cap(_corner_obs((0.0, 0.0, 0.0)))  # type: ignore[attr-defined]
+    agent = OcclusionSlowdown.from_config(cfg)
+    cap = agent.cap(_corner_obs((0.0, 0.0, 0.0)))
     # the corner is 1.0 m ahead, 0.5 m to the right: a phantom needs (0.5 - 0.375) / 0.5 = 0.25 s to the
     # robot's way, the robot at 0.5 m/s 2.75 s to get past: a threat. Stop within 1.0 - 0.375 m after 0.3 s.
     room, a, tr = 1.0 - 0.375, 0.2, 0.3
     assert cap == pytest.approx(a * (math.sqrt(tr * tr + 2 * room / a) - tr))
     assert cap * tr + cap * cap / (2 * a) == pytest.approx(room)
     # the floor (0.24 m/s with a 2 s reaction time)
-    floor = make_agent("iaco-dwa", AgentConfig(occlusion_reaction=2.0, occlusion_floor=0.3))
-    assert floor._occlusion_cap(_corner_obs((0.0, 0.0, 0.0))) == pytest.approx(0.3)  # type: ignore[attr-defined]
+    floor = OcclusionSlowdown.from_config(AgentConfig(occlusion_reaction=2.0, occlusion_floor=0.3))
+    assert floor.cap(_corner_obs((0.0, 0.0, 0.0))) == pytest.approx(0.3)
     # a corner behind the robot is no threat; nor is anything with the cap off
-    assert agent._occlusion_cap(_corner_obs((0.0, 0.0, math.pi))) == math.inf  # type: ignore[attr-defined]
-    off = make_agent("iaco-dwa", AgentConfig())
-    assert off._occlusion_cap(_corner_obs((0.0, 0.0, 0.0))) == math.inf  # type: ignore[attr-defined]
+    assert agent.cap(_corner_obs((0.0, 0.0, math.pi))) == math.inf
+    off = OcclusionSlowdown.from_config(AgentConfig())
+    assert off.cap(_corner_obs((0.0, 0.0, 0.0))) == math.inf
 
 
 def test_occlusion_fields_are_checked() -> None:
@@ -98,11 +99,11 @@ def test_occlusion_fields_are_checked() -> None:
 
 def test_a_walker_as_occluder_counts_unless_switched_off() -> None:
     walker = np.array([False, True, False, False])  # the corner's hit belongs to a moving cluster
-    on = make_agent("iaco-dwa", AgentConfig(occlusion_reaction=0.3, occlusion_floor=0.05))
-    off = make_agent(
-        "iaco-dwa", AgentConfig(occlusion_reaction=0.3, occlusion_floor=0.05, occlusion_by_movers=False)
+    on = OcclusionSlowdown.from_config(AgentConfig(occlusion_reaction=0.3, occlusion_floor=0.05))
+    off = OcclusionSlowdown.from_config(
+        AgentConfig(occlusion_reaction=0.3, occlusion_floor=0.05, occlusion_by_movers=False)
     )
     obs = _corner_obs((0.0, 0.0, 0.0))
-    assert on._occlusion_cap(obs, walker) < 0.5  # type: ignore[attr-defined]
-    assert off._occlusion_cap(obs, walker) == math.inf  # type: ignore[attr-defined]
-    assert off._occlusion_cap(obs, ~walker) < 0.5  # type: ignore[attr-defined]
+    assert on.cap(obs, walker) < 0.5
+    assert off.cap(obs, walker) == math.inf
+    assert off.cap(obs, ~walker) < 0.5

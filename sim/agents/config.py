@@ -1,0 +1,403 @@
+"""The agents' parameters: one flat :class:`AgentConfig` (the ``agent.*`` names a scenario overrides) and the
+frozen config group of each behaviour, built from it.
+
+The flat fields are the parameter surface: scenarios, TOML files, sweeps and the logs' metadata name them
+(``agent.sharp_turn``, ``agent.replan_after``, ...). Each behaviour reads its own group
+(:attr:`AgentConfig.sharp_turn_config`, ...), whose fields are short names for the flat ones; a group's
+errors name the flat field (the ``agent.*`` parameter) that sets the value.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from iaco_dwa.dwa import DWAParams
+from iaco_dwa.errors import ParameterError
+from iaco_dwa.follower import FollowerParams
+from iaco_dwa.hybrid import SubgoalParams
+
+__all__ = [
+    "QBOT_DWA",
+    "AgentConfig",
+    "OcclusionConfig",
+    "PredictionConfig",
+    "RecoveryConfig",
+    "ReplanConfig",
+    "SharpTurnConfig",
+]
+
+#: The DWA limits used on the simulated QBot 2e: Table 3's, but for the turn rate. With Table 3's
+#: w_max = 20 deg/s, Eq (10) (w' = v / v_max * w) makes every turn at least v_max / w_max = 1.43 m in radius,
+#: wider than the carton room's passages; the Kobuki base turns at up to 180 deg/s. 90 deg/s and
+#: 180 deg/s^2 give a tightest turn of 0.32 m and keep the candidate set small (5 x 37). The DWA's collision
+#: radius is the body's 0.175 m plus 2 cm (carton room, 6 seeds each): without the margin a robot skidding on
+#: a slip patch (friction 0.05) hits a carton (0/6 reached, 6 collisions; with it 6/6 reached), while any
+#: margin lets heavy range noise (5 cm, 30 % dropout) silt up the passage (6/6 reached without, 2/6 with, the
+#: rest stuck, none colliding). Safety first: the margin stays; moving scenes drop it (sim/scenarios.py).
+QBOT_DWA = DWAParams(w_max=math.radians(90.0), accel_w=math.radians(180.0), robot_radius=0.175 + 0.02)
+
+
+def _check_nonneg(value: Any, param: str, unit: str = " m") -> None:
+    """Raise unless ``value`` is a finite number >= 0; the message names ``AgentConfig.param``."""
+    if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+        raise ParameterError(f"AgentConfig.{param} must be a finite number >= 0{unit}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class SharpTurnConfig:
+    """Turn on the spot towards the aim point (:class:`sim.agents.behaviours.SharpTurn`).
+
+    Attributes:
+        angle: Start the turn when the aim point lies more than this [rad] off the heading (0: off;
+            ``agent.sharp_turn``).
+        exit: End it once the aim point lies within this [rad] (``agent.sharp_turn_exit``).
+        crawl_speed: Below this DWA speed [m/s] the turn already starts at ``crawl_turn`` (0: never;
+            ``agent.crawl_speed``).
+        crawl_turn: The starting angle [rad] while crawling (``agent.crawl_turn``).
+        moving_gap: No turn while a moving hit lies within this distance [m] (0: no such check;
+            ``agent.sharp_turn_moving_gap``).
+    """
+
+    angle: float = 0.0  # [rad]
+    exit: float = math.radians(5.0)  # [rad]
+    crawl_speed: float = 0.0  # [m/s]
+    crawl_turn: float = math.radians(20.0)  # [rad]
+    moving_gap: float = 0.0  # [m]
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.angle) and 0.0 <= self.angle <= math.pi):
+            raise ParameterError(f"AgentConfig.sharp_turn must lie in [0, pi] rad, got {self.angle!r}")
+        if not (math.isfinite(self.exit) and self.exit > 0.0):
+            raise ParameterError(f"AgentConfig.sharp_turn_exit must be > 0 rad, got {self.exit!r}")
+        if self.angle > 0.0 and self.exit >= self.angle:
+            raise ParameterError(
+                f"AgentConfig.sharp_turn_exit ({self.exit!r} rad) must be below sharp_turn ({self.angle!r} rad)"
+            )
+        if not (math.isfinite(self.crawl_speed) and self.crawl_speed >= 0.0):
+            raise ParameterError(f"AgentConfig.crawl_speed must be >= 0 m/s, got {self.crawl_speed!r}")
+        crawling = self.angle > 0.0 and self.crawl_speed > 0.0
+        if crawling and not (self.exit < self.crawl_turn <= self.angle):
+            raise ParameterError(
+                f"AgentConfig.crawl_turn ({self.crawl_turn!r} rad) must lie above sharp_turn_exit "
+                f"({self.exit!r} rad) and not above sharp_turn ({self.angle!r} rad)"
+            )
+        _check_nonneg(self.moving_gap, "sharp_turn_moving_gap")
+
+
+@dataclass(frozen=True)
+class PredictionConfig:
+    """How moving clusters of scan hits are shown to the DWA (:class:`sim.agents.perception.Perception`).
+
+    Attributes:
+        horizon: Predict this far ahead [s] (0: off; ``agent.predict_s``).
+        mode: ``"strip"`` or ``"velocity"`` (``agent.predict_mode``).
+        margin: Radius [m] of every moving hit in ``"velocity"`` mode (``agent.predict_margin``).
+        map_margin: Hits this close [m] to the map's obstacles are never tracked (``agent.predict_map_margin``).
+        occlusion: Track a partly hidden cluster by its free end (``agent.predict_occlusion``).
+        standing_berth: Extra berth [m] from people standing off the map (0: off; ``agent.standing_berth``).
+    """
+
+    horizon: float = 0.0  # [s]
+    mode: str = "strip"
+    margin: float = 0.05  # [m]
+    map_margin: float = 0.1  # [m]
+    occlusion: bool = False
+    standing_berth: float = 0.0  # [m]
+
+    def __post_init__(self) -> None:
+        if self.mode not in ("strip", "velocity"):
+            raise ParameterError(f"AgentConfig.predict_mode must be 'strip' or 'velocity', got {self.mode!r}")
+        _check_nonneg(self.margin, "predict_margin")
+        _check_nonneg(self.map_margin, "predict_map_margin")
+        _check_nonneg(self.standing_berth, "standing_berth")
+        _check_nonneg(self.horizon, "predict_s", unit="")
+
+    @property
+    def velocity(self) -> bool:
+        """True if moving hits are shown as moving points (``"velocity"`` mode, with a horizon)."""
+        return self.horizon > 0 and self.mode == "velocity"
+
+
+@dataclass(frozen=True)
+class OcclusionConfig:
+    """Slow down where something may step out from behind a corner (:class:`sim.agents.behaviours.OcclusionSlowdown`).
+
+    Attributes:
+        reaction: Reaction time [s] of the speed cap (0: off; ``agent.occlusion_reaction``).
+        floor: The cap never goes below this [m/s] (``agent.occlusion_floor``).
+        jump: Smallest range jump [m] between adjacent rays that counts as an occlusion
+            (``agent.occlusion_jump``).
+        phantom_speed: Walking speed [m/s] of the phantom (``agent.phantom_speed``).
+        phantom_radius: Radius [m] of the phantom (``agent.phantom_radius``).
+        by_movers: A moving cluster hides what is behind it too (``agent.occlusion_by_movers``).
+    """
+
+    reaction: float = 0.0  # [s]
+    floor: float = 0.15  # [m/s]
+    jump: float = 0.6  # [m]
+    phantom_speed: float = 0.5  # [m/s]
+    phantom_radius: float = 0.2  # [m]
+    by_movers: bool = True
+
+    def __post_init__(self) -> None:
+        _check_nonneg(self.reaction, "occlusion_reaction")
+        _check_nonneg(self.floor, "occlusion_floor")
+        _check_nonneg(self.jump, "occlusion_jump")
+        _check_nonneg(self.phantom_speed, "phantom_speed")
+        _check_nonneg(self.phantom_radius, "phantom_radius")
+
+
+@dataclass(frozen=True)
+class ReplanConfig:
+    """Re-plan the global path when it is blocked (:class:`sim.agents.behaviours.Replan`).
+
+    Attributes:
+        after: No progress for this long [s] with hits on the path ahead starts a re-plan (0: never;
+            ``agent.replan_after``).
+        progress: Getting this much nearer [m] (path distance to the goal) counts as progress
+            (``agent.replan_progress``).
+        near: Hits within robot radius plus this [m] of the path ahead block it (``agent.replan_near``).
+        heading: After a re-plan, turn on the spot until the sub-goal lies within this angle [rad] of the
+            heading (``agent.recovery_heading``, shared with the standstill recovery).
+    """
+
+    after: float = 0.0  # [s]
+    progress: float = 0.3  # [m]
+    near: float = 0.1  # [m]
+    heading: float = math.radians(15.0)  # [rad]
+
+    def __post_init__(self) -> None:
+        _check_nonneg(self.after, "replan_after", unit="")
+        _check_nonneg(self.progress, "replan_progress", unit="")
+        _check_nonneg(self.near, "replan_near", unit="")
+
+
+@dataclass(frozen=True)
+class RecoveryConfig:
+    """Rotate in place after standing still away from the goal (:class:`sim.agents.behaviours.StandstillRecovery`).
+
+    Attributes:
+        after: Standing still this long [s] starts the recovery (``agent.recovery_after``).
+        heading: It turns until the sub-goal lies within this angle [rad] of the heading
+            (``agent.recovery_heading``).
+    """
+
+    after: float = 1.5  # [s]
+    heading: float = math.radians(15.0)  # [rad]
+
+    def __post_init__(self) -> None:
+        if not self.after >= 0.0:  # inf: never
+            raise ParameterError(f"AgentConfig.recovery_after must be >= 0 s, got {self.after!r}")
+        if not (math.isfinite(self.heading) and 0.0 <= self.heading <= math.pi):
+            raise ParameterError(
+                f"AgentConfig.recovery_heading must lie in [0, pi] rad, got {self.heading!r}"
+            )
+
+
+@dataclass(frozen=True)
+class AgentConfig:
+    """Parameters of every agent (overridable from a scenario as ``group.field``), by behaviour group.
+
+    Attributes:
+        aco: Overrides of :class:`iaco_dwa.aco.ACOParams` (a mapping, applied by the planner).
+        dwa: Local planner limits and resolutions.
+        subgoal: Sub-goal switching.
+        follower: The pure follower's gains.
+        robot_radius: Radius [m] the global planner inflates obstacles by.
+        max_candidates_logged: Candidate trajectories kept per tick for the log.
+
+    Global path (:func:`sim.agents.planning.plan_global`):
+        safety_margin: Extra inflation [m] on top of the radius for the global path.
+        shortcut_slack: Share of ``safety_margin`` that key-node shortcuts may give up [-]: the grid path keeps
+            the full margin, shortcuts ``radius + (1 - slack) * margin``.
+
+    Obstacle memory (:class:`sim.agents.memory.ObstacleMemory`):
+        memory_s: How long scan hits are remembered [s]; 10 s: long enough to cover the 0.5 m blind zone
+            while passing an obstacle, short enough that range noise (5 cm, 30 % dropout) does not silt up a
+            passage with phantom hits (30 s: 0 of 10 noisy carton-room runs reached, 10 s: 10 of 10).
+        memory_blind: Remembered hits this close to the robot [m] are kept whatever their age (the sensor's
+            0.5 m blind zone plus 0.1 m): forgetting them made the DWA drive into walls it sat next to.
+
+    Standstill recovery (:class:`RecoveryConfig`, behaviour ``standstill_recovery``):
+        recovery_after: Standing still this long [s] away from the goal starts a rotate-in-place recovery.
+        recovery_heading: The recovery turns until the sub-goal lies within this angle [rad] of the heading
+            (the turn after a re-plan too).
+
+    Re-plan (:class:`ReplanConfig`, behaviour ``replan``):
+        replan_after: Re-plan the global path when the robot has come no nearer its goal along the path for
+            this long [s] and scan hits lie on the path ahead (0: never). The re-plan is on the grid plus the
+            remembered hits; see :class:`sim.agents.behaviours.Replan`.
+        replan_progress: Getting this much nearer [m] (path distance to the goal) counts as progress.
+        replan_near: Hits within robot radius plus this [m] of the path ahead block it.
+
+    Turn on the spot (:class:`SharpTurnConfig`, behaviour ``turn_on_spot``):
+        sharp_turn: Turn on the spot when the point the DWA aims at lies more than this angle [rad] off the
+            heading (0: off, the default). A departure from the paper, whose IDWA never turns in place: Eq
+            (10) scales every candidate's turn rate by ``v / v_max`` and the window is centred on the turn
+            rate just driven, so below full speed the turn rate cannot build up (the tightest reachable
+            circle is about ``v_max (1 - v / v_max) / (accel_w dt)`` in radius: 1.3 m at 0.1 m/s), and near
+            obstacles the fuzzy weights give the heading almost no weight; after a key node that needs a
+            sharp turn the robot then drifts on into a pocket (BARN worlds 138, 192, 258). Only agents with a
+            global path use it: their aim point is on a line of sight with the robot (free for its body on
+            the map), so facing it is safe; an agent aimed at the final goal (``dwa``, ``dwa-fixed``) would
+            turn back into the obstacle it goes round. See :class:`sim.agents.behaviours.SharpTurn`. Off by
+            default (on in ``sim.scenarios.BARN_PARAMS``): switched on everywhere (60 deg, ``crawl_speed``
+            0.1), the carton room with a slip patch went from 20/20 reached to 20/20 collisions (the robot,
+            turned on the spot at the start, enters the patch straight at 0.39 m/s instead of 0.14 and cannot
+            stop on it), and corridor_blocked's smallest clearance fell from 0.20 m to 0.01 m.
+        sharp_turn_exit: The turn on the spot ends, and the DWA takes over again, once the aim point lies
+            within this angle [rad] of the heading (must be below ``sharp_turn``). Small, because the DWA
+            starts from rest where Eq (10) allows almost no turn: what is left of the error is driven as a
+            straight line for the first metre. 5 deg (9 cm off after 1 m); with 15 deg BARN world 228 ended
+            stuck, its straight line after the turn grazing an obstacle.
+        crawl_speed: With ``sharp_turn`` on, the turn on the spot also starts at the smaller angle
+            ``crawl_turn`` while the DWA's chosen speed is below this [m/s] (0: never). Below 0.1 m/s Eq (10)
+            leaves at most a fifth of the window's turn rate (about 4 deg/s at the fixed point), so a DWA
+            that crawls because every faster arc would collide cannot steer out of the heading it is in
+            (BARN world 294: 20-40 deg off the aim, crawling for 15 s into a corner).
+        crawl_turn: The angle [rad] between the aim point and the heading that starts a turn on the spot
+            while crawling (between ``sharp_turn_exit`` and ``sharp_turn``).
+        sharp_turn_moving_gap: No turn on the spot (``sharp_turn``) while a moving hit lies within this
+            distance [m] of the robot (0: no such check): it ignores the moving obstacles, and a robot turning
+            on the spot in a walker's way is run into (carton_crossing, 0.35 m/s).
+
+    Moving obstacles (:class:`PredictionConfig`, :class:`sim.agents.perception.Perception`):
+        predict_s: Predict where moving clusters of scan hits go this far ahead [s] and show the DWA the
+            strip they sweep (:class:`sim.moving.MotionPredictor`; 0: off).
+        predict_mode: How the DWA sees moving clusters (with ``predict_s > 0``): ``"strip"`` as still copies
+            of their hits along the predicted path up to ``predict_s``; ``"velocity"`` as points moving at
+            their estimated constant velocity, checked against every candidate at every moment of the DWA's
+            horizon (:func:`iaco_dwa.dwa.moving_clearance`, not part of the paper); their hits are then kept
+            out of the still obstacles' memory, and when no candidate keeps clear the DWA evades (see
+            :meth:`iaco_dwa.dwa.DWAPlanner.plan`).
+        predict_margin: Radius [m] of every moving hit in ``"velocity"`` mode (a margin for the error of the
+            velocity estimate).
+        predict_map_margin: In ``"velocity"`` mode, hits within this distance [m] of an obstacle of the map
+            (or of its edge, or off it) are still obstacles and never tracked: as the robot moves, the visible
+            part of a carton shifts and its cluster seems to move.
+        predict_occlusion: In ``"velocity"`` mode, a cluster partly hidden behind something nearer (an end of
+            it next to a nearer hit, :func:`sim.moving.occluded_ends`) is tracked by its free end instead of
+            its centroid: a walker stepping out from behind a carton shows more of itself every scan, and its
+            centroid runs towards the robot (carton_crossing at 0.5 m/s: first estimates of (-0.4, +0.25)
+            m/s for a walker going (0, +0.5)).
+        standing_berth: In ``"velocity"`` mode, keep this much further [m] from the still clusters off the map
+            that could move (:attr:`sim.moving.MotionPredictor.standing`: a person standing) while some
+            candidate that keeps it drives on at ``dwa.berth_speed`` or faster (0: off; not part of the
+            paper; :attr:`iaco_dwa.dwa.MovingPoints.berth`). Someone who starts to walk is seen moving a scan
+            or two later; a robot passing close by is then already in their way and, at the paper's
+            0.2 m/s^2, cannot get out of it (corridor_crossing at 0.5 m/s, walker starting at 9.5 s: the
+            robot passed 0.75 m from the standing walker and was hit).
+
+    Slow for occlusions (:class:`OcclusionConfig`, behaviour ``slow_for_occlusion``):
+        occlusion_reaction: Occlusion-aware speed (the "phantom obstacle"; 0: off): where the scan jumps by
+            more than ``occlusion_jump`` [m] between adjacent rays, something may stand hidden behind the
+            nearer hit (a carton's corner). A phantom walker of ``phantom_radius`` [m] stepping out from it at
+            ``phantom_speed`` [m/s] must not meet the robot: unless the robot at ``dwa.v_max`` would be past
+            the corner before the phantom reaches its way, its speed is capped so that, after a reaction
+            time of ``occlusion_reaction`` [s] (the tracker needs a few scans), it can stop before the corner
+            (``v t_r + v^2 / (2 a) <= x - r``, ``x`` the corner's distance ahead, ``r`` the two radii), but
+            never below ``occlusion_floor`` [m/s]. See :meth:`sim.agents.behaviours.OcclusionSlowdown.cap`.
+        occlusion_floor: The occlusion cap never goes below this [m/s] (a robot stopped at every corner would
+            never get round it).
+        occlusion_jump: Smallest range jump [m] between adjacent rays that counts as an occlusion (room for a
+            walker behind).
+        phantom_speed: Walking speed [m/s] of the phantom behind an occlusion.
+        phantom_radius: Radius [m] of the phantom.
+        occlusion_by_movers: A moving cluster (a walker) hides what is behind it too, so the robot also
+            slows next to a walker; off, only still things count as occluders.
+
+    With ``dwa.moving_rest`` > 0, walkers that come head-on down the robot's way (within 45 deg of the
+    direction from its sub-goal to it) are left out of the check past the horizon
+    (:attr:`iaco_dwa.dwa.MovingPoints.rest_check`): in a corridor they would reach the robot wherever it
+    stood, so that check refused every path (head-on, seeds 0..14: 22 collisions in 90 runs with it, 14 without;
+    18 before either).
+    """
+
+    aco: dict[str, Any] = field(default_factory=dict)
+    dwa: DWAParams = field(default_factory=lambda: QBOT_DWA)
+    subgoal: SubgoalParams = field(default_factory=SubgoalParams)
+    follower: FollowerParams = field(default_factory=FollowerParams)
+    robot_radius: float = 0.175  # [m]
+    safety_margin: float = 0.10  # [m]
+    max_candidates_logged: int = 40
+    shortcut_slack: float = 0.5  # [-]
+    memory_s: float = 10.0  # [s]
+    memory_blind: float = 0.6  # [m]
+    recovery_after: float = 1.5  # [s]
+    recovery_heading: float = math.radians(15.0)  # [rad]
+    replan_after: float = 0.0  # [s]
+    replan_progress: float = 0.3  # [m]
+    replan_near: float = 0.1  # [m]
+    predict_s: float = 0.0  # [s]
+    sharp_turn: float = 0.0  # [rad]
+    sharp_turn_exit: float = math.radians(5.0)  # [rad]
+    crawl_speed: float = 0.0  # [m/s]
+    crawl_turn: float = math.radians(20.0)  # [rad]
+    sharp_turn_moving_gap: float = 0.0  # [m]
+    predict_mode: str = "strip"
+    predict_margin: float = 0.05  # [m]
+    predict_map_margin: float = 0.1  # [m]
+    predict_occlusion: bool = False
+    occlusion_reaction: float = 0.0  # [s]
+    occlusion_floor: float = 0.15  # [m/s]
+    occlusion_jump: float = 0.6  # [m]
+    phantom_speed: float = 0.5  # [m/s]
+    phantom_radius: float = 0.2  # [m]
+    occlusion_by_movers: bool = True
+    standing_berth: float = 0.0  # [m]
+
+    def __post_init__(self) -> None:
+        self.groups()  # every behaviour's group validates its own fields
+        if not (math.isfinite(self.memory_blind) and self.memory_blind >= 0):
+            raise ParameterError(f"memory_blind must be >= 0 m, got {self.memory_blind!r}")
+        if not (math.isfinite(self.shortcut_slack) and 0.0 <= self.shortcut_slack <= 1.0):
+            raise ParameterError(f"shortcut_slack must lie in [0, 1], got {self.shortcut_slack!r}")
+        _check_nonneg(self.memory_s, "memory_s", unit="")
+        if not (math.isfinite(self.robot_radius) and self.robot_radius > 0):
+            raise ParameterError(f"robot_radius must be positive, got {self.robot_radius!r}")
+        if not (math.isfinite(self.safety_margin) and self.safety_margin >= 0):
+            raise ParameterError(f"safety_margin must be >= 0, got {self.safety_margin!r}")
+
+    def groups(self) -> tuple[object, ...]:
+        """Every behaviour's config group, built (and so validated) from the flat fields."""
+        return (self.sharp_turn_config, self.prediction_config, self.occlusion_config, self.replan_config,
+                self.recovery_config)  # fmt: skip
+
+    @property
+    def sharp_turn_config(self) -> SharpTurnConfig:
+        """The turn on the spot's group (``sharp_turn``, ``sharp_turn_exit``, ``crawl_*``, ``sharp_turn_moving_gap``)."""
+        return SharpTurnConfig(
+            self.sharp_turn,
+            self.sharp_turn_exit,
+            self.crawl_speed,
+            self.crawl_turn,
+            self.sharp_turn_moving_gap,
+        )
+
+    @property
+    def prediction_config(self) -> PredictionConfig:
+        """The moving obstacles' group (``predict_*``, ``standing_berth``)."""
+        return PredictionConfig(
+            self.predict_s, self.predict_mode, self.predict_margin, self.predict_map_margin,
+            self.predict_occlusion, self.standing_berth,
+        )  # fmt: skip
+
+    @property
+    def occlusion_config(self) -> OcclusionConfig:
+        """The occlusion slowdown's group (``occlusion_*``, ``phantom_*``)."""
+        return OcclusionConfig(
+            self.occlusion_reaction, self.occlusion_floor, self.occlusion_jump, self.phantom_speed,
+            self.phantom_radius, self.occlusion_by_movers,
+        )  # fmt: skip
+
+    @property
+    def replan_config(self) -> ReplanConfig:
+        """The re-plan's group (``replan_*``, and ``recovery_heading`` for the turn to the new path)."""
+        return ReplanConfig(self.replan_after, self.replan_progress, self.replan_near, self.recovery_heading)
+
+    @property
+    def recovery_config(self) -> RecoveryConfig:
+        """The standstill recovery's group (``recovery_after``, ``recovery_heading``)."""
+        return RecoveryConfig(self.recovery_after, self.recovery_heading)

@@ -1,0 +1,158 @@
+"""The IDWA agents (``iaco-dwa``, ``astar-dwa``, ``dwa``, ``dwa-fixed``): perceive, pick a behaviour, drive."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from iaco_dwa.dwa import IDWA, DWADecision, DWAWeights, IDWAStep, Obstacles, RobotState
+from iaco_dwa.grid import GridMap
+from iaco_dwa.hybrid import SubgoalTracker, SubgoalUpdate
+from iaco_dwa.plan import PlanResult
+from sim.agents.behaviours import (
+    Behaviour,
+    Command,
+    FollowSubgoals,
+    OcclusionSlowdown,
+    Replan,
+    Route,
+    SharpTurn,
+    StandstillRecovery,
+    Tick,
+)
+from sim.agents.config import AgentConfig
+from sim.agents.observation import Action, Observation
+from sim.agents.perception import Perception
+from sim.agents.planning import plan_global, route_waypoints
+
+__all__ = ["TABLE2_CASE3", "FixedWeightDwaAgent", "IdwaAgent"]
+
+#: Table 2's Case3 weights (alpha, beta, gamma): the only fixed-weight case that reaches the target in
+#: Table 4 (``experiments/table4.py``).
+TABLE2_CASE3 = DWAWeights(0.1, 0.1, 0.1)
+
+
+@dataclass
+class IdwaAgent:
+    """IDWA through the key nodes of a global path (``iaco-dwa``, ``astar-dwa``) or to the goal (``dwa``).
+
+    At every tick (:meth:`act`): perceive the scan (:class:`sim.agents.perception.Perception`), re-plan if
+    the path ahead is blocked (:class:`sim.agents.behaviours.Replan`), get the IDWA's command along the
+    sub-goals (:class:`sim.agents.behaviours.FollowSubgoals`, capped by
+    :class:`sim.agents.behaviours.OcclusionSlowdown`), then let the overriding behaviours take it over
+    (:class:`~sim.agents.behaviours.SharpTurn`, :class:`~sim.agents.behaviours.StandstillRecovery`,
+    :class:`~sim.agents.behaviours.Replan`). The :class:`Action` names the behaviour that drove.
+    """
+
+    name: str
+    global_algo: str | None
+    cfg: AgentConfig = field(default_factory=AgentConfig)
+    plan: PlanResult | None = field(default=None, init=False)
+    log_candidates: bool = field(default=False, init=False)  # set by the episode when it logs
+
+    def reset(
+        self,
+        grid: GridMap,
+        start: tuple[float, float, float],
+        goal: tuple[float, float],
+        goal_tolerance: float,
+        rng: np.random.Generator,
+        truth: Obstacles | None,
+    ) -> None:
+        cfg, algo = self.cfg, self.global_algo
+        self._truth = truth
+        self._goal = (float(goal[0]), float(goal[1]))
+        self._perception = Perception(cfg, grid)
+        self._idwa = self._local_planner()
+        sub = replace(cfg.subgoal, goal_tolerance=goal_tolerance)
+        self.plan = None if algo is None else plan_global(algo, grid, start[:2], goal, cfg, rng)
+        self._route = Route(grid, self.plan, SubgoalTracker(route_waypoints(self.plan, start, goal), sub))
+        self._follow = FollowSubgoals(self._idwa)
+        self._occlusion = OcclusionSlowdown.from_config(cfg)
+        planner = None if algo is None else (lambda g, xy: plan_global(algo, g, xy, self._goal, cfg, rng))
+        self._replan = Replan(cfg.replan_config, cfg.robot_radius, planner, self._goal, cfg.dwa.w_max)
+        self._overrides: tuple[Behaviour, ...] = (
+            SharpTurn(cfg.sharp_turn_config, cfg.dwa, has_path=algo is not None),
+            StandstillRecovery(cfg.recovery_config, cfg.dwa.w_max),
+            self._replan,
+        )
+
+    def _local_planner(self) -> IDWA:
+        """The IDWA this agent drives with (fuzzy weights and Eq 10)."""
+        return IDWA(self.cfg.dwa)
+
+    def _can_see(self, p: np.ndarray, g: np.ndarray) -> bool:
+        return self._route.grid.line_of_sight(p, g, clearance=self.cfg.robot_radius)
+
+    def act(self, obs: Observation) -> Action:
+        x, y, yaw = obs.pose
+        upd = self._route.tracker.update((x, y), can_see=self._can_see)
+        percept = None
+        if self._truth is None:
+            percept = self._perception.perceive(obs.t, obs.scan_points, (x, y), upd.subgoal)
+        new = None if percept is None else self._replan.update(obs.t, (x, y), self._route, percept.remembered)
+        if new is not None:
+            self._route, self.plan = new, new.plan
+            upd = replace(new.tracker.update((x, y), can_see=self._can_see), switched=True)
+        tracker = self._route.tracker
+        state = RobotState(x, y, yaw, obs.velocity[0], obs.velocity[1])
+        aim = tracker.target((x, y), can_see=self._can_see)
+        tick = Tick(obs.t, state, aim, upd.subgoal, None if percept is None else percept.moving)
+        v_cap = math.inf if percept is None else self._occlusion.cap(obs, percept.mover_hits)
+        obstacles = self._truth if percept is None else percept.obstacles
+        assert obstacles is not None
+        keep = self.log_candidates and self.cfg.max_candidates_logged > 0
+        step = self._follow.step(tick, obstacles, tracker.remaining((x, y)), v_cap, keep)
+        return self._action(step, upd, self._drive(tick, step, v_cap), replanned=new is not None)
+
+    def _drive(self, tick: Tick, step: IDWAStep, v_cap: float) -> Command:
+        """The command of the behaviour that drives this tick: the IDWA's, unless one takes it over."""
+        d = step.decision
+        slowed = v_cap < math.inf and self._occlusion.binds(tick.state, v_cap)
+        cmd = Command(float(d.v), float(d.w), self._occlusion.name if slowed else self._follow.name)
+        for b in self._overrides:
+            cmd = b.drive(tick, cmd) or cmd
+        return cmd
+
+    def _action(self, step: IDWAStep, upd: SubgoalUpdate, cmd: Command, replanned: bool) -> Action:
+        d = step.decision
+        fuzzy = {"gd": step.gd, "hd": step.hd, "od": step.od}
+        if step.fuzzy is not None:
+            fz = step.fuzzy
+            fuzzy.update(alpha1=fz.alpha1, gamma1=fz.gamma1, beta2=fz.beta2, gamma2=fz.gamma2, c=fz.c)
+        return Action(
+            v=cmd.v,
+            w=cmd.w,
+            subgoal=upd.subgoal,
+            switched=upd.switched,
+            weights=(float(step.weights.alpha), float(step.weights.beta), float(step.weights.gamma)),
+            fuzzy={k: float(v) for k, v in fuzzy.items()},
+            chosen=np.asarray(d.trajectory)[:, :2],
+            candidates=_logged_candidates(d, self.cfg.max_candidates_logged),
+            admissible=bool(d.admissible),
+            replanned=replanned,
+            behaviour=cmd.behaviour,
+        )
+
+
+def _logged_candidates(d: DWADecision, most: int) -> np.ndarray | None:
+    """``(K, T, 2)`` up to ``most`` admissible candidate trajectories, evenly spread (None if none kept)."""
+    if d.trajectories is None:
+        return None
+    ok = np.flatnonzero(d.admissible_mask)
+    if not ok.size:
+        return None
+    idx = ok[np.linspace(0, ok.size - 1, min(ok.size, most)).astype(int)]
+    return np.asarray(d.trajectories[idx, :, :2])
+
+
+@dataclass
+class FixedWeightDwaAgent(IdwaAgent):
+    """Classic DWA (``dwa-fixed``): constant weights, no fuzzy controllers, no Eq (10); else as ``dwa``."""
+
+    weights: DWAWeights = TABLE2_CASE3
+
+    def _local_planner(self) -> IDWA:
+        return IDWA.dwa(self.weights, self.cfg.dwa)

@@ -1,0 +1,44 @@
+"""Scan hits remembered in the world frame (:class:`ObstacleMemory`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["ObstacleMemory"]
+
+
+@dataclass
+class ObstacleMemory:
+    """Scan hits remembered in the world frame, so obstacles inside the sensor's minimum range stay known.
+
+    The QBot's depth sensor sees nothing nearer than 0.5 m: an obstacle the robot passes closely would vanish
+    from a single scan just when it matters. Hits are kept on a grid of ``voxel`` [m] cells (the newest per
+    cell), forgotten after ``keep_s`` seconds or beyond ``keep_range`` of the robot — but never while they lie
+    within ``blind`` [m] of the robot, where the sensor could not see them again.
+    """
+
+    voxel: float = 0.05  # [m]
+    keep_s: float = 30.0  # [s]
+    keep_range: float = 4.0  # [m]
+    blind: float = 0.6  # [m]
+    _pts: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    _t: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    def update(self, t: float, points: np.ndarray, robot_xy: tuple[float, float]) -> np.ndarray:
+        """Add a scan's hits at time ``t`` [s]; return the remembered points ``(K, 2)``."""
+        new = np.asarray(points, dtype=float).reshape(-1, 2)
+        pts = np.concatenate([new, self._pts])
+        ts = np.concatenate([np.full(len(new), t), self._t])
+        dist = np.hypot(pts[:, 0] - robot_xy[0], pts[:, 1] - robot_xy[1])
+        keep = ((ts >= t - self.keep_s) | (dist <= self.blind)) & (dist <= self.keep_range)
+        pts, ts = pts[keep], ts[keep]
+        if len(pts):
+            ij = np.floor(pts / self.voxel).astype(np.int64)
+            keys = ij[:, 0] * 1_000_003 + ij[:, 1]  # one int per voxel (maps up to ~50 km at 5 cm)
+            _, first = np.unique(keys, return_index=True)  # the first occurrence is the newest
+            first.sort()
+            pts, ts = pts[first], ts[first]
+        self._pts, self._t = pts, ts
+        return pts

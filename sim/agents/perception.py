@@ -1,0 +1,134 @@
+"""What the DWA sees of the scan: still obstacles (remembered hits) and moving ones (tracked clusters).
+
+Not a behaviour (it never drives): every IDWA agent perceives first, then its behaviours choose the command.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from iaco_dwa.dwa import DWAParams, MovingPoints, Obstacles
+from iaco_dwa.grid import GridMap
+from sim.agents.config import AgentConfig, PredictionConfig
+from sim.agents.memory import ObstacleMemory
+
+__all__ = ["Percept", "Perception"]
+
+
+@dataclass(frozen=True, eq=False)
+class Percept:
+    """What one scan shows the local planner.
+
+    Attributes:
+        obstacles: The still obstacles for the DWA (remembered hits, plus the predicted strips in ``"strip"``
+            mode).
+        remembered: ``(K, 2)`` the remembered still hits, world [m] (what a re-plan adds to the grid).
+        moving: The tracked moving hits for the DWA (``"velocity"`` mode), or None.
+        mover_hits: ``(N,)`` bool over the scan's hits: which belong to moving clusters (``"velocity"`` mode),
+            or None.
+    """
+
+    obstacles: Obstacles
+    remembered: np.ndarray
+    moving: MovingPoints | None = None
+    mover_hits: np.ndarray | None = None
+
+
+class Perception:
+    """Scan -> :class:`Percept`: the obstacle memory and, with ``agent.predict_s`` > 0, the motion predictor.
+
+    Args:
+        cfg: The agent's parameters (:attr:`AgentConfig.prediction_config`, the memory's, the robot radius).
+        grid: The planning grid (its obstacles, within ``predict_map_margin``, are never tracked as moving).
+    """
+
+    def __init__(self, cfg: AgentConfig, grid: GridMap) -> None:
+        self.config: PredictionConfig = cfg.prediction_config
+        self._dwa: DWAParams = cfg.dwa
+        self._robot_radius = cfg.robot_radius
+        self._grid = grid
+        self._predictor: Any = None
+        if self.config.horizon > 0:
+            from sim.moving import MotionPredictor
+
+            self._predictor = MotionPredictor(horizon=self.config.horizon)
+            self._mapped = grid.inflate(self.config.map_margin).occupancy
+        self._memory = ObstacleMemory(keep_s=cfg.memory_s, blind=cfg.memory_blind)
+
+    def perceive(
+        self, t: float, scan_points: np.ndarray, xy: tuple[float, float], subgoal: tuple[float, float]
+    ) -> Percept:
+        """The percept of the scan ``scan_points`` ``(N, 2)`` taken at ``t`` [s] from ``xy`` (world [m])."""
+        if self._predictor is not None and self.config.mode == "velocity":
+            return self._moving_percept(t, scan_points, xy, subgoal)
+        remembered = self._memory.update(t, scan_points, xy)
+        seen = remembered
+        if self._predictor is not None:
+            keep_out = self._robot_radius + 0.05
+            ahead = self._predictor.update(t, scan_points, xy, keep_out)
+            seen = np.concatenate([remembered, ahead]) if len(ahead) else remembered
+        return Percept(Obstacles.from_points(seen), remembered)
+
+    def _moving_percept(
+        self, t: float, scan_points: np.ndarray, xy: tuple[float, float], subgoal: tuple[float, float]
+    ) -> Percept:
+        """``"velocity"`` mode: hits off the map that move are tracked (and kept out of the memory)."""
+        x, y = xy
+        pts = np.asarray(scan_points, dtype=float).reshape(-1, 2)
+        off = ~self._on_map(pts)
+        from sim.moving import occluded_ends
+
+        occl = occluded_ends(pts, (x, y))[off] if self.config.occlusion else None
+        hits, vel, is_moving = self._predictor.moving_points(t, pts[off], occl)
+        keep = np.ones(len(pts), dtype=bool)
+        keep[np.flatnonzero(off)[is_moving]] = False
+        remembered = self._memory.update(t, pts[keep], (x, y))
+        stop = self._stop_at_map(hits, vel)
+        # at a wall a walker stops or turns back: check the candidates against both
+        # (a point that meets no wall within the horizon needs no turning-back copy: it is the same)
+        wall = np.isfinite(stop)
+        # walkers coming head-on down the robot's way to its sub-goal are left out of the check past the
+        # horizon: anywhere the robot stood in a corridor they would reach it, so every path was refused
+        way = math.atan2(subgoal[1] - y, subgoal[0] - x)
+        along = vel @ np.array([math.cos(way), math.sin(way)])
+        not_head_on = along > -math.cos(math.radians(45.0)) * np.hypot(vel[:, 0], vel[:, 1])
+        # (points, velocities, stop_after, turn_back, berth, rest_check) of each part
+        parts = [(hits, vel, stop, False, 0.0, not_head_on),
+                 (hits[wall], vel[wall], stop[wall], True, 0.0, not_head_on[wall])]  # fmt: skip
+        if self.config.standing_berth > 0:
+            # whoever stands off the map may start to walk: keep a berth from them where we can
+            still = pts[off][self._predictor.standing]
+            parts.append((still, np.zeros_like(still), np.full(len(still), math.inf), False,
+                          self.config.standing_berth, True))  # fmt: skip
+
+        def joined(k: int) -> np.ndarray:
+            return np.concatenate([np.broadcast_to(q[k], (len(q[0]), *np.shape(q[k])[1:])) for q in parts])
+
+        moving = MovingPoints(joined(0), joined(1), self.config.margin, joined(2), joined(3), joined(4),
+                              joined(5))  # fmt: skip
+        return Percept(Obstacles.from_points(remembered), remembered, moving, ~keep)
+
+    def _on_map(self, pts: np.ndarray) -> np.ndarray:
+        """``(N,)`` bool: which world points lie off the map or within ``predict_map_margin`` of its obstacles."""
+        cells = self._grid.world_to_cell(pts).reshape(-1, 2)
+        h, w = self._mapped.shape
+        inside = (cells[:, 0] >= 0) & (cells[:, 0] < h) & (cells[:, 1] >= 0) & (cells[:, 1] < w)
+        out = np.ones(len(cells), dtype=bool)
+        out[inside] = self._mapped[cells[inside, 0], cells[inside, 1]]
+        return out
+
+    def _stop_at_map(self, hits: np.ndarray, vel: np.ndarray) -> np.ndarray:
+        """``(K,)`` time [s] at which each moving hit's straight path first meets the map's obstacles (within
+        ``predict_map_margin``; ``inf``: not within the DWA's horizon): people do not walk through walls, they
+        stop or turn there, so the DWA lets them stand there rather than vanish into the wall."""
+        p = self._dwa
+        times = p.dt * np.arange(p.steps + 1)
+        if not len(hits):
+            return np.zeros(0)
+        path = hits[:, None, :] + vel[:, None, :] * times[None, :, None]  # (K, T+1, 2)
+        blocked = self._on_map(path.reshape(-1, 2)).reshape(len(hits), -1)
+        return np.where(blocked.any(axis=1), times[np.argmax(blocked, axis=1)], math.inf)
