@@ -16,7 +16,7 @@ import collections
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -30,13 +30,14 @@ from dm_env import specs
 from iaco_dwa.dwa import Obstacles
 from iaco_dwa.errors import IacoDwaError, ParameterError
 from iaco_dwa.grid import GridMap
-from iaco_dwa.metrics import count_turns, path_length
 from iaco_dwa.params import replace_checked, split_overrides
 from sim.agents import Action, Agent, AgentConfig, Observation, make_agent
 from sim.control import WheelPID
 from sim.faults import EpisodeHook
 from sim.mapping import grid_from_points
 from sim.moving import MovingContact, MovingObstacles, moving_contact
+from sim.outputs import Outputs, end_text, log_tick, metadata, open_log, open_video
+from sim.result import OUTCOMES, EpisodeResult, measure
 from sim.robot import QBot, RobotParams
 from sim.scenarios import Scenario
 from sim.scene import build_scene, compile_scene
@@ -51,7 +52,6 @@ __all__ = [
     "run_episode",
 ]
 
-OUTCOMES = ("reached", "collision", "stuck", "timeout", "no_path")
 #: The range ring an episode casts (mj_multiRay at control rate): 180 rays, every 2 degrees, 0.5-6 m. Denser
 #: than the model's 72 rangefinders (every 5 degrees) so that box corners are seen within about 2 cm at 0.5 m;
 #: the Kinect it stands in for resolves 640 columns over 58.5 degrees.
@@ -100,99 +100,6 @@ class EpisodeOptions:
         ratio = self.control_dt / self.physics_dt
         if abs(ratio - round(ratio)) > 1e-6:
             raise ParameterError("EpisodeOptions.control_dt must be a whole multiple of physics_dt")
-
-
-@dataclass(frozen=True, eq=False)
-class EpisodeResult:
-    """The outcome and measurements of one episode.
-
-    Attributes:
-        scenario: Scenario name.
-        planner: Agent name.
-        seed: Seed of the episode.
-        outcome: One of :data:`OUTCOMES`.
-        time: Simulated time at the end [s].
-        path_length: Length of the driven path [m].
-        turns: Heading changes of more than 10 degrees along the driven path (sampled every 0.1 m).
-        min_clearance: Smallest distance [m] between the robot's body (a disc) and an obstacle.
-        max_angular_acceleration: Largest |dw/dt| between control ticks [rad/s^2].
-        heading_change_per_metre: Total |heading change| divided by the driven length [rad/m].
-        collisions: Number of control ticks that ended in contact with an obstacle.
-        subgoal_switches: How many times the sub-goal changed.
-        plan_length: Length of the global path [m] (nan without one).
-        trajectory: ``(N, 6)`` per control tick: t, x, y, yaw, v, w.
-        commands: ``(N, 2)`` the commanded (v, w) per tick.
-        weights: ``(N, 3)`` the DWA weights per tick (nan where none).
-        plan: ``(M, 2)`` the global path's waypoints (empty without one).
-        wall_time: Wall-clock seconds of the episode loop.
-        real_time_factor: Simulated / wall-clock time.
-        log_path: The MCAP file written, or None.
-        video_path: The mp4 written, or None.
-        video_error: Why no video was written although one was asked for, or "".
-        contact: For a ``collision`` with a moving obstacle (``moving.*``): who moved into whom
-            (:func:`sim.moving.moving_contact` over the last 0.5 s: the robot's and the obstacle's closing
-            speeds, and whether the robot was closing in at all); None otherwise. The outcome stays
-            ``collision`` either way: a scripted obstacle never yields, so the robot must keep clear.
-    """
-
-    scenario: str
-    planner: str
-    seed: int
-    outcome: str
-    time: float
-    path_length: float
-    turns: int
-    min_clearance: float
-    max_angular_acceleration: float
-    heading_change_per_metre: float
-    collisions: int
-    subgoal_switches: int
-    plan_length: float
-    trajectory: np.ndarray
-    commands: np.ndarray
-    weights: np.ndarray
-    plan: np.ndarray
-    wall_time: float
-    real_time_factor: float
-    log_path: str | None = None
-    video_path: str | None = None
-    video_error: str = ""
-    contact: MovingContact | None = None
-
-    @property
-    def reached(self) -> bool:
-        return self.outcome == "reached"
-
-    def summary(self) -> dict[str, Any]:
-        """Scalars only, for tables and JSON."""
-        return {
-            "scenario": self.scenario,
-            "planner": self.planner,
-            "seed": self.seed,
-            "outcome": self.outcome,
-            "reached": self.reached,
-            "time_s": round(self.time, 3),
-            "path_length_m": round(self.path_length, 4),
-            "turns": self.turns,
-            "min_clearance_m": round(self.min_clearance, 4),
-            "max_angular_acceleration": round(self.max_angular_acceleration, 4),
-            "heading_change_per_m": round(self.heading_change_per_metre, 4),
-            "collisions": self.collisions,
-            "subgoal_switches": self.subgoal_switches,
-            "plan_length_m": None if math.isnan(self.plan_length) else round(self.plan_length, 4),
-            "wall_time_s": round(self.wall_time, 3),
-            "real_time_factor": round(self.real_time_factor, 1),
-            "log": self.log_path,
-            "video": self.video_path,
-            "contact_obstacle": None if self.contact is None else self.contact.obstacle,
-            "contact_robot_closing_in": None if self.contact is None else not self.contact.robot_not_closing,
-            "contact_robot_closing_mps": None
-            if self.contact is None
-            else round(self.contact.robot_closing, 4),
-            "contact_obstacle_closing_mps": (
-                None if self.contact is None else round(self.contact.obstacle_closing, 4)
-            ),
-        }
 
 
 class NavigationPhysics(dm_mujoco.Physics):
@@ -392,6 +299,73 @@ def _clearance(grid: GridMap, x: float, y: float, radius: float, walls: bool) ->
     return grid.segment_clearance((x, y), (x, y), limit=radius + 1.0, edges=walls) - radius
 
 
+@dataclass(eq=False)
+class _Setup:
+    """Everything an episode is built from, before anything is simulated or written."""
+
+    scenario: Scenario
+    planner: str
+    seed: int
+    cfg: AgentConfig
+    robot: RobotParams
+    scan: RangeRingParams
+    opts: EpisodeOptions
+    agent: Agent
+    rng: np.random.Generator
+    hooks: list[Any]
+    model: mujoco.MjModel
+    physics: NavigationPhysics
+    task: NavigationTask
+    env: control.Environment
+
+
+def _setup(scenario: Scenario, planner: str, seed: int, agent: Agent | None) -> _Setup:
+    """Parameters, agent, hooks, the compiled scene and the dm_control environment (raises on bad input)."""
+    cfg, robot, scan_params, opts = _configs(scenario)
+    ag = agent if agent is not None else make_agent(planner, cfg)
+    rng = np.random.default_rng(seed)
+    hooks = scenario_hooks(scenario)
+    for h in hooks:
+        scan_params = h.scan_params(scan_params)
+
+    spec = build_scene(scenario.grid, scenario.start, obstacle_height=scenario.obstacle_height, walls=scenario.walls,
+                       robot=robot, name=scenario.name)  # fmt: skip
+    for h in hooks:
+        h.add_to_spec(spec)
+    model = compile_scene(spec)
+    model.opt.timestep = opts.physics_dt
+    physics = NavigationPhysics.from_model(wrapper.MjModel(model))
+    task = NavigationTask(scenario, robot, scan_params, opts, rng, hooks)
+    env = control.Environment(
+        physics, task, time_limit=scenario.time_limit, control_timestep=opts.control_dt, legacy_step=False
+    )
+    return _Setup(
+        scenario, planner, seed, cfg, robot, scan_params, opts, ag, rng, hooks, model, physics, task, env
+    )
+
+
+@dataclass
+class _Trace:
+    """What the loop records per control tick."""
+
+    rows: list[tuple[float, ...]] = field(default_factory=list)
+    cmds: list[tuple[float, float]] = field(default_factory=list)
+    weights: list[tuple[float, float, float]] = field(default_factory=list)
+    clear: float = math.inf
+    switches: int = 0
+    behaviours: collections.Counter[str] = field(default_factory=collections.Counter)
+
+    def add(
+        self, t: float, pose: tuple[float, ...], vel: tuple[float, ...], act: Action, clear: float
+    ) -> None:
+        self.rows.append((t, *pose, *vel))
+        self.cmds.append((act.v, act.w))
+        self.weights.append(act.weights if act.weights is not None else (math.nan,) * 3)
+        self.switches += int(act.switched)
+        self.clear = min(self.clear, clear)
+        self.behaviours[act.behaviour] += 1
+
+
 def run_episode(
     scenario: Scenario,
     planner: str | None = None,
@@ -420,147 +394,115 @@ def run_episode(
     """
     planner = planner or scenario.planner
     seed = scenario.seed if seed is None else int(seed)
-    cfg, robot, scan_params, opts = _configs(scenario)
-    ag = agent if agent is not None else make_agent(planner, cfg)
-    rng = np.random.default_rng(seed)
-    hooks = scenario_hooks(scenario)
-    for h in hooks:
-        scan_params = h.scan_params(scan_params)
-
-    spec = build_scene(scenario.grid, scenario.start, obstacle_height=scenario.obstacle_height, walls=scenario.walls,
-                       robot=robot, name=scenario.name)  # fmt: skip
-    for h in hooks:
-        h.add_to_spec(spec)
-    model = compile_scene(spec)
-    model.opt.timestep = opts.physics_dt
-    physics = NavigationPhysics.from_model(wrapper.MjModel(model))
-    task = NavigationTask(scenario, robot, scan_params, opts, rng, hooks)
-    env = control.Environment(
-        physics, task, time_limit=scenario.time_limit, control_timestep=opts.control_dt, legacy_step=False
-    )
-
-    logger = None
-    recorder = None
-    video_error = ""
+    s = _setup(scenario, planner, seed, agent)
+    out = Outputs()
     wall0 = time.perf_counter()
     try:
-        ts = env.reset()
-        # --- the paper's mapping steps, optionally: plan on what the scan sees from the start
-        plan_grid = scenario.grid
-        if scenario.mapping:
-            pts = task.scanner.scan().points_world
-            plan_grid = grid_from_points(pts, scenario.grid, name=f"{scenario.name} (scanned)")
-        truth = Obstacles.from_grid(scenario.grid) if scenario.ground_truth else None
-        if hasattr(ag, "log_candidates"):
-            ag.log_candidates = log is not None  # candidate trajectories are only kept for the log
-        ag.reset(plan_grid, scenario.start, scenario.goal, scenario.goal_tolerance, rng, truth)
-        plan = ag.plan
-
+        ts = s.env.reset()
+        plan_grid = _reset_agent(s, logging=log is not None)
+        plan = s.agent.plan
         if log is not None:
-            from sim.log import EpisodeLog
-
-            logger = EpisodeLog(Path(log), _metadata(scenario, planner, seed, cfg, robot, scan_params, opts))
-            logger.grid(0.0, plan_grid)
-            if plan is not None and plan.success:
-                logger.path(0.0, plan.waypoints, topic="/plan/global")
-            logger.event(0.0, "start", f"{planner} on {scenario.name}, seed {seed}", "info")
-            if plan is not None and not plan.success:
-                logger.event(0.0, "no_path", plan.reason, "error")
+            meta = metadata(s.scenario, planner, seed, s.cfg, s.robot, s.scan, s.opts)
+            out.logger = open_log(Path(log), meta, plan_grid, plan, planner, s.scenario.name, seed)
         if video is not None:
-            recorder, video_error = _open_video(model, Path(video), camera, opts, physics, plan)
+            out.recorder, out.video_error = open_video(
+                s.model, Path(video), camera, s.opts.video_fps, s.opts.physics_dt, s.physics, plan
+            )
+        trace = _Trace()
+        outcome = (
+            "no_path" if plan is not None and not plan.success else _loop(s, ts, trace, out.logger, progress)
+        )
+        contact, wall = _finish(s, trace, outcome, out.logger, wall0)
+    except BaseException:
+        out.abort()
+        raise
+    result = measure(s.scenario.name, planner, seed, outcome, np.array(trace.rows, dtype=float),
+                     np.array(trace.cmds, float).reshape(-1, 2), np.array(trace.weights, float).reshape(-1, 3),
+                     plan, trace.clear, s.task.collision_ticks, trace.switches, wall, s.opts.control_dt)  # fmt: skip
+    result = replace(result, log_path=None if log is None else str(log), contact=contact,
+                     video_path=None if out.recorder is None else str(video), video_error=out.video_error,
+                     behaviours=dict(trace.behaviours))  # fmt: skip
+    return _close(result, out)
 
-        rows: list[tuple[float, ...]] = []
-        cmds: list[tuple[float, float]] = []
-        weights: list[tuple[float, float, float]] = []
-        clear = math.inf
-        switches = 0
-        outcome: str | None = None
-        if plan is not None and not plan.success:
-            outcome = "no_path"
-        while outcome is None:
-            t = float(physics.data.time)
-            pose = tuple(float(v) for v in ts.observation["pose"])
-            vel = tuple(float(v) for v in ts.observation["velocity"])
-            obs = Observation(t, (pose[0], pose[1], pose[2]), (vel[0], vel[1]), ts.observation["scan_points"])
-            act: Action = ag.act(obs)
-            rows.append((t, *pose, *vel))
-            cmds.append((act.v, act.w))
-            weights.append(act.weights if act.weights is not None else (math.nan,) * 3)
-            switches += int(act.switched)
-            clear = min(clear, _clearance(scenario.grid, pose[0], pose[1], robot.radius, scenario.walls))
-            if logger is not None:
-                _log_tick(logger, t, obs, act, task.last_scan, scan_params)
-                if act.replanned and ag.plan is not None and ag.plan.success:
-                    logger.path(t, ag.plan.waypoints, topic="/plan/global")
-            ts = env.step(np.array([act.v, act.w]))
-            for h in hooks:
-                for te, name, text in h.events:
-                    if logger is not None:
-                        logger.event(te, name, text, "warning")
-                h.events.clear()
-            if progress is not None:
-                progress(float(physics.data.time), scenario.time_limit)
-            if ts.last():
-                outcome = task.outcome or "timeout"
-        # the final state
-        x, y, yaw = task.qbot.pose()
-        v, w = task.qbot.velocity()
-        rows.append((float(physics.data.time), x, y, yaw, v, w))
-        clear = min(clear, _clearance(scenario.grid, x, y, robot.radius, scenario.walls))
-        wall = time.perf_counter() - wall0
-        contact = (
-            _moving_contact(hooks, np.array(rows, dtype=float), robot.radius)
-            if outcome == "collision"
-            else None
+
+def _reset_agent(s: _Setup, logging: bool) -> GridMap:
+    """Reset the agent on the planning grid (the paper's mapping steps, optionally: plan on what the scan
+    sees from the start); return that grid."""
+    scenario = s.scenario
+    plan_grid = scenario.grid
+    if scenario.mapping:
+        pts = s.task.scanner.scan().points_world
+        plan_grid = grid_from_points(pts, scenario.grid, name=f"{scenario.name} (scanned)")
+    truth = Obstacles.from_grid(scenario.grid) if scenario.ground_truth else None
+    if hasattr(s.agent, "log_candidates"):
+        s.agent.log_candidates = logging  # candidate trajectories are only kept for the log
+    s.agent.reset(plan_grid, scenario.start, scenario.goal, scenario.goal_tolerance, s.rng, truth)
+    return plan_grid
+
+
+def _loop(
+    s: _Setup, ts: Any, trace: _Trace, logger: Any, progress: Callable[[float, float], None] | None
+) -> str:
+    """Run the control loop until the episode ends; return its outcome."""
+    scenario, physics, ag = s.scenario, s.physics, s.agent
+    behaviour = ""
+    while True:
+        t = float(physics.data.time)
+        pose = tuple(float(v) for v in ts.observation["pose"])
+        vel = tuple(float(v) for v in ts.observation["velocity"])
+        obs = Observation(t, (pose[0], pose[1], pose[2]), (vel[0], vel[1]), ts.observation["scan_points"])
+        act: Action = ag.act(obs)
+        trace.add(
+            t, pose, vel, act, _clearance(scenario.grid, pose[0], pose[1], s.robot.radius, scenario.walls)
         )
         if logger is not None:
-            logger.pose(float(physics.data.time), x, y, yaw, v, w)
-            logger.event(float(physics.data.time), outcome, _end_text(outcome, contact), "warning"
-                         if outcome != "reached" else "info")  # fmt: skip
-    except BaseException:
-        if logger is not None:
-            logger.close({"outcome": "aborted"})
-        if recorder is not None:
-            recorder.close()
-        raise
+            log_tick(logger, t, obs, act, s.task.last_scan, s.scan, behaviour)
+            if act.replanned and ag.plan is not None and ag.plan.success:
+                logger.path(t, ag.plan.waypoints, topic="/plan/global")
+        behaviour = act.behaviour
+        ts = s.env.step(np.array([act.v, act.w]))
+        for h in s.hooks:
+            for te, name, text in h.events:
+                if logger is not None:
+                    logger.event(te, name, text, "warning")
+            h.events.clear()
+        if progress is not None:
+            progress(float(physics.data.time), scenario.time_limit)
+        if ts.last():
+            return s.task.outcome or "timeout"
 
-    traj = np.array(rows, dtype=float)
-    result = _result(scenario, planner, seed, outcome, traj, np.array(cmds, float).reshape(-1, 2),
-                     np.array(weights, float).reshape(-1, 3), plan, clear, task.collision_ticks, switches,
-                     wall, log, video if recorder is not None else None, video_error, opts)  # fmt: skip
-    result = replace(result, contact=contact)
-    if recorder is not None:
+
+def _finish(
+    s: _Setup, trace: _Trace, outcome: str, logger: Any, wall0: float
+) -> tuple[MovingContact | None, float]:
+    """Record the final state, log the end; return who moved into whom (a collision) and the wall time [s]."""
+    t = float(s.physics.data.time)
+    x, y, yaw = s.task.qbot.pose()
+    v, w = s.task.qbot.velocity()
+    trace.rows.append((t, x, y, yaw, v, w))
+    trace.clear = min(trace.clear, _clearance(s.scenario.grid, x, y, s.robot.radius, s.scenario.walls))
+    wall = time.perf_counter() - wall0
+    contact = (
+        _moving_contact(s.hooks, np.array(trace.rows, dtype=float), s.robot.radius)
+        if outcome == "collision"
+        else None
+    )
+    if logger is not None:
+        logger.pose(t, x, y, yaw, v, w)
+        logger.event(t, outcome, end_text(outcome, contact), "warning" if outcome != "reached" else "info")
+    return contact, wall
+
+
+def _close(result: EpisodeResult, out: Outputs) -> EpisodeResult:
+    """Finish the video and the log (with the result's summary)."""
+    if out.recorder is not None:
         try:
-            recorder.close()
+            out.recorder.close()
         except IacoDwaError as e:
             result = replace(result, video_path=None, video_error=str(e))
-    if logger is not None:
-        logger.close(result.summary())
+    if out.logger is not None:
+        out.logger.close(result.summary())
     return result
-
-
-def _open_video(
-    model: mujoco.MjModel,
-    path: Path,
-    camera: str,
-    opts: EpisodeOptions,
-    physics: NavigationPhysics,
-    plan: Any,
-) -> tuple[Any, str]:
-    from sim.render import VideoRecorder
-
-    try:
-        rec = VideoRecorder(model, path, camera=camera, fps=opts.video_fps)
-        rec.__enter__()
-    except IacoDwaError as e:
-        return None, str(e)
-    overlay = []
-    if plan is not None and plan.success and len(plan.waypoints) > 1:
-        overlay = [np.asarray(plan.waypoints, dtype=float)]
-    every = max(1, round(1.0 / (opts.video_fps * opts.physics_dt)))
-    physics.hook = lambda m, d: rec.add_frame(d, overlay_paths=overlay)
-    physics.hook_every = every
-    return rec, ""
 
 
 def _moving_contact(hooks: Sequence[Any], traj: np.ndarray, radius: float) -> MovingContact | None:
@@ -569,91 +511,3 @@ def _moving_contact(hooks: Sequence[Any], traj: np.ndarray, radius: float) -> Mo
         if isinstance(h, MovingObstacles):
             return moving_contact(h.params, traj, robot_radius=radius)
     return None
-
-
-def _end_text(outcome: str, contact: MovingContact | None) -> str:
-    """The text of the episode's last event: the outcome, and for a moving obstacle who moved into whom."""
-    if contact is None:
-        return f"episode ended: {outcome}"
-    who = (
-        "the robot drove into it"
-        if not contact.robot_not_closing
-        else "it ran into the robot, which was not closing in"
-    )
-    return (
-        f"episode ended: {outcome} with moving obstacle {contact.obstacle}: {who} (closing speeds over the last "
-        f"0.5 s: robot {contact.robot_closing:+.2f} m/s, obstacle {contact.obstacle_closing:+.2f} m/s)"
-    )
-
-
-def _log_tick(
-    logger: Any, t: float, obs: Observation, act: Action, scan: Scan, ring: RangeRingParams
-) -> None:
-    x, y, yaw = obs.pose
-    logger.pose(t, x, y, yaw, obs.velocity[0], obs.velocity[1])
-    logger.scan(t, scan.angles, scan.ranges, ring.min_range, ring.max_range)
-    if act.chosen is not None:
-        logger.trajectories(t, act.chosen, act.candidates if act.candidates is not None else [])
-    if act.weights is not None:
-        a, b, g = act.weights
-        logger.weights(t, a, b, g, **act.fuzzy)
-    if act.switched:
-        logger.event(t, "subgoal", f"sub-goal -> ({act.subgoal[0]:.2f}, {act.subgoal[1]:.2f})", "info")
-        logger.subgoals(t, np.array([act.subgoal]))
-    if act.replanned:
-        logger.event(t, "replan", "the path ahead is blocked: global path planned anew", "warning")
-    if not act.admissible:
-        logger.event(t, "no_admissible", "no admissible DWA command: rotating in place", "warning")
-
-
-def _metadata(
-    scenario: Scenario, planner: str, seed: int, cfg: Any, robot: Any, scan: Any, opts: Any
-) -> dict[str, str]:
-    from sim.log import episode_metadata
-
-    meta = episode_metadata(scenario.name, seed, agent=cfg, robot=robot, scan=scan, episode=opts,
-                            overrides=dict(scenario.params))  # fmt: skip
-    meta.update(
-        planner=planner,
-        scenario_source=scenario.source,
-        start=",".join(f"{v:.4f}" for v in scenario.start),
-        goal=f"{scenario.goal[0]:.4f},{scenario.goal[1]:.4f}",
-        goal_tolerance=f"{scenario.goal_tolerance:g}",
-        time_limit=f"{scenario.time_limit:g}",
-    )
-    return meta
-
-
-def _result(
-    scenario: Scenario, planner: str, seed: int, outcome: str, traj: np.ndarray, cmds: np.ndarray,
-    weights: np.ndarray, plan: Any, clear: float, collisions: int, switches: int, wall: float,
-    log: Any, video: Any, video_error: str, opts: EpisodeOptions,
-) -> EpisodeResult:  # fmt: skip
-    xy = traj[:, 1:3]
-    length = path_length(xy) if len(xy) > 1 else 0.0
-    # turns on the path resampled every 0.1 m, so standing-still jitter does not count
-    turns = count_turns(_resample(xy, 0.1), tol=math.radians(10.0)) if length > 0.2 else 0
-    yaw = np.unwrap(traj[:, 3])
-    heading = float(np.abs(np.diff(yaw)).sum()) / length if length > 0 else 0.0
-    w = traj[:, 5]
-    acc = float(np.abs(np.diff(w)).max() / opts.control_dt) if len(w) > 1 else 0.0
-    plan_xy = np.asarray(plan.waypoints, float) if plan is not None and plan.success else np.zeros((0, 2))
-    t_end = float(traj[-1, 0])
-    return EpisodeResult(
-        scenario=scenario.name, planner=planner, seed=seed, outcome=outcome, time=t_end,
-        path_length=length, turns=turns, min_clearance=float(clear), max_angular_acceleration=acc,
-        heading_change_per_metre=heading, collisions=collisions, subgoal_switches=switches,
-        plan_length=path_length(plan_xy) if len(plan_xy) > 1 else math.nan, trajectory=traj, commands=cmds,
-        weights=weights, plan=plan_xy, wall_time=wall, real_time_factor=t_end / wall if wall > 0 else math.inf,
-        log_path=None if log is None else str(log), video_path=None if video is None else str(video),
-        video_error=video_error,
-    )  # fmt: skip
-
-
-def _resample(xy: np.ndarray, step: float) -> np.ndarray:
-    d = np.hypot(*np.diff(xy, axis=0).T)
-    s = np.concatenate([[0.0], np.cumsum(d)])
-    if s[-1] <= 0:
-        return xy[:1]
-    q = np.arange(0.0, s[-1], step)
-    return np.stack([np.interp(q, s, xy[:, 0]), np.interp(q, s, xy[:, 1])], axis=1)
