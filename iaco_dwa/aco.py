@@ -76,7 +76,7 @@ from iaco_dwa.errors import ParameterError
 from iaco_dwa.grid import GridMap
 from iaco_dwa.gridgraph import STEP, GridGraph
 from iaco_dwa.metrics import count_turns, grid_path_length, key_cells, path_length
-from iaco_dwa.plan import PlanResult
+from iaco_dwa.result import PlanResult
 
 __all__ = ["ACOParams", "ColonyRun", "adaptive_q0", "adaptive_rho", "angle_factor", "plan", "run_colony"]
 

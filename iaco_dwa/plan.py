@@ -1,4 +1,4 @@
-"""The result every global planner returns, and the registry of planners by name.
+"""The registry of global planners by name; their result, :class:`PlanResult`, is in :mod:`iaco_dwa.result`.
 
 Every planner is called as ``plan(grid, start_cell, goal_cell, params=None, rng=None) -> PlanResult``:
 
@@ -22,54 +22,14 @@ that cuts detours out of every arrived ant's grid path before the pheromone upda
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
+from iaco_dwa import aco, search
 from iaco_dwa.errors import ScenarioError
 from iaco_dwa.grid import GridMap
+from iaco_dwa.result import PlanResult
 
 __all__ = ["PLANNERS", "PlanResult", "Planner", "get_planner"]
-
-
-@dataclass(frozen=True, eq=False)
-class PlanResult:
-    """What a global planner found.
-
-    Attributes:
-        planner: Registered name of the planner that produced it (``iaco``, ``aco``, ...).
-        success: True if a path from start to goal was found.
-        reason: ``""`` on success, else why not (e.g. ``"goal unreachable from start"``).
-        cells: ``(N, 2)`` int grid path ``(row, col)``, start first, goal last; 8-connected for the grid
-            planners (ACO variants, A*); for ``anyangle`` the cell centres of its polyline's vertices.
-            ``(0, 2)`` on failure.
-        waypoints: ``(M, 2)`` float world ``(x, y)`` [m]. For IACO and ``anyangle``: the optimised polyline.
-            For the others: the cell centres of the start, every cell where the grid path changes heading,
-            and the goal (the same polyline as the grid path, without the collinear cells).
-        length: Length of the ``waypoints`` polyline [m] (``inf`` on failure).
-        grid_length: Length of the ``cells`` path as a polyline of cell centres [m] (``inf`` on failure).
-        turns: Heading changes along ``waypoints`` (:func:`iaco_dwa.metrics.count_turns`).
-        iterations: First iteration (1-based) at which the best-so-far grid length reached its final value;
-            0 for planners that do not iterate (A*, any-angle) and on failure.
-        best_per_iteration: ``(n_iterations,)`` float, the best-so-far grid-path length [m] after each
-            iteration (``inf`` until an ant first reaches the goal); empty for non-iterating planners.
-        lost_ants: Ants dropped in dead ends, summed over all iterations (0 for non-colony planners).
-        runtime_s: Wall-clock time of the call [s].
-    """
-
-    planner: str
-    success: bool
-    reason: str
-    cells: np.ndarray
-    waypoints: np.ndarray
-    length: float
-    grid_length: float
-    turns: int
-    iterations: int
-    best_per_iteration: np.ndarray
-    lost_ants: int
-    runtime_s: float
 
 
 Planner = Callable[..., PlanResult]
@@ -77,47 +37,33 @@ Planner = Callable[..., PlanResult]
 
 
 def _iaco(grid: GridMap, start: Any, goal: Any, params: Any = None, rng: Any = None) -> PlanResult:
-    from iaco_dwa import aco
-
     return aco.plan(grid, start, goal, aco.ACOParams.iaco() if params is None else params, rng, name="iaco")
 
 
 def _sim1(grid: GridMap, start: Any, goal: Any, params: Any = None, rng: Any = None) -> PlanResult:
-    from iaco_dwa import aco
-
     p = aco.ACOParams.simulation1() if params is None else params
     return aco.plan(grid, start, goal, p, rng, name="sim1")
 
 
 def _aco(grid: GridMap, start: Any, goal: Any, params: Any = None, rng: Any = None) -> PlanResult:
-    from iaco_dwa import aco
-
     return aco.plan(grid, start, goal, aco.ACOParams.classic() if params is None else params, rng, name="aco")
 
 
 def _iaco_bt(grid: GridMap, start: Any, goal: Any, params: Any = None, rng: Any = None) -> PlanResult:
-    from iaco_dwa import aco
-
     p = aco.ACOParams.iaco(dead_end="backtrack") if params is None else params
     return aco.plan(grid, start, goal, p, rng, name="iaco-bt")
 
 
 def _iaco_ls(grid: GridMap, start: Any, goal: Any, params: Any = None, rng: Any = None) -> PlanResult:
-    from iaco_dwa import aco
-
     p = aco.ACOParams.iaco(dead_end="backtrack", shortcut=True) if params is None else params
     return aco.plan(grid, start, goal, p, rng, name="iaco-ls")
 
 
 def _astar(grid: GridMap, start: Any, goal: Any, params: Any = None, rng: Any = None) -> PlanResult:
-    from iaco_dwa import search
-
     return search.astar_plan(grid, start, goal, params, rng)
 
 
 def _anyangle(grid: GridMap, start: Any, goal: Any, params: Any = None, rng: Any = None) -> PlanResult:
-    from iaco_dwa import search
-
     return search.anyangle_plan(grid, start, goal, params, rng)
 
 

@@ -28,7 +28,7 @@ from iaco_dwa.errors import ParameterError
 from iaco_dwa.grid import GridMap
 from iaco_dwa.gridgraph import STEP, GridGraph
 from iaco_dwa.metrics import count_turns, grid_path_length, key_cells, path_length
-from iaco_dwa.plan import PlanResult
+from iaco_dwa.result import PlanResult
 from iaco_dwa.smoothing import segments_visible
 
 __all__ = ["AStarParams", "AnyAngleParams", "anyangle", "anyangle_plan", "astar", "astar_plan"]
