@@ -43,10 +43,12 @@ class ACOParams:
         dead_end: ``"drop"``: an ant with no allowed move is dropped and counted; ``"punish"``: also set the
             pheromone of the edge that led it into the dead end to ``tau_min``; ``"backtrack"`` (a departure
             from the paper, for large maze-like maps): the ant steps back along its path and chooses again,
-            the dead-end cell staying in its tabu list (:func:`iaco_dwa.colony.walk._walk_numpy`), so it is not lost.
+            the dead-end cell staying in its tabu list (:func:`iaco_dwa.colony.walk._walk_numpy`), so it is
+            not lost.
         shortcut: Local search (a departure from the paper; ACO + local search as in Dorigo and Stuetzle's
             book): before the pheromone update every arrived ant's grid path is shortened by cutting out
-            detours whose ends are one move apart (:func:`iaco_dwa.colony.walk._shortcut_loop`). Off in every paper preset.
+            detours whose ends are one move apart (:func:`iaco_dwa.colony.walk._shortcut_loop`). Off in every
+            paper preset.
         mu_mode: ``"x_axis"``: Eq (1) as written (:func:`angle_factor`); ``"line"``: the cosine between
             ``j -> T`` and ``S -> T`` (:func:`line_factor`).
         corner_cutting: Allow a diagonal move past an occupied orthogonal cell.

@@ -25,7 +25,7 @@ def _start_numpy(
     nsteps: np.ndarray,
     arrived: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Every ant at ``start`` with an empty path; returns the tabu lists ``(A, n)``, positions and active ants."""
+    """Every ant at ``start`` with an empty path; returns the tabu lists ``(A, n)``, positions, active ants."""
     visited = np.zeros((n_ants, n), dtype=bool)
     visited[:, start] = True
     nodes[:, 0] = start
@@ -135,8 +135,8 @@ def _walk_numpy(
 
 
 def _jit(fn: Any) -> Any:
-    """``numba.njit(cache=True, nogil=True)`` of a helper of :func:`_walk_loop` (compiled at its first call), or
-    the function itself without numba."""
+    """``numba.njit(cache=True, nogil=True)`` of a helper of :func:`_walk_loop` (compiled at its first
+    call), or the function itself without numba."""
     return fn if _numba is None else _numba.njit(cache=True, nogil=True)(fn)
 
 
@@ -194,7 +194,7 @@ def _weigh_loop(
 def _pick_loop(
     c: np.ndarray, u0: float, u1: float, q0: float, tot: float, kg: int, last: int
 ) -> int:  # pragma: no cover - compiled by numba
-    """Eq (3): the arg-max move ``kg`` when ``u0 < q0``, else the roulette draw ``u1`` of Eq (2) over ``c``."""
+    """Eq (3): the arg-max move ``kg`` when ``u0 < q0``, else the roulette draw ``u1`` of Eq (2) on ``c``."""
     if u0 < q0:
         return kg
     r = u1 * tot
