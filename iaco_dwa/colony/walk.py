@@ -135,9 +135,9 @@ def _walk_numpy(
 
 
 def _jit(fn: Any) -> Any:
-    """``numba.njit(cache=True, nogil=True)`` of a helper of :func:`_walk_loop` (compiled at its first
-    call), or the function itself without numba."""
-    return fn if _numba is None else _numba.njit(cache=True, nogil=True)(fn)
+    """A helper of :func:`_walk_loop` for numba, inlined into it when it is compiled (``inline="always"``: the
+    compiled walk is the one loop it was before the helpers were split out), or the function itself."""
+    return fn if _numba is None else _numba.njit(inline="always", cache=True, nogil=True)(fn)
 
 
 @_jit
