@@ -1,0 +1,103 @@
+"""The hand-written protobuf encoding of the line strips of ``/plan/global`` and ``/dwa/trajectories``.
+
+Line strips are the bulk of a log (40-50 candidate rollouts a tick). They are encoded with numpy instead of
+protobuf objects: a foxglove.Point3 with x, y, z set is 27 bytes (three tagged doubles), an element of
+LinePrimitive.points (field 5) is its tag, its length and those 27 bytes. The protobuf decoder reads the result
+as the same messages as the protobuf classes build (tested, ``tests/test_log.py``).
+
+It pays: RATIO_PLACEHOLDER
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from foxglove_schemas_protobuf.Color_pb2 import Color
+from foxglove_schemas_protobuf.LinePrimitive_pb2 import LinePrimitive
+from foxglove_schemas_protobuf.SceneEntity_pb2 import SceneEntity
+from google.protobuf.timestamp_pb2 import Timestamp
+
+from sim.log.common import _LINE_Z, WORLD_FRAME
+
+
+def _stamp(ns: int) -> Timestamp:
+    return Timestamp(seconds=ns // 1_000_000_000, nanos=ns % 1_000_000_000)
+
+
+def _color(rgba: Sequence[float]) -> Color:
+    r, g, b, a = (float(c) for c in rgba)
+    return Color(r=r, g=g, b=b, a=a)
+
+
+_POINT = np.dtype(
+    [
+        ("tag", "u1"),
+        ("len", "u1"),
+        ("tx", "u1"),
+        ("x", "<f8"),
+        ("ty", "u1"),
+        ("y", "<f8"),
+        ("tz", "u1"),
+        ("z", "<f8"),
+    ]
+)
+_POINTS_FIELD = 5  # LinePrimitive.points
+_LINES_FIELD = 11  # SceneEntity.lines
+_ENTITIES_FIELD = 2  # SceneUpdate.entities
+
+
+def _varint(n: int) -> bytes:
+    out = bytearray()
+    while True:
+        b = n & 0x7F
+        n >>= 7
+        if n:
+            out.append(b | 0x80)
+        else:
+            out.append(b)
+            return bytes(out)
+
+
+def _field(number: int, payload: bytes) -> bytes:
+    """A length-delimited protobuf field."""
+    return _varint((number << 3) | 2) + _varint(len(payload)) + payload
+
+
+def _points_bytes(xy: np.ndarray) -> bytes:
+    """Encoded ``LinePrimitive.points`` for world points (N, 2) [m] at z = _LINE_Z."""
+    a = np.empty(len(xy), dtype=_POINT)
+    a["tag"], a["len"], a["tx"], a["ty"], a["tz"] = (_POINTS_FIELD << 3) | 2, 27, 0x09, 0x11, 0x19
+    a["x"], a["y"], a["z"] = xy[:, 0], xy[:, 1], _LINE_Z
+    return a.tobytes()
+
+
+def _line_header(rgba: Sequence[float], thickness: float) -> bytes:
+    """A line strip without its points: type, identity pose, thickness [m], colour."""
+    line = LinePrimitive(type=LinePrimitive.LINE_STRIP, thickness=thickness, color=_color(rgba))
+    line.pose.orientation.w = 1.0
+    return line.SerializeToString()
+
+
+def _strips_bytes(strips: np.ndarray, header: bytes) -> bytes:
+    """Encoded ``SceneEntity.lines`` fields, one line strip per row of ``strips`` (K, T, 2) [m], all alike.
+
+    Every line has the same length, so the field tag, length and line header are the same for all of them
+    and the whole batch is one numpy structured array.
+    """
+    k, n = strips.shape[:2]
+    prefix = _varint((_LINES_FIELD << 3) | 2) + _varint(len(header) + n * _POINT.itemsize) + header
+    rows = np.empty(k, dtype=np.dtype([("pre", f"V{len(prefix)}"), ("pts", _POINT, (n,))]))
+    rows["pre"] = np.frombuffer(prefix, dtype=f"V{len(prefix)}")[0]
+    pts = rows["pts"]
+    pts["tag"], pts["len"], pts["tx"], pts["ty"], pts["tz"] = (_POINTS_FIELD << 3) | 2, 27, 0x09, 0x11, 0x19
+    pts["x"], pts["y"], pts["z"] = strips[..., 0], strips[..., 1], _LINE_Z
+    return rows.tobytes()
+
+
+def _entity_bytes(ns: int, entity_id: str, strips: Sequence[np.ndarray] | np.ndarray, header: bytes) -> bytes:
+    """An encoded SceneEntity in ``world`` holding one line strip per (N, 2) array, all drawn alike."""
+    entity = SceneEntity(timestamp=_stamp(ns), frame_id=WORLD_FRAME, id=entity_id).SerializeToString()
+    if isinstance(strips, np.ndarray):
+        return entity + _strips_bytes(strips, header)
+    return entity + b"".join(_field(_LINES_FIELD, header + _points_bytes(xy)) for xy in strips)

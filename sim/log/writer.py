@@ -1,0 +1,390 @@
+"""The writer of the episode logs: :class:`EpisodeLog` (topics and encodings in :mod:`sim.log`)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import sys
+from collections.abc import Mapping
+from importlib import metadata as importlib_metadata
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
+from foxglove_schemas_protobuf.Grid_pb2 import Grid
+from foxglove_schemas_protobuf.LaserScan_pb2 import LaserScan
+from foxglove_schemas_protobuf.Log_pb2 import Log
+from foxglove_schemas_protobuf.PackedElementField_pb2 import PackedElementField
+from foxglove_schemas_protobuf.PoseInFrame_pb2 import PoseInFrame
+from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+from mcap.writer import CompressionType
+from mcap.writer import Writer as McapWriter
+from mcap_protobuf.schema import build_file_descriptor_set
+
+from iaco_dwa.grid import GridMap
+from sim.log.common import _LEVELS, _LINE_Z, _OCCUPIED, BASE_FRAME, WORLD_FRAME, LogError
+from sim.log.encoding import _ENTITIES_FIELD, _color, _entity_bytes, _field, _line_header, _stamp
+
+__all__ = ["EpisodeLog", "episode_metadata"]
+
+_COMPRESSION = {"lz4": CompressionType.LZ4, "zstd": CompressionType.ZSTD, "none": CompressionType.NONE}
+
+_VELOCITY_SCHEMA = {
+    "title": "iaco_dwa.Velocity",
+    "type": "object",
+    "properties": {
+        "v": {"type": "number", "description": "forward speed of base_link [m/s]"},
+        "w": {"type": "number", "description": "yaw rate of base_link [rad/s]"},
+    },
+}
+_WEIGHTS_SCHEMA = {
+    "title": "iaco_dwa.FuzzyWeights",
+    "type": "object",
+    "description": "fuzzy DWA weights of eq (9): alpha (heading), beta (clearance), gamma (velocity)",
+    "properties": {"alpha": {"type": "number"}, "beta": {"type": "number"}, "gamma": {"type": "number"}},
+    "additionalProperties": {"type": "number"},
+}
+
+
+def _ns(t: float) -> int:
+    """Simulated time [s] -> MCAP log time [ns]."""
+    t = float(t)
+    if not math.isfinite(t) or t < 0.0:
+        raise LogError(f"log time must be a finite number of seconds >= 0, got {t!r}")
+    return round(t * 1e9)
+
+
+def _xy(points: Any, what: str) -> np.ndarray:
+    a = np.asarray(points, dtype=float)
+    if a.ndim != 2 or a.shape[1] not in (2, 3):
+        raise LogError(f"{what}: expected an (N, 2) array of world points [m], got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise LogError(f"{what}: points must be finite")
+    return a[:, :2]
+
+
+def _candidates(candidates: Any) -> np.ndarray | list[np.ndarray]:
+    """Candidate rollouts as one (K, T, 2) array when they share a length, else a list of (T_k, 2) arrays."""
+    if isinstance(candidates, np.ndarray):
+        a = np.asarray(candidates, dtype=float)
+        if a.ndim != 3 or a.shape[2] not in (2, 3):
+            raise LogError(f"/dwa/trajectories: candidates must be (K, T, 2) [m], got shape {a.shape}")
+        if not np.isfinite(a).all():
+            raise LogError("/dwa/trajectories: candidate points must be finite")
+        return a[..., :2]
+    strips = [_xy(c, f"/dwa/trajectories candidate {i}") for i, c in enumerate(candidates)]
+    if strips and all(len(c) == len(strips[0]) for c in strips):
+        return np.stack(strips)
+    return strips
+
+
+def _versions() -> dict[str, str]:
+    out = {"version.python": sys.version.split()[0]}
+    for pkg in ("iaco-dwa", "numpy", "mujoco", "dm-control", "mcap", "foxglove-schemas-protobuf"):
+        try:
+            out[f"version.{pkg}"] = importlib_metadata.version(pkg)
+        except importlib_metadata.PackageNotFoundError:
+            out[f"version.{pkg}"] = "not installed"
+    return out
+
+
+def _metadata_value(v: object) -> str:
+    """Outcome values as MCAP metadata strings (numbers and booleans as JSON, strings as they are)."""
+    if isinstance(v, str):
+        return v
+    if isinstance(v, bool | int | float | np.integer | np.floating | np.bool_):
+        return json.dumps(v.item() if isinstance(v, np.generic) else v)
+    return json.dumps(v, default=str)
+
+
+def episode_metadata(scenario: str, seed: int | None, **parameters: object) -> dict[str, str]:
+    """The ``episode`` metadata record for :class:`EpisodeLog`: every value a string.
+
+    Args:
+        scenario: The scenario's name (or file).
+        seed: The episode's seed (None: ``"none"``).
+        **parameters: Parameter sets, each written as JSON under ``parameters.NAME``; dataclasses (the
+            project's frozen parameter sets) as their fields, anything else as JSON (``str()`` if not JSON).
+
+    Example:
+        ``episode_metadata("carton_room", 0, planner=IacoParams(), dwa=DwaParams())``
+    """
+    out = {"scenario": str(scenario), "seed": "none" if seed is None else str(int(seed))}
+    for name, value in parameters.items():
+        if dataclasses.is_dataclass(value) and not isinstance(value, type):
+            value = dataclasses.asdict(value)
+        out[f"parameters.{name}"] = json.dumps(value, sort_keys=True, default=str)
+    return out
+
+
+class EpisodeLog:
+    """Writes one episode to an MCAP file (a context manager).
+
+    Every method takes the simulated time ``t`` [s] of the sample (``t >= 0``) and plain numpy/float
+    arguments, so the log knows nothing of the simulator or the planners.
+
+    Args:
+        path: The file to write; created (or replaced) at once and written in place.
+        metadata: The ``episode`` metadata record: scenario, parameters, seed, ... (strings; package versions
+            are added as ``version.*``).
+        flush_every_s: Simulated time between chunk flushes [s]; a killed process loses at most this much
+            (plus the 1 MiB a chunk holds at most).
+        compression: Chunk compression, ``lz4`` (default), ``zstd`` or ``none``. Measured on a full control
+            tick (bench_log): lz4 about 30 % faster than zstd for 25 % more bytes; both open in Foxglove.
+
+    Attributes:
+        file: The file being written.
+        messages_written: Messages written so far (all topics).
+
+    Raises:
+        LogError: The file cannot be created, or an argument is malformed.
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        metadata: Mapping[str, str],
+        flush_every_s: float = 1.0,
+        compression: str = "lz4",
+    ) -> None:
+        self.file = Path(path)
+        if not (
+            isinstance(flush_every_s, int | float) and math.isfinite(flush_every_s) and flush_every_s > 0
+        ):
+            raise LogError(f"flush_every_s must be a positive number of seconds, got {flush_every_s!r}")
+        bad = [k for k, v in metadata.items() if not (isinstance(k, str) and isinstance(v, str))]
+        if bad:
+            raise LogError(f"episode metadata must map strings to strings; not so for {bad!r}")
+        if compression not in _COMPRESSION:
+            raise LogError(f"compression must be one of {', '.join(_COMPRESSION)}, got {compression!r}")
+        self.flush_every_s = float(flush_every_s)
+        try:
+            self._stream: IO[bytes] = open(self.file, "wb")
+        except OSError as e:
+            raise LogError(f"{self.file}: cannot write the episode log ({e.strerror or e})") from None
+        self._writer = McapWriter(self._stream, compression=_COMPRESSION[compression])
+        self._writer.start(profile="", library="iaco-dwa sim.log")
+        self._writer.add_metadata("episode", {**dict(metadata), **_versions()})
+        self._channels: dict[str, int] = {}
+        self._schemas: dict[str, int] = {}
+        self._channel_metadata: dict[str, dict[str, str]] = {}  # waiting for the channel's first message
+        self._path_header = _line_header((0.1, 0.4, 1.0, 1.0), 0.05)
+        self._candidate_header = _line_header((0.6, 0.6, 0.6, 0.6), 0.01)
+        self._chosen_header = _line_header((0.0, 0.8, 0.2, 1.0), 0.04)
+        self._last_flush_ns = 0
+        self._closed = False
+        self.messages_written = 0
+
+    # --- plumbing
+
+    def __enter__(self) -> EpisodeLog:
+        return self
+
+    def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> None:
+        if not self._closed:
+            if exc_type is None:
+                self.close({"status": "unknown", "reason": "log closed without an outcome"})
+            else:
+                self.close({"status": "aborted", "reason": f"{exc_type.__name__}: {exc}"})
+
+    def _channel(self, topic: str, message: Any = None, json_schema: dict[str, Any] | None = None) -> int:
+        cid = self._channels.get(topic)
+        if cid is not None:
+            return cid
+        if json_schema is not None:
+            name = str(json_schema["title"])
+            sid = self._schemas.get(name)
+            if sid is None:
+                sid = self._writer.register_schema(name, "jsonschema", json.dumps(json_schema).encode())
+            enc = "json"
+        else:
+            name = type(message).DESCRIPTOR.full_name
+            sid = self._schemas.get(name)
+            if sid is None:
+                fds = build_file_descriptor_set(type(message))
+                sid = self._writer.register_schema(name, "protobuf", fds.SerializeToString())
+            enc = "protobuf"
+        self._schemas[name] = sid
+        cid = self._writer.register_channel(topic, enc, sid, self._channel_metadata.pop(topic, {}))
+        self._channels[topic] = cid
+        return cid
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise LogError(f"{self.file}: the episode log is closed already")
+
+    def _write(self, topic: str, ns: int, data: bytes, cid: int) -> None:
+        self._writer.add_message(channel_id=cid, log_time=ns, data=data, publish_time=ns)
+        self.messages_written += 1
+
+    def _proto(self, topic: str, ns: int, message: Any) -> None:
+        self._write(topic, ns, message.SerializeToString(), self._channel(topic, message))
+
+    def _json(self, topic: str, ns: int, obj: dict[str, Any], schema: dict[str, Any]) -> None:
+        self._write(topic, ns, json.dumps(obj).encode(), self._channel(topic, json_schema=schema))
+
+    def _tick(self, ns: int) -> None:
+        """Flush the open chunk once ``flush_every_s`` of simulated time has passed since the last flush.
+
+        Called before a sample is written, so the samples of one control tick (same ``t``) share a chunk.
+        """
+        if ns - self._last_flush_ns >= self.flush_every_s * 1e9:
+            self._writer.flush()
+            self._last_flush_ns = ns
+
+    # --- the samples
+
+    def pose(self, t: float, x: float, y: float, yaw: float, v: float, w: float) -> None:
+        """The robot's pose and velocity.
+
+        Args:
+            t: Simulated time [s].
+            x, y: Position of base_link in the world frame [m].
+            yaw: Heading of base_link, counter-clockwise from +x [rad].
+            v: Forward speed [m/s].
+            w: Yaw rate [rad/s].
+        """
+        self._check_open()
+        ns = _ns(t)
+        self._tick(ns)
+        x, y, yaw = float(x), float(y), float(yaw)
+        qz, qw = math.sin(yaw / 2.0), math.cos(yaw / 2.0)
+        p = PoseInFrame(timestamp=_stamp(ns), frame_id=WORLD_FRAME)
+        p.pose.position.x, p.pose.position.y = x, y
+        p.pose.orientation.z, p.pose.orientation.w = qz, qw
+        self._proto("/robot/pose", ns, p)
+        tf = FrameTransform(timestamp=_stamp(ns), parent_frame_id=WORLD_FRAME, child_frame_id=BASE_FRAME)
+        tf.translation.x, tf.translation.y = x, y
+        tf.rotation.z, tf.rotation.w = qz, qw
+        self._proto("/tf", ns, tf)
+        self._json("/robot/velocity", ns, {"v": float(v), "w": float(w)}, _VELOCITY_SCHEMA)
+
+    def scan(self, t: float, angles: Any, ranges: Any, range_min: float, range_max: float) -> None:
+        """A planar range scan in base_link.
+
+        Args:
+            t: Simulated time [s].
+            angles: Beam bearings, equally spaced, counter-clockwise from base_link's +x, shape (N,) [rad].
+            ranges: Readings, shape (N,) [m]; negative = no hit (MuJoCo), written per REP 117 (module docstring).
+            range_min, range_max: The sensor's limits [m] (kept in the channel metadata).
+        """
+        self._check_open()
+        ns = _ns(t)
+        self._tick(ns)
+        a = np.asarray(angles, dtype=float).ravel()
+        r = np.asarray(ranges, dtype=float).ravel()
+        if a.shape != r.shape or a.size < 2:
+            raise LogError(f"scan: need at least 2 angles and as many ranges, got {a.size} and {r.size}")
+        step = np.diff(a)
+        if float(np.ptp(step)) > 1e-6 * abs(float(step[0])) + 1e-9:
+            raise LogError(
+                "scan: beam angles must be equally spaced (foxglove.LaserScan stores only the ends)"
+            )
+        with np.errstate(invalid="ignore"):
+            r = np.where((r < 0) | (r > range_max), np.inf, np.where(r < range_min, -np.inf, r))
+        if "/scan" not in self._channels:
+            self._channel_metadata.setdefault(
+                "/scan", {"range_min": repr(float(range_min)), "range_max": repr(float(range_max))}
+            )
+        msg = LaserScan(
+            timestamp=_stamp(ns),
+            frame_id=BASE_FRAME,
+            start_angle=float(a[0]),
+            end_angle=float(a[-1]),
+            ranges=r.tolist(),
+        )
+        msg.pose.orientation.w = 1.0
+        self._proto("/scan", ns, msg)
+
+    def grid(self, t: float, grid: GridMap) -> None:
+        """The occupancy map (see the module docstring for the row order)."""
+        self._check_open()
+        ns = _ns(t)
+        self._tick(ns)
+        occ = np.ascontiguousarray(grid.occupancy[::-1], dtype=np.uint8) * np.uint8(_OCCUPIED)
+        msg = Grid(
+            timestamp=_stamp(ns),
+            frame_id=WORLD_FRAME,
+            column_count=grid.width,
+            row_stride=grid.width,
+            cell_stride=1,
+            fields=[PackedElementField(name="occupancy", offset=0, type=PackedElementField.UINT8)],
+            data=occ.tobytes(),
+        )
+        msg.pose.position.x, msg.pose.position.y = grid.origin
+        msg.pose.orientation.w = 1.0
+        msg.cell_size.x = msg.cell_size.y = grid.resolution
+        self._proto("/map", ns, msg)
+
+    def path(self, t: float, xy: Any, topic: str = "/plan/global") -> None:
+        """A path in the world frame as one line strip, shape (N, 2) [m]."""
+        self._check_open()
+        ns = _ns(t)
+        self._tick(ns)
+        pts = _xy(xy, topic)
+        data = _field(_ENTITIES_FIELD, _entity_bytes(ns, "path", [pts], self._path_header))
+        self._write(topic, ns, data, self._channel(topic, SceneUpdate()))
+
+    def subgoals(self, t: float, xy: Any) -> None:
+        """The sub-goals (key nodes of the global path) as spheres of 0.15 m on ``/plan/subgoals``, (N, 2) [m]."""
+        self._check_open()
+        ns = _ns(t)
+        self._tick(ns)
+        pts = _xy(xy, "/plan/subgoals")
+        msg = SceneUpdate()
+        e = msg.entities.add(timestamp=_stamp(ns), frame_id=WORLD_FRAME, id="subgoals")
+        for x, y in pts.tolist():
+            s = e.spheres.add()
+            s.pose.position.x, s.pose.position.y, s.pose.position.z = x, y, _LINE_Z
+            s.pose.orientation.w = 1.0
+            s.size.x = s.size.y = s.size.z = 0.15
+            s.color.CopyFrom(_color((1.0, 0.55, 0.0, 1.0)))
+        self._proto("/plan/subgoals", ns, msg)
+
+    def trajectories(self, t: float, chosen: Any, candidates: Any) -> None:
+        """The DWA's candidate trajectories and the chosen one, in the world frame.
+
+        Args:
+            t: Simulated time [s].
+            chosen: The chosen rollout, shape (T, 2) [m].
+            candidates: Every rollout scored, a list of (T_k, 2) arrays or one (K, T, 2) array [m].
+        """
+        self._check_open()
+        ns = _ns(t)
+        self._tick(ns)
+        strips = _candidates(candidates)
+        best = _xy(chosen, "/dwa/trajectories chosen")
+        data = _field(_ENTITIES_FIELD, _entity_bytes(ns, "candidates", strips, self._candidate_header))
+        data += _field(_ENTITIES_FIELD, _entity_bytes(ns, "chosen", [best], self._chosen_header))
+        self._write("/dwa/trajectories", ns, data, self._channel("/dwa/trajectories", SceneUpdate()))
+
+    def weights(self, t: float, alpha: float, beta: float, gamma: float, **extra: float) -> None:
+        """The fuzzy DWA weights of eq (9) (heading alpha, clearance beta, velocity gamma) and extra numbers."""
+        self._check_open()
+        ns = _ns(t)
+        self._tick(ns)
+        obj = {"alpha": float(alpha), "beta": float(beta), "gamma": float(gamma)}
+        obj.update({k: float(v) for k, v in extra.items()})
+        self._json("/fuzzy/weights", ns, obj, _WEIGHTS_SCHEMA)
+
+    def event(self, t: float, name: str, text: str, level: str = "info") -> None:
+        """An event (sub-goal switch, outcome, warning) on ``/events``; ``level`` is debug/info/warning/error/fatal."""
+        self._check_open()
+        ns = _ns(t)
+        self._tick(ns)
+        if level not in _LEVELS:
+            raise LogError(f"event level must be one of {', '.join(_LEVELS)}, got {level!r}")
+        self._proto("/events", ns, Log(timestamp=_stamp(ns), level=_LEVELS[level], name=name, message=text))
+
+    def close(self, outcome: Mapping[str, object]) -> None:
+        """Write the ``outcome`` metadata record (values as strings, numbers as JSON) and finish the file."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self._writer.add_metadata("outcome", {str(k): _metadata_value(v) for k, v in outcome.items()})
+            self._writer.finish()
+        finally:
+            self._stream.close()
