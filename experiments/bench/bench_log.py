@@ -9,6 +9,11 @@
   rendering alone (``update_scene`` + ``render``, no overlay) and of :class:`sim.render.VideoRecorder`
   (rendering + H.264 encoding), 60 frames each after 5 warm-up frames; rendering alone also with the
   model's own shadow/multisample settings (MuJoCo's defaults), which the recorder overrides.
+* Encoding: does the numpy line-strip encoder of :mod:`sim.log.encoding` pay? A typical tick's
+  ``/dwa/trajectories`` (40 candidates of 30 points and the chosen one) encoded by it and by building the
+  foxglove_schemas_protobuf SceneUpdate/LinePrimitive messages and ``SerializeToString`` (both decode to the
+  same message, checked), and the whole tick logged both ways (as above, 40 candidates, lz4), in the same
+  run; reported as the ratio protobuf / numpy.
 
 Run: ``python -m experiments.bench log`` (writes ``runs/bench/bench_log.md``).
 """
@@ -20,6 +25,7 @@ import statistics
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -31,10 +37,102 @@ BEAMS = 360
 CANDIDATES = 50
 STEPS = 30
 FRAMES = 60
+ENC_CANDIDATES = 40  # a typical tick's candidate rollouts (the DWA's admissible ones)
+ENC_REPS = 2000
 
 
-def _tick_inputs(rng: np.random.Generator) -> dict[str, np.ndarray]:
-    heading = rng.uniform(-1, 1, CANDIDATES)[:, None] * np.linspace(0, 1.5, STEPS)[None, :]
+def _protobuf_trajectories(ns: int, chosen: np.ndarray, strips: Any) -> bytes:
+    """``/dwa/trajectories`` built with the protobuf classes, as :meth:`EpisodeLog.trajectories` draws it."""
+    from foxglove_schemas_protobuf.LinePrimitive_pb2 import LinePrimitive
+    from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+
+    from sim.log.common import _LINE_Z, WORLD_FRAME
+    from sim.log.encoding import _stamp
+
+    msg = SceneUpdate()
+    for entity_id, lines, rgba, thickness in (
+        ("candidates", strips, (0.6, 0.6, 0.6, 0.6), 0.01),
+        ("chosen", [chosen], (0.0, 0.8, 0.2, 1.0), 0.04),
+    ):
+        e = msg.entities.add(timestamp=_stamp(ns), frame_id=WORLD_FRAME, id=entity_id)
+        for xy in lines:
+            line = e.lines.add(type=LinePrimitive.LINE_STRIP, thickness=thickness)
+            line.pose.orientation.w = 1.0
+            line.color.r, line.color.g, line.color.b, line.color.a = rgba
+            for x, y in xy.tolist():
+                line.points.add(x=x, y=y, z=_LINE_Z)
+    return msg.SerializeToString()
+
+
+def _numpy_trajectories(log: Any, ns: int, chosen: np.ndarray, strips: Any) -> bytes:
+    """``/dwa/trajectories`` as :meth:`EpisodeLog.trajectories` encodes it (the numpy encoder)."""
+    from sim.log.encoding import _ENTITIES_FIELD, _entity_bytes, _field
+
+    data = _field(_ENTITIES_FIELD, _entity_bytes(ns, "candidates", strips, log._candidate_header))
+    return data + _field(_ENTITIES_FIELD, _entity_bytes(ns, "chosen", [chosen], log._chosen_header))
+
+
+def _protobuf_log_class() -> Any:
+    """An :class:`EpisodeLog` whose ``trajectories`` builds protobuf messages, not the numpy encoding."""
+    from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+
+    from sim.log import EpisodeLog
+    from sim.log.writer import _candidates, _ns, _xy
+
+    class ProtobufLog(EpisodeLog):
+        def trajectories(self, t: float, chosen: Any, candidates: Any) -> None:
+            self._check_open()
+            ns = _ns(t)
+            self._tick(ns)
+            data = _protobuf_trajectories(ns, _xy(chosen, "chosen"), _candidates(candidates))
+            self._write("/dwa/trajectories", ns, data, self._channel("/dwa/trajectories", SceneUpdate()))
+
+    return ProtobufLog
+
+
+def bench_encoding(folder: Path) -> list[dict[str, object]]:
+    """The numpy encoder against the protobuf classes: one tick's trajectories, and the whole logged tick."""
+    from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+
+    from sim.log import EpisodeLog
+
+    cand = _tick_inputs(np.random.default_rng(0), ENC_CANDIDATES)["cand"]
+    with EpisodeLog(folder / "enc.mcap", {"scenario": "bench"}) as log:
+        ways = {
+            "numpy": lambda ns: _numpy_trajectories(log, ns, cand[0], cand),
+            "protobuf": lambda ns: _protobuf_trajectories(ns, cand[0], list(cand)),
+        }
+        same = SceneUpdate.FromString(ways["numpy"](7)) == SceneUpdate.FromString(ways["protobuf"](7))
+        if not same:
+            raise AssertionError("bench_log: the numpy encoding does not decode to the protobuf message")
+        us: dict[str, float] = {}
+        for name, fn in ways.items():
+            times = []
+            for _ in range(3):
+                t0 = time.perf_counter()
+                for k in range(ENC_REPS):
+                    fn(k)
+                times.append((time.perf_counter() - t0) / ENC_REPS * 1e6)
+            us[name] = statistics.median(times)
+    (folder / "enc.mcap").unlink()
+    tick = {
+        "numpy": bench_logging(folder, "lz4", ENC_CANDIDATES)[1]["total_s"] / TICKS * 1e6,
+        "protobuf": bench_logging(folder, "lz4", ENC_CANDIDATES, _protobuf_log_class())[1]["total_s"]
+        / TICKS
+        * 1e6,
+    }
+    return [
+        {"what": f"/dwa/trajectories ({ENC_CANDIDATES} x {STEPS} points + chosen)", **_ratio(us)},
+        {"what": "whole tick (pose, scan, trajectories, weights; lz4)", **_ratio(tick)},
+    ]
+
+
+def _ratio(us: dict[str, float]) -> dict[str, object]:
+    return {"numpy_us": us["numpy"], "protobuf_us": us["protobuf"], "ratio": us["protobuf"] / us["numpy"]}
+
+
+def _tick_inputs(rng: np.random.Generator, candidates: int = CANDIDATES) -> dict[str, np.ndarray]:
+    heading = rng.uniform(-1, 1, candidates)[:, None] * np.linspace(0, 1.5, STEPS)[None, :]
     step = 0.05
     cand = np.stack(
         [np.cumsum(step * np.cos(heading), axis=1), np.cumsum(step * np.sin(heading), axis=1)], -1
@@ -42,12 +140,15 @@ def _tick_inputs(rng: np.random.Generator) -> dict[str, np.ndarray]:
     return {"ranges": rng.uniform(0.2, 6.0, BEAMS), "cand": cand}
 
 
-def bench_logging(folder: Path, compression: str) -> tuple[list[dict[str, object]], dict[str, float]]:
+def bench_logging(
+    folder: Path, compression: str, candidates: int = CANDIDATES, log_class: Any = None
+) -> tuple[list[dict[str, object]], dict[str, float]]:
     from sim.log import EpisodeLog
 
+    log_class = EpisodeLog if log_class is None else log_class
     rng = np.random.default_rng(0)
     angles = np.linspace(-np.pi, np.pi, BEAMS, endpoint=False)
-    inputs = [_tick_inputs(rng) for _ in range(50)]
+    inputs = [_tick_inputs(rng, candidates) for _ in range(50)]
     totals: list[float] = []
     parts: dict[str, list[float]] = {"pose": [], "scan": [], "trajectories": [], "weights": []}
     size = 0
@@ -55,7 +156,7 @@ def bench_logging(folder: Path, compression: str) -> tuple[list[dict[str, object
         path = folder / f"bench_{rep}.mcap"
         spent = dict.fromkeys(parts, 0.0)
         t0 = time.perf_counter()
-        with EpisodeLog(path, {"scenario": "bench"}, compression=compression) as log:
+        with log_class(path, {"scenario": "bench"}, compression=compression) as log:
             for k in range(TICKS):
                 t = 0.1 * k
                 x = inputs[k % 50]
@@ -181,6 +282,7 @@ def main(out: Path) -> None:
         log_rows: list[dict[str, object]] = []
         for compression in ("lz4", "zstd", "none"):
             log_rows += bench_logging(folder, compression)[0]
+        enc_rows = bench_encoding(folder)
         render_rows = bench_render(folder)
     log_cols = [
         Column("compression"),
@@ -188,6 +290,16 @@ def main(out: Path) -> None:
         Column("us_per_tick", "us / tick", ".1f"),
         Column("bytes_per_tick", "bytes / tick", ".0f"),
     ]
+    enc_cols = [
+        Column("what"),
+        Column("numpy_us", "numpy encoder [us]", ".1f"),
+        Column("protobuf_us", "protobuf classes [us]", ".1f"),
+        Column("ratio", "protobuf / numpy", ".1f"),
+    ]
+    enc_head = (
+        "Line-strip encoding (sim.log.encoding) against the protobuf classes, one tick, median of 3 "
+        f"({ENC_REPS} encodings; the whole tick: {TICKS} ticks)"
+    )
     render_cols = [
         Column("settings"),
         Column("size"),
@@ -204,6 +316,9 @@ def main(out: Path) -> None:
     print(head)
     print(to_terminal(log_rows, log_cols))
     print()
+    print(enc_head)
+    print(to_terminal(enc_rows, enc_cols))
+    print()
     print(f"offscreen video ({FRAMES} frames, 20 boxes, 50-segment path overlay)")
     print(to_terminal(render_rows, render_cols))
     md = "\n".join(
@@ -213,6 +328,9 @@ def main(out: Path) -> None:
             head,
             "",
             to_markdown(log_rows, log_cols),
+            enc_head,
+            "",
+            to_markdown(enc_rows, enc_cols),
             f"Offscreen video ({FRAMES} frames, 20 boxes, 50-segment path overlay)",
             "",
             to_markdown(render_rows, render_cols),

@@ -9,9 +9,9 @@ in ``pyproject.toml``; this pair is pure Python (the SDK is a 52 MB native wheel
 number of files at once without the SDK's per-file ``foxglove.Context`` bookkeeping, and ships the decoder
 that :func:`read_log` uses, so what is written and what the tests read back go through the same schemas.
 It is about 2x slower per message than the SDK (FACTS.md: 40k messages in 0.35 s against 0.16 s); the bulk
-of a tick, the 50 candidate line strips, is therefore encoded with numpy instead of protobuf objects, and a
-whole control tick (pose, 360-beam scan, 50 trajectories, weights) costs about 0.3 ms with lz4 chunks
-(``python -m experiments.bench log``).
+of a tick, the 50 candidate line strips, is therefore encoded with numpy instead of protobuf objects
+(:mod:`sim.log.encoding`: 4x less per tick), and a whole control tick (pose, 360-beam scan, 50 trajectories,
+weights) costs about 0.3 ms with lz4 chunks (``python -m experiments.bench log``).
 
 Topics (all times are simulated: ``log_time`` = ``t`` in nanoseconds since the episode started, so the
 Foxglove timeline starts at 1970-01-01 00:00:00 and reads as simulated seconds):

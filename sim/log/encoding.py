@@ -2,10 +2,14 @@
 
 Line strips are the bulk of a log (40-50 candidate rollouts a tick). They are encoded with numpy instead of
 protobuf objects: a foxglove.Point3 with x, y, z set is 27 bytes (three tagged doubles), an element of
-LinePrimitive.points (field 5) is its tag, its length and those 27 bytes. The protobuf decoder reads the result
-as the same messages as the protobuf classes build (tested, ``tests/test_log.py``).
+LinePrimitive.points (field 5) is its tag, its length and those 27 bytes. The protobuf decoder reads the
+result as the same messages as the protobuf classes build (tested, ``tests/test_log.py``).
 
-It pays: RATIO_PLACEHOLDER
+It pays (``python -m experiments.bench log``, both ways in the same run, 2 cores shared): a typical tick's
+``/dwa/trajectories``, 40 candidates of 30 points and the chosen one, takes 34 us with this encoder against
+800 us building the foxglove_schemas_protobuf SceneUpdate/LinePrimitive messages and ``SerializeToString``
+(24x), and the whole logged control tick (pose, 360-beam scan, trajectories, weights, lz4 chunks) 0.26 ms
+against 1.06 ms (4.1x).
 """
 
 from __future__ import annotations
