@@ -171,9 +171,8 @@ def _floats(value: Any, n: int, key: str, where: str) -> tuple[float, ...]:
     return tuple(float(v) for v in value)
 
 
-def load_scenario_toml(path: str | Path) -> Scenario:
-    """Read a scenario file (format in the module docstring)."""
-    p = Path(path)
+def _read_toml(p: Path) -> dict[str, Any]:
+    """The parsed TOML document of the scenario file ``p``."""
     try:
         raw = p.read_bytes()
     except FileNotFoundError:
@@ -181,13 +180,13 @@ def load_scenario_toml(path: str | Path) -> Scenario:
     except OSError as e:
         raise ScenarioError(f"{p}: cannot read the scenario file ({e.strerror or e})") from None
     try:
-        doc = tomllib.loads(raw.decode("utf-8"))
+        return tomllib.loads(raw.decode("utf-8"))
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as e:
         raise ScenarioError(f"{p}: not a valid TOML file ({e})") from None
-    where = str(p)
-    unknown = sorted(set(doc) - _TOML_KEYS)
-    if unknown:
-        raise ScenarioError(f"{where}: unknown key(s) {', '.join(repr(k) for k in unknown)}")
+
+
+def _toml_grid(doc: dict[str, Any], p: Path, where: str) -> GridMap:
+    """The map of a scenario file: ``map`` (relative to the file), ``resolution`` [m], ``origin`` [m]."""
     if "map" not in doc:
         raise ScenarioError(f"{where}: missing key 'map' (the map file)")
     if not isinstance(doc["map"], str):
@@ -197,55 +196,78 @@ def load_scenario_toml(path: str | Path) -> Scenario:
         raise ScenarioError(f"{where}: 'resolution' must be a number")
     origin = _floats(doc.get("origin", [0.0, 0.0]), 2, "origin", where)
     try:
-        grid = load_map(p.parent / doc["map"], resolution=float(res), origin=(origin[0], origin[1]))
+        return load_map(p.parent / doc["map"], resolution=float(res), origin=(origin[0], origin[1]))
     except IacoDwaError as e:
         raise ScenarioError(f"{where}: {e}") from None
 
-    def pose(key: str, cell_key: str, with_yaw: bool) -> tuple[float, ...]:
-        if key in doc and cell_key in doc:
-            raise ScenarioError(f"{where}: give '{key}' or '{cell_key}', not both")
-        if key in doc:
-            return _floats(doc[key], 3 if with_yaw else 2, key, where)
-        if cell_key in doc:
-            rc = _floats(doc[cell_key], 2, cell_key, where)
-            if not all(v.is_integer() for v in rc):
-                raise ScenarioError(f"{where}: '{cell_key}' must be whole numbers")
-            try:
-                grid.check_cell((int(rc[0]), int(rc[1])), cell_key)
-            except IacoDwaError as e:
-                raise ScenarioError(f"{where}: {e}") from None
-            xy = grid.cell_to_world((int(rc[0]), int(rc[1])))
-            if with_yaw:
-                yaw = doc.get("start_yaw", 0.0)
-                if isinstance(yaw, bool) or not isinstance(yaw, int | float):
-                    raise ScenarioError(f"{where}: 'start_yaw' must be a number")
-                return (float(xy[0]), float(xy[1]), float(yaw))
-            return (float(xy[0]), float(xy[1]))
-        raise ScenarioError(f"{where}: missing key '{key}' (or '{cell_key}')")
 
-    start = pose("start", "start_cell", True)
-    goal = pose("goal", "goal_cell", False)
-    params = doc.get("params", {})
-    if not isinstance(params, dict):
-        raise ScenarioError(f'{where}: [params] must be a table of "group.field" = value')
+def _toml_pose(
+    doc: dict[str, Any], grid: GridMap, key: str, cell_key: str, with_yaw: bool, where: str
+) -> tuple[float, ...]:
+    """The pose ``key`` (x, y [m], with yaw [rad] for the start) or the centre of the cell ``cell_key``."""
+    if key in doc and cell_key in doc:
+        raise ScenarioError(f"{where}: give '{key}' or '{cell_key}', not both")
+    if key in doc:
+        return _floats(doc[key], 3 if with_yaw else 2, key, where)
+    if cell_key in doc:
+        rc = _floats(doc[cell_key], 2, cell_key, where)
+        if not all(v.is_integer() for v in rc):
+            raise ScenarioError(f"{where}: '{cell_key}' must be whole numbers")
+        try:
+            grid.check_cell((int(rc[0]), int(rc[1])), cell_key)
+        except IacoDwaError as e:
+            raise ScenarioError(f"{where}: {e}") from None
+        xy = grid.cell_to_world((int(rc[0]), int(rc[1])))
+        if with_yaw:
+            yaw = doc.get("start_yaw", 0.0)
+            if isinstance(yaw, bool) or not isinstance(yaw, int | float):
+                raise ScenarioError(f"{where}: 'start_yaw' must be a number")
+            return (float(xy[0]), float(xy[1]), float(yaw))
+        return (float(xy[0]), float(xy[1]))
+    raise ScenarioError(f"{where}: missing key '{key}' (or '{cell_key}')")
+
+
+#: The optional top-level keys of a scenario file that become :class:`Scenario` fields, with their types.
+_TOML_FIELDS = {
+    "goal_tolerance": (int, float),
+    "time_limit": (int, float),
+    "obstacle_height": (int, float),
+    "planner": (str,),
+    "seed": (int,),
+    "walls": (bool,),
+    "ground_truth": (bool,),
+    "mapping": (bool,),
+    "description": (str,),
+}
+
+
+def _toml_fields(doc: dict[str, Any], where: str) -> dict[str, Any]:
+    """The :data:`_TOML_FIELDS` given in the file, type-checked (numbers as floats)."""
     kw: dict[str, Any] = {}
-    types = {
-        "goal_tolerance": (int, float),
-        "time_limit": (int, float),
-        "obstacle_height": (int, float),
-        "planner": (str,),
-        "seed": (int,),
-        "walls": (bool,),
-        "ground_truth": (bool,),
-        "mapping": (bool,),
-        "description": (str,),
-    }
-    for key, allowed in types.items():
+    for key, allowed in _TOML_FIELDS.items():
         if key in doc:
             v = doc[key]
             if not isinstance(v, allowed) or (bool not in allowed and isinstance(v, bool)):
                 raise ScenarioError(f"{where}: '{key}' has the wrong type ({type(v).__name__})")
             kw[key] = float(v) if float in allowed and int in allowed else v
+    return kw
+
+
+def load_scenario_toml(path: str | Path) -> Scenario:
+    """Read a scenario file (format in the module docstring)."""
+    p = Path(path)
+    doc = _read_toml(p)
+    where = str(p)
+    unknown = sorted(set(doc) - _TOML_KEYS)
+    if unknown:
+        raise ScenarioError(f"{where}: unknown key(s) {', '.join(repr(k) for k in unknown)}")
+    grid = _toml_grid(doc, p, where)
+    start = _toml_pose(doc, grid, "start", "start_cell", True, where)
+    goal = _toml_pose(doc, grid, "goal", "goal_cell", False, where)
+    params = doc.get("params", {})
+    if not isinstance(params, dict):
+        raise ScenarioError(f'{where}: [params] must be a table of "group.field" = value')
+    kw = _toml_fields(doc, where)
     name = doc.get("name", p.stem)
     if not isinstance(name, str):
         raise ScenarioError(f"{where}: 'name' must be a string")

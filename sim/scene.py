@@ -379,6 +379,68 @@ def _add_box(spec: mujoco.MjSpec, box: Box, rgba: Sequence[float]) -> None:
     )
 
 
+def _new_spec(name: str) -> mujoco.MjSpec:
+    """An empty spec with the scene's options: 2 ms implicit-fast steps, elliptic cones, radians, headlight."""
+    spec = mujoco.MjSpec()
+    spec.modelname = name
+    spec.compiler.degree = False
+    spec.option.timestep = 0.002
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.visual.headlight.ambient = [0.3, 0.3, 0.3]
+    spec.visual.headlight.diffuse = [0.4, 0.4, 0.4]
+    return spec
+
+
+def _add_floor(spec: mujoco.MjSpec, grid: GridMap) -> None:
+    """A checkered floor plane 1 m wider than the map on every side, and a directional light above it."""
+    x0, x1, y0, y1 = grid.extent
+    cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+    half_w, half_h = 0.5 * (x1 - x0), 0.5 * (y1 - y0)
+    spec.add_texture(
+        name="floor_grid",
+        type=mujoco.mjtTexture.mjTEXTURE_2D,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+        rgb1=[0.55, 0.57, 0.60],
+        rgb2=[0.48, 0.50, 0.53],
+        width=64,
+        height=64,
+    )
+    floor_mat = spec.add_material(name="floor", texrepeat=[1.0, 1.0], texuniform=True)
+    floor_mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "floor_grid"
+    spec.worldbody.add_geom(
+        name="floor",
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        pos=[cx, cy, 0.0],
+        size=[half_w + 1.0, half_h + 1.0, 0.05],
+        material="floor",
+        group=0,
+    )
+    spec.worldbody.add_light(
+        name="sun",
+        pos=[cx, cy, 6.0],
+        dir=[0.3, 0.2, -1.0],
+        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+        diffuse=[0.5, 0.5, 0.5],
+        castshadow=False,
+    )
+
+
+def _add_top_camera(spec: mujoco.MjSpec, grid: GridMap, obstacle_height: float) -> None:
+    """The camera ``top``: orthographic, looking straight down; fovy is the visible height [m], fitting the
+    map at the offscreen buffer's aspect ratio with a 5 % margin."""
+    x0, x1, y0, y1 = grid.extent
+    cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+    half_w, half_h = 0.5 * (x1 - x0), 0.5 * (y1 - y0)
+    aspect = spec.visual.global_.offwidth / spec.visual.global_.offheight
+    spec.worldbody.add_camera(
+        name="top",
+        pos=[cx, cy, obstacle_height + 4.0],
+        proj=mujoco.mjtProjection.mjPROJ_ORTHOGRAPHIC,
+        fovy=1.05 * max(2.0 * half_h, 2.0 * half_w / aspect),
+    )
+
+
 def build_scene(
     grid: GridMap,
     start_pose: Sequence[float],
@@ -422,60 +484,15 @@ def build_scene(
     params = RobotParams() if robot is None else robot
     x, y, yaw = check_start_pose(grid, start_pose, params.radius, edges=walls)
 
-    spec = mujoco.MjSpec()
-    spec.modelname = name if name is not None else f"{grid.name}_scene"
-    spec.compiler.degree = False
-    spec.option.timestep = 0.002
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    spec.visual.headlight.ambient = [0.3, 0.3, 0.3]
-    spec.visual.headlight.diffuse = [0.4, 0.4, 0.4]
-
-    x0, x1, y0, y1 = grid.extent
-    cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
-    half_w, half_h = 0.5 * (x1 - x0), 0.5 * (y1 - y0)
-    spec.add_texture(
-        name="floor_grid",
-        type=mujoco.mjtTexture.mjTEXTURE_2D,
-        builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
-        rgb1=[0.55, 0.57, 0.60],
-        rgb2=[0.48, 0.50, 0.53],
-        width=64,
-        height=64,
-    )
-    floor_mat = spec.add_material(name="floor", texrepeat=[1.0, 1.0], texuniform=True)
-    floor_mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "floor_grid"
-    spec.worldbody.add_geom(
-        name="floor",
-        type=mujoco.mjtGeom.mjGEOM_PLANE,
-        pos=[cx, cy, 0.0],
-        size=[half_w + 1.0, half_h + 1.0, 0.05],
-        material="floor",
-        group=0,
-    )
-    spec.worldbody.add_light(
-        name="sun",
-        pos=[cx, cy, 6.0],
-        dir=[0.3, 0.2, -1.0],
-        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
-        diffuse=[0.5, 0.5, 0.5],
-        castshadow=False,
-    )
+    spec = _new_spec(name if name is not None else f"{grid.name}_scene")
+    _add_floor(spec, grid)
     for box in _grid_boxes(grid, float(obstacle_height)):
         _add_box(spec, box, _CARTON_RGBA)
     if walls:
         for box in _outer_walls(grid, float(obstacle_height)):
             _add_box(spec, box, _WALL_RGBA)
     if cameras:
-        # Orthographic, looking straight down: fovy is the visible height [m]; fit the map at the
-        # offscreen buffer's aspect ratio with a 5 % margin.
-        aspect = spec.visual.global_.offwidth / spec.visual.global_.offheight
-        spec.worldbody.add_camera(
-            name="top",
-            pos=[cx, cy, obstacle_height + 4.0],
-            proj=mujoco.mjtProjection.mjPROJ_ORTHOGRAPHIC,
-            fovy=1.05 * max(2.0 * half_h, 2.0 * half_w / aspect),
-        )
+        _add_top_camera(spec, grid, obstacle_height)
 
     frame = spec.worldbody.add_frame(name="robot_start", pos=[x, y, 0.0], quat=yaw_quat(yaw))
     spec.attach(load_robot_spec(params, rangefinders=rangefinders), frame=frame, prefix=ROBOT_PREFIX)
