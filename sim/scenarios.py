@@ -410,7 +410,7 @@ def barn_scenario(world: Any, time_limit: float = 100.0, planner: str = "iaco-dw
     (``dwa.robot_radius = 0.2``); and a 0.15 m obstacle slips between the default ring's 72 rays (5 deg:
     0.17 m apart at 2 m), so the ring has 360 rays (``scan.count``). Key-node shortcuts keep the full margin
     (``agent.shortcut_slack = 0``): with half of it, 9 of the 50 worlds failed against 3 (same seed). With the defaults (0.05 m margin,
-    72 rays) IACO-DWA reached 42 of the 50 worlds; see ``experiments/bench_barn.py``.
+    72 rays) IACO-DWA reached 42 of the 50 worlds; see ``experiments/bench/barn.py``.
 
     ``agent.sharp_turn = 60 deg``, ``agent.crawl_speed = 0.1`` (a departure from the paper, see
     :class:`sim.agents.AgentConfig`): when the aim point lies more than 60 deg off the heading (20 deg while

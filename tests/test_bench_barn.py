@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from experiments.bench_barn import barn_score, reference_length, run_barn, summarise, write_outputs
+from experiments.bench.barn import barn_score, reference_length, run_barn, summarise, write_outputs
 from iaco_dwa.benchmarks import BarnWorld, load_barn
 from sim.agents import TABLE2_CASE3, make_agent
 from sim.scenarios import barn_scenario

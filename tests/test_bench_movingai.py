@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from experiments.bench_movingai import run_movingai, summarise, write_outputs
+from experiments.bench.movingai import run_movingai, summarise, write_outputs
 from experiments.io import OutputError
 from iaco_dwa.benchmarks import load_movingai
 from iaco_dwa.search import astar_plan

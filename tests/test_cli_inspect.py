@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from experiments.cli import main
-from experiments.cmd_inspect import recovered_path
+from experiments.cli.cmd_inspect import recovered_path
 from iaco_dwa.grid import GridMap
 from sim.log import EpisodeLog, read_log
 

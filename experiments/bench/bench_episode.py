@@ -68,7 +68,7 @@ def _timed(
 
 
 def _breakdown(log_dir: Path) -> tuple[list[dict[str, Any]], int, float]:
-    from experiments.cmd_run import run_and_report  # noqa: F401  (same import cost as the CLI)
+    from experiments.cli.cmd_run import run_and_report  # noqa: F401  (same import cost as the CLI)
     from iaco_dwa.dwa import DWAPlanner
     from iaco_dwa.fuzzy import FuzzyWeights
     from sim import agents, episode, log, sensors

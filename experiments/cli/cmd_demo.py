@@ -13,7 +13,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from experiments.cmd_run import run_and_report
+from experiments.cli.cmd_run import run_and_report
 from experiments.figures import save_episode_figure
 from experiments.io import ensure_dir, write_text
 from sim.scenarios import get_scenario

@@ -22,15 +22,15 @@ from iaco_dwa.errors import IacoDwaError
 __all__ = ["COMMAND_MODULES", "build_parser", "main"]
 
 COMMAND_MODULES: list[str] = [
-    "experiments.cmd_experiment",
-    "experiments.cmd_demo",
-    "experiments.cmd_scenarios",
-    "experiments.cmd_plan",
-    "experiments.cmd_inspect",
-    "experiments.cmd_run",
+    "experiments.cli.cmd_experiment",
+    "experiments.cli.cmd_demo",
+    "experiments.cli.cmd_scenarios",
+    "experiments.cli.cmd_plan",
+    "experiments.cli.cmd_inspect",
+    "experiments.cli.cmd_run",
     "experiments.report",
-    "experiments.cmd_bench",
-    "experiments.cmd_sweep",
+    "experiments.cli.cmd_bench",
+    "experiments.cli.cmd_sweep",
 ]
 
 
@@ -66,7 +66,3 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("iaco-dwa: interrupted", file=sys.stderr)
         return 130
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -54,7 +54,7 @@ def register(sub: Any) -> None:
 
 
 def _movingai(args: argparse.Namespace) -> int:
-    from experiments.bench_movingai import print_summary, run_movingai, write_outputs
+    from experiments.bench.movingai import print_summary, run_movingai, write_outputs
     from experiments.io import check_writable
 
     planners = _names(args.planners)
@@ -70,6 +70,6 @@ def _movingai(args: argparse.Namespace) -> int:
 
 
 def _barn(args: argparse.Namespace) -> int:
-    from experiments.bench_barn import run_barn_command
+    from experiments.bench.barn import run_barn_command
 
     return run_barn_command(args, _names(args.planners))
