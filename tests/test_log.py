@@ -1,4 +1,4 @@
-"""Episode logs (sim/log.py): round trip, Foxglove encodings, crash safety and recovery."""
+"""Episode logs (sim/log/): round trip, Foxglove encodings, crash safety and recovery."""
 
 from __future__ import annotations
 

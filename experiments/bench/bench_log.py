@@ -276,6 +276,18 @@ def bench_render(folder: Path) -> list[dict[str, object]]:
     return rows
 
 
+ENC_COLUMNS = [
+    Column("what"),
+    Column("numpy_us", "numpy encoder [us]", ".1f"),
+    Column("protobuf_us", "protobuf classes [us]", ".1f"),
+    Column("ratio", "protobuf / numpy", ".1f"),
+]
+ENC_HEAD = (
+    "Line-strip encoding (sim.log.encoding) against the protobuf classes, one tick, median of 3 "
+    f"({ENC_REPS} encodings; the whole tick: {TICKS} ticks)"
+)
+
+
 def main(out: Path) -> None:
     with tempfile.TemporaryDirectory(dir=out) as tmp:
         folder = Path(tmp)
@@ -290,16 +302,6 @@ def main(out: Path) -> None:
         Column("us_per_tick", "us / tick", ".1f"),
         Column("bytes_per_tick", "bytes / tick", ".0f"),
     ]
-    enc_cols = [
-        Column("what"),
-        Column("numpy_us", "numpy encoder [us]", ".1f"),
-        Column("protobuf_us", "protobuf classes [us]", ".1f"),
-        Column("ratio", "protobuf / numpy", ".1f"),
-    ]
-    enc_head = (
-        "Line-strip encoding (sim.log.encoding) against the protobuf classes, one tick, median of 3 "
-        f"({ENC_REPS} encodings; the whole tick: {TICKS} ticks)"
-    )
     render_cols = [
         Column("settings"),
         Column("size"),
@@ -316,8 +318,8 @@ def main(out: Path) -> None:
     print(head)
     print(to_terminal(log_rows, log_cols))
     print()
-    print(enc_head)
-    print(to_terminal(enc_rows, enc_cols))
+    print(ENC_HEAD)
+    print(to_terminal(enc_rows, ENC_COLUMNS))
     print()
     print(f"offscreen video ({FRAMES} frames, 20 boxes, 50-segment path overlay)")
     print(to_terminal(render_rows, render_cols))
@@ -328,9 +330,9 @@ def main(out: Path) -> None:
             head,
             "",
             to_markdown(log_rows, log_cols),
-            enc_head,
+            ENC_HEAD,
             "",
-            to_markdown(enc_rows, enc_cols),
+            to_markdown(enc_rows, ENC_COLUMNS),
             f"Offscreen video ({FRAMES} frames, 20 boxes, 50-segment path overlay)",
             "",
             to_markdown(render_rows, render_cols),
