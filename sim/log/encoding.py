@@ -6,10 +6,10 @@ LinePrimitive.points (field 5) is its tag, its length and those 27 bytes. The pr
 result as the same messages as the protobuf classes build (tested, ``tests/test_log.py``).
 
 It pays (``python -m experiments.bench log``, both ways in the same run, 2 cores shared): a typical tick's
-``/dwa/trajectories``, 40 candidates of 30 points and the chosen one, takes 34 us with this encoder against
-800 us building the foxglove_schemas_protobuf SceneUpdate/LinePrimitive messages and ``SerializeToString``
-(24x), and the whole logged control tick (pose, 360-beam scan, trajectories, weights, lz4 chunks) 0.26 ms
-against 1.06 ms (4.1x).
+``/dwa/trajectories``, 40 candidates of 30 points and the chosen one, takes 31-34 us with this encoder
+against 800 us building the foxglove_schemas_protobuf SceneUpdate/LinePrimitive messages and
+``SerializeToString`` (24-26x), and the whole logged control tick (pose, 360-beam scan, trajectories,
+weights, lz4 chunks) 0.23-0.26 ms against 1.04-1.06 ms (4.1-4.5x; two runs).
 """
 
 from __future__ import annotations
