@@ -47,8 +47,11 @@ __all__ = [
     "OUTCOMES",
     "EpisodeOptions",
     "EpisodeResult",
+    "EpisodeWorld",
     "NavigationPhysics",
     "NavigationTask",
+    "build_world",
+    "planning_grid",
     "run_episode",
 ]
 
@@ -300,6 +303,53 @@ def _clearance(grid: GridMap, x: float, y: float, radius: float, walls: bool) ->
 
 
 @dataclass(eq=False)
+class EpisodeWorld:
+    """Everything an episode simulates, built from a scenario before anything is simulated or written:
+    the parameter groups, the random generator, the hooks (faults, moving obstacles), the compiled scene,
+    and the dm_control environment around :class:`NavigationPhysics` and :class:`NavigationTask`.
+
+    :func:`run_episode` drives one with an agent; :func:`sim.env.make_env` wraps one as a dm_env
+    environment. The task's observations exist only after ``env.reset()``.
+    """
+
+    scenario: Scenario
+    seed: int
+    cfg: AgentConfig
+    robot: RobotParams
+    scan: RangeRingParams
+    opts: EpisodeOptions
+    rng: np.random.Generator
+    hooks: list[Any]
+    model: mujoco.MjModel
+    physics: NavigationPhysics
+    task: NavigationTask
+    env: control.Environment
+
+
+def build_world(scenario: Scenario, seed: int) -> EpisodeWorld:
+    """Parameters, hooks, the compiled scene and the dm_control environment of ``scenario`` (raises
+    :class:`~iaco_dwa.errors.IacoDwaError` on bad input)."""
+    cfg, robot, scan_params, opts = _configs(scenario)
+    rng = np.random.default_rng(seed)
+    hooks = scenario_hooks(scenario)
+    for h in hooks:
+        scan_params = h.scan_params(scan_params)
+
+    spec = build_scene(scenario.grid, scenario.start, obstacle_height=scenario.obstacle_height, walls=scenario.walls,
+                       robot=robot, name=scenario.name)  # fmt: skip
+    for h in hooks:
+        h.add_to_spec(spec)
+    model = compile_scene(spec)
+    model.opt.timestep = opts.physics_dt
+    physics = NavigationPhysics.from_model(wrapper.MjModel(model))
+    task = NavigationTask(scenario, robot, scan_params, opts, rng, hooks)
+    env = control.Environment(
+        physics, task, time_limit=scenario.time_limit, control_timestep=opts.control_dt, legacy_step=False
+    )
+    return EpisodeWorld(scenario, seed, cfg, robot, scan_params, opts, rng, hooks, model, physics, task, env)
+
+
+@dataclass(eq=False)
 class _Setup:
     """Everything an episode is built from, before anything is simulated or written."""
 
@@ -320,28 +370,11 @@ class _Setup:
 
 
 def _setup(scenario: Scenario, planner: str, seed: int, agent: Agent | None) -> _Setup:
-    """Parameters, agent, hooks, the compiled scene and the dm_control environment (raises on bad input)."""
-    cfg, robot, scan_params, opts = _configs(scenario)
-    ag = agent if agent is not None else make_agent(planner, cfg)
-    rng = np.random.default_rng(seed)
-    hooks = scenario_hooks(scenario)
-    for h in hooks:
-        scan_params = h.scan_params(scan_params)
-
-    spec = build_scene(scenario.grid, scenario.start, obstacle_height=scenario.obstacle_height, walls=scenario.walls,
-                       robot=robot, name=scenario.name)  # fmt: skip
-    for h in hooks:
-        h.add_to_spec(spec)
-    model = compile_scene(spec)
-    model.opt.timestep = opts.physics_dt
-    physics = NavigationPhysics.from_model(wrapper.MjModel(model))
-    task = NavigationTask(scenario, robot, scan_params, opts, rng, hooks)
-    env = control.Environment(
-        physics, task, time_limit=scenario.time_limit, control_timestep=opts.control_dt, legacy_step=False
-    )
-    return _Setup(
-        scenario, planner, seed, cfg, robot, scan_params, opts, ag, rng, hooks, model, physics, task, env
-    )
+    """The world (:func:`build_world`) and the agent (raises on bad input)."""
+    w = build_world(scenario, seed)
+    ag = agent if agent is not None else make_agent(planner, w.cfg)
+    return _Setup(w.scenario, planner, seed, w.cfg, w.robot, w.scan, w.opts, ag, w.rng, w.hooks, w.model,
+                  w.physics, w.task, w.env)  # fmt: skip
 
 
 @dataclass
@@ -429,15 +462,21 @@ def _reset_agent(s: _Setup, logging: bool) -> GridMap:
     """Reset the agent on the planning grid (the paper's mapping steps, optionally: plan on what the scan
     sees from the start); return that grid."""
     scenario = s.scenario
-    plan_grid = scenario.grid
-    if scenario.mapping:
-        pts = s.task.scanner.scan().points_world
-        plan_grid = grid_from_points(pts, scenario.grid, name=f"{scenario.name} (scanned)")
+    plan_grid = planning_grid(scenario, s.task)
     truth = Obstacles.from_grid(scenario.grid) if scenario.ground_truth else None
     if hasattr(s.agent, "log_candidates"):
         s.agent.log_candidates = logging  # candidate trajectories are only kept for the log
     s.agent.reset(plan_grid, scenario.start, scenario.goal, scenario.goal_tolerance, s.rng, truth)
     return plan_grid
+
+
+def planning_grid(scenario: Scenario, task: NavigationTask) -> GridMap:
+    """The grid the global plan is made on: the scenario's, or with ``scenario.mapping`` the paper's mapping
+    steps (one scan from the start, drawn into a grid; this draws from the task's random generator)."""
+    if not scenario.mapping:
+        return scenario.grid
+    pts = task.scanner.scan().points_world
+    return grid_from_points(pts, scenario.grid, name=f"{scenario.name} (scanned)")
 
 
 def _loop(
