@@ -41,6 +41,7 @@ if "mujoco" not in sys.modules:
 
 __all__ = [
     "GL_BACKENDS",
+    "FrameRenderer",
     "GlStatus",
     "Overlay",
     "RenderError",
@@ -368,3 +369,46 @@ class VideoRecorder:
             os.replace(self._tmp, self.path)
         self.info = VideoInfo(self.path, self.frames, self.width, self.height, self.fps, self.dropped)
         return self.info
+
+
+class FrameRenderer:
+    """RGB frames of a model's current state, offscreen (Gymnasium's ``render_mode="rgb_array"``).
+
+    The GL context is made here, in this process (none survives ``fork``), and :meth:`close` releases it:
+    close every renderer before the process exits (see the module docstring).
+
+    Args:
+        model: The ``mujoco.MjModel``.
+        camera: A camera name of the model (``"top"`` falls back to a free camera above the scene).
+        width, height: Frame size [px].
+        shadow_size, multisamples: As :class:`VideoRecorder`'s.
+
+    Raises:
+        RenderError: No usable GL backend or an unknown camera.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        camera: str = "top",
+        width: int = 480,
+        height: int = 480,
+        shadow_size: int | None = 1024,
+        multisamples: int | None = 0,
+    ) -> None:
+        self._mj = _mujoco()
+        self._cam = _camera(self._mj, model, camera)
+        self._renderer: Any = _renderer(model, width, height, shadow_size, multisamples)
+
+    def render(self, data: mujoco.MjData) -> np.ndarray:
+        """The frame of ``data`` now, ``(height, width, 3)`` uint8 RGB (a new array)."""
+        if self._renderer is None:
+            raise RenderError("the frame renderer is closed already")
+        self._renderer.update_scene(data, camera=self._cam)
+        return np.array(self._renderer.render(), dtype=np.uint8)
+
+    def close(self) -> None:
+        """Release the GL context (again: nothing)."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
