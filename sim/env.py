@@ -200,7 +200,7 @@ class NavigationEnv(dm_env.Environment):
         reward_params: The reward.
         outcome: How the current episode ended (``reached``, ``collision``, ``stuck``, ``timeout``), or None.
         plan: The global plan of the current episode (:class:`iaco_dwa.plan.PlanResult`).
-        events: The hooks' events ``(t, name, text)`` of the last step (faults switching, obstacles starting).
+        events: The hooks' events ``(t, name, text)`` of the last step or reset (faults, obstacles starting).
     """
 
     def __init__(self, world: EpisodeWorld, reward: RewardParams, discount: float = 1.0) -> None:
@@ -249,7 +249,7 @@ class NavigationEnv(dm_env.Environment):
         self._tracker.update((x, y))
         self._remaining = self._tracker.remaining((x, y))
         self.outcome = None
-        self.events = []
+        self.events = self._drain_events()
         return dm_env.restart(self._observation())
 
     def step(self, action: Any) -> dm_env.TimeStep:
@@ -258,9 +258,7 @@ class NavigationEnv(dm_env.Environment):
             return self.reset()
         w = self.world
         ts = w.env.step(self._action(action))
-        self.events = [e for h in w.hooks for e in h.events]
-        for h in w.hooks:
-            h.events.clear()
+        self.events = self._drain_events()
         x, y, _ = w.task.qbot.pose()
         self._tracker.update((x, y))
         remaining = self._tracker.remaining((x, y))
@@ -281,8 +279,17 @@ class NavigationEnv(dm_env.Environment):
         # A* draws nothing from the generator; a fixed one keeps the episode's untouched all the same
         return plan_global("astar", grid, sc.start[:2], sc.goal, self.world.cfg, np.random.default_rng(0))
 
+    def _drain_events(self) -> list[tuple[float, str, str]]:
+        events = [e for h in self.world.hooks for e in h.events]
+        for h in self.world.hooks:
+            h.events.clear()
+        return events
+
     def _action(self, action: Any) -> np.ndarray:
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        try:
+            a = np.asarray(action, dtype=np.float64).reshape(-1)
+        except (TypeError, ValueError):
+            a = np.empty(0)
         if a.shape != (2,) or not np.isfinite(a).all():
             raise ParameterError(f"an action is (v [m/s], w [rad/s]), two finite numbers; got {action!r}")
         return np.clip(a, self._act_spec.minimum, self._act_spec.maximum)
