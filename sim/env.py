@@ -12,7 +12,7 @@ fixed shapes, each inside its declared :class:`dm_env.specs.BoundedArray` (value
 
 | key        | shape   | what                                                                                  |
 |------------|---------|---------------------------------------------------------------------------------------|
-| `scan`     | `(N,)`  | range of every beam of the ring [m], counter-clockwise from -pi (N = `scan.count`);    |
+| `scan`     | `(N,)`  | range of every beam [m], in the order of `sim.sensors.ring_angles` (N = `scan.count`); |
 |            |         | a beam without a hit (beyond `max_range`, inside `min_range`, dropped out, a dead       |
 |            |         | sector) reads `max_range`: in [0, max_range]                                           |
 | `goal`     | `(2,)`  | the goal in the body frame (x forward, y left) [m]                                     |

@@ -217,7 +217,7 @@ class Replay:
 def test_env_drives_the_world_run_episode_drives() -> None:
     sc = get_scenario("carton_room").with_(time_limit=3.0)
     cmds = [(0.25, 0.3 * math.sin(0.3 * k)) for k in range(30)]
-    result = run_episode(sc, agent=Replay(cmds))  # type: ignore[arg-type]
+    result = run_episode(sc, agent=Replay(cmds))
     env = make_env(sc)
     poses = [env.reset().observation["pose"]]
     for c in cmds:

@@ -52,7 +52,7 @@ class Replay:
 
 
 def _episode(sc: Any, cmds: list[tuple[float, float]]) -> tuple[float, np.ndarray]:
-    r = run_episode(sc, agent=Replay(cmds))  # type: ignore[arg-type]
+    r = run_episode(sc, agent=Replay(cmds))
     return r.wall_time / len(r.commands), r.trajectory[:, 1:4]
 
 
