@@ -5,7 +5,8 @@ A sweep file::
     name = "carton_speeds"              # optional (default: the file's stem); names the ledger rows
     scenarios = ["carton_room", "u_trap", "barn:6", "rooms/my.toml"]   # registered names, BARN worlds
                                         # ("barn:ID"), or scenario files (relative to this file)
-    planners = ["iaco-dwa", "astar-dwa"]
+    planners = ["iaco-dwa", "astar-dwa"]  # any planner the registry resolves (iaco-dwa planners); a
+                                        # "file.py:Name" path is relative to this file
     seeds = [0, 1, 2]                   # or a count: seeds = 3 -> 0, 1, 2
     time_limit = 30.0                   # optional: replaces every scenario's limit [s]
     log = false                         # write an MCAP log per episode (beside the ledger)
@@ -65,7 +66,8 @@ class EpisodeSpec:
     Attributes:
         sweep: The sweep's name.
         scenario: Scenario name, ``barn:ID`` or an absolute scenario file path.
-        planner: Agent name.
+        planner: The planner as the registry resolves it (:mod:`sim.planners`); its ledger rows carry the
+            agent's own name.
         seed: Episode seed.
         params: Overrides ``(("group.field", value), ...)``, sorted by key.
         time_limit: Replaces the scenario's time limit [s] (None: keep it).
@@ -125,8 +127,6 @@ def load_sweep(path: str | Path) -> SweepConfig:
     Raises:
         ScenarioError: naming the file and the key at fault.
     """
-    from sim.agents import AGENTS
-
     p = Path(path)
     try:
         doc = tomllib.loads(p.read_text(encoding="utf-8"))
@@ -149,10 +149,7 @@ def load_sweep(path: str | Path) -> SweepConfig:
                 raise ScenarioError(f"{where}: scenario file {s!r} not found")
             s = str(f)
         scenarios.append(s)
-    planners = _str_list(doc, "planners", where)
-    for pl in planners:
-        if pl not in AGENTS:
-            raise ScenarioError(f"{where}: unknown planner {pl!r} (known: {', '.join(AGENTS)})")
+    planners = _planners(_str_list(doc, "planners", where), p.parent, where)
     seeds_raw = doc.get("seeds", [0])
     if isinstance(seeds_raw, int) and not isinstance(seeds_raw, bool) and seeds_raw >= 1:
         seeds = list(range(seeds_raw))
@@ -179,6 +176,7 @@ def load_sweep(path: str | Path) -> SweepConfig:
             raise ScenarioError(f"{where}: {k!r} is both in [params] and in [grid]")
     for s in scenarios:  # fail before anything runs
         _scenario(s)
+    _check_planner_params(planners, fixed, grid, where)
     gkeys = sorted(grid)
     points = [dict(zip(gkeys, combo, strict=True)) for combo in itertools.product(*(grid[k] for k in gkeys))]
     episodes = tuple(
@@ -196,21 +194,40 @@ def load_sweep(path: str | Path) -> SweepConfig:
     return SweepConfig(name, episodes, bool(doc.get("log", False)), bool(doc.get("video", False)), where)
 
 
-def _scenario(name: str) -> Any:
-    from sim.scenarios import barn_scenario, get_scenario
+def _planners(specs: list[str], base: Path, where: str) -> list[str]:
+    """The sweep's planners, each resolved now (``file.py:Name`` paths made absolute from ``base``)."""
+    from sim.planners import resolve_planner, resolve_spec_path
 
-    if name.startswith("barn:"):
-        from iaco_dwa.benchmarks import load_barn
-
+    out = []
+    for spec in specs:
+        spec = resolve_spec_path(spec, base)
         try:
-            wid = int(name[5:])
-        except ValueError:
-            raise ScenarioError(f"scenario {name!r}: expected barn:ID with a BARN world id") from None
-        worlds = {w.id: w for w in load_barn()}
-        if wid not in worlds:
-            raise ScenarioError(f"scenario {name!r}: no BARN world {wid}")
-        return barn_scenario(worlds[wid])
-    return get_scenario(name)
+            resolve_planner(spec)
+        except ScenarioError as e:
+            raise ScenarioError(f"{where}: {e}") from None
+        out.append(spec)
+    return out
+
+
+def _check_planner_params(
+    planners: list[str], fixed: Mapping[str, Any], grid: Mapping[str, Any], where: str
+) -> None:
+    """Every ``planner.*`` value of ``[params]`` and ``[grid]`` against every planner's ``Params``."""
+    from sim.planners import resolve_planner
+
+    own = {k[8:]: [v] for k, v in fixed.items() if k.startswith("planner.")}
+    own.update({k[8:]: list(v) for k, v in grid.items() if k.startswith("planner.")})
+    for spec in planners:
+        entry = resolve_planner(spec)
+        for key, values in own.items():
+            for v in values:
+                entry.params({key: v}, where)
+
+
+def _scenario(name: str) -> Any:
+    from sim.scenarios import get_scenario
+
+    return get_scenario(name)  # registered names, barn:ID and scenario files
 
 
 def run_spec(job: tuple[EpisodeSpec, str | None, str | None]) -> dict[str, Any]:
@@ -231,6 +248,7 @@ def run_spec(job: tuple[EpisodeSpec, str | None, str | None]) -> dict[str, Any]:
             changes["time_limit"] = spec.time_limit
         sc = sc.with_(**changes)
         r = run_episode(sc, planner=spec.planner, seed=spec.seed, log=log, video=video)
+        row["planner"] = r.planner  # the agent's own name (spec.planner may be a file.py:Name spec)
         summary = r.summary()
         metrics = {k: v for k, v in summary.items() if k not in _NONDETERMINISTIC}
         row.update(status="done", outcome=r.outcome, metrics=json.dumps(metrics, sort_keys=True),

@@ -31,12 +31,13 @@ from iaco_dwa.dwa import Obstacles
 from iaco_dwa.errors import IacoDwaError, ParameterError
 from iaco_dwa.grid import GridMap
 from iaco_dwa.params import replace_checked, split_overrides
-from sim.agents import Action, Agent, AgentConfig, Observation, make_agent
+from sim.agents import Action, Agent, AgentConfig, EpisodeStart, Observation, reset_agent
 from sim.control import WheelPID
 from sim.faults import EpisodeHook
 from sim.mapping import grid_from_points
 from sim.moving import MovingContact, MovingObstacles, moving_contact
 from sim.outputs import Outputs, end_text, log_tick, metadata, open_log, open_video
+from sim.planners import agent_name, build_params, resolve_planner
 from sim.result import OUTCOMES, EpisodeResult, measure
 from sim.robot import QBot, RobotParams
 from sim.scenarios import Scenario
@@ -57,7 +58,7 @@ __all__ = [
 #: the Kinect it stands in for resolves 640 columns over 58.5 degrees.
 EPISODE_SCAN = RangeRingParams(count=180)
 PARAM_GROUPS = frozenset(
-    {"aco", "dwa", "subgoal", "follower", "robot", "scan", "agent", "episode", "fault", "moving"}
+    {"aco", "dwa", "subgoal", "follower", "robot", "scan", "agent", "episode", "fault", "moving", "planner"}
 )
 
 
@@ -304,7 +305,7 @@ class _Setup:
     """Everything an episode is built from, before anything is simulated or written."""
 
     scenario: Scenario
-    planner: str
+    planner: str  # the agent's name: what the summary, the log and the ledger say
     seed: int
     cfg: AgentConfig
     robot: RobotParams
@@ -317,12 +318,24 @@ class _Setup:
     physics: NavigationPhysics
     task: NavigationTask
     env: control.Environment
+    planner_params: Any = None  # the agent's Params with the scenario's planner.* overrides (or None)
+
+
+def _agent(scenario: Scenario, planner: str, cfg: AgentConfig, agent: Agent | None) -> tuple[Agent, Any]:
+    """The agent (``agent``, else a new one from the planner registry) and its checked ``planner.*`` Params."""
+    overrides = split_overrides(scenario.params, PARAM_GROUPS)["planner"]
+    where = f"scenario {scenario.name}"
+    if agent is not None:
+        return agent, build_params(getattr(agent, "Params", None), agent_name(agent), overrides, where)
+    entry = resolve_planner(planner)
+    params = entry.params(overrides, where)  # before the agent is made: a bad value stops nothing half-built
+    return entry.make(cfg), params
 
 
 def _setup(scenario: Scenario, planner: str, seed: int, agent: Agent | None) -> _Setup:
     """Parameters, agent, hooks, the compiled scene and the dm_control environment (raises on bad input)."""
     cfg, robot, scan_params, opts = _configs(scenario)
-    ag = agent if agent is not None else make_agent(planner, cfg)
+    ag, planner_params = _agent(scenario, planner, cfg, agent)
     rng = np.random.default_rng(seed)
     hooks = scenario_hooks(scenario)
     for h in hooks:
@@ -339,9 +352,8 @@ def _setup(scenario: Scenario, planner: str, seed: int, agent: Agent | None) -> 
     env = control.Environment(
         physics, task, time_limit=scenario.time_limit, control_timestep=opts.control_dt, legacy_step=False
     )
-    return _Setup(
-        scenario, planner, seed, cfg, robot, scan_params, opts, ag, rng, hooks, model, physics, task, env
-    )
+    return _Setup(scenario, agent_name(ag), seed, cfg, robot, scan_params, opts, ag, rng, hooks, model, physics, task,
+                  env, planner_params)  # fmt: skip
 
 
 @dataclass
@@ -380,14 +392,15 @@ def run_episode(
 
     Args:
         scenario: What to drive.
-        planner: Agent name (default: the scenario's).
+        planner: A planner the registry resolves (:mod:`sim.planners`; default: the scenario's). The
+            result, the log and the summary carry the agent's own ``name``.
         seed: Seed (default: the scenario's).
         log: MCAP file to write (None: no log).
         video: mp4 file to write (None: no video). A missing GL backend does not stop the episode: the result
             says why there is no video.
         camera: Camera for the video.
         progress: Called as ``progress(t, time_limit)`` every control tick.
-        agent: A ready-made agent (overrides ``planner``).
+        agent: A ready-made agent (overrides ``planner``; labelled with its ``name``).
 
     Raises:
         IacoDwaError: for invalid scenarios or parameters (before anything is simulated or written).
@@ -400,10 +413,10 @@ def run_episode(
     try:
         ts = s.env.reset()
         plan_grid = _reset_agent(s, logging=log is not None)
-        plan = s.agent.plan
+        plan = getattr(s.agent, "plan", None)
         if log is not None:
-            meta = metadata(s.scenario, planner, seed, s.cfg, s.robot, s.scan, s.opts)
-            out.logger = open_log(Path(log), meta, plan_grid, plan, planner, s.scenario.name, seed)
+            meta = metadata(s.scenario, s.planner, seed, s.cfg, s.robot, s.scan, s.opts)
+            out.logger = open_log(Path(log), meta, plan_grid, plan, s.planner, s.scenario.name, seed)
         if video is not None:
             out.recorder, out.video_error = open_video(
                 s.model, Path(video), camera, s.opts.video_fps, s.opts.physics_dt, s.physics, plan
@@ -416,7 +429,7 @@ def run_episode(
     except BaseException:
         out.abort()
         raise
-    result = measure(s.scenario.name, planner, seed, outcome, np.array(trace.rows, dtype=float),
+    result = measure(s.scenario.name, s.planner, seed, outcome, np.array(trace.rows, dtype=float),
                      np.array(trace.cmds, float).reshape(-1, 2), np.array(trace.weights, float).reshape(-1, 3),
                      plan, trace.clear, s.task.collision_ticks, trace.switches, wall, s.opts.control_dt)  # fmt: skip
     result = replace(result, log_path=None if log is None else str(log), contact=contact,
@@ -436,7 +449,9 @@ def _reset_agent(s: _Setup, logging: bool) -> GridMap:
     truth = Obstacles.from_grid(scenario.grid) if scenario.ground_truth else None
     if hasattr(s.agent, "log_candidates"):
         s.agent.log_candidates = logging  # candidate trajectories are only kept for the log
-    s.agent.reset(plan_grid, scenario.start, scenario.goal, scenario.goal_tolerance, s.rng, truth)
+    start = EpisodeStart(scenario, plan_grid, scenario.start, scenario.goal, scenario.goal_tolerance, s.seed,
+                         s.rng, truth, s.planner_params, s.robot, s.scan, s.opts.control_dt)  # fmt: skip
+    reset_agent(s.agent, start)
     return plan_grid
 
 
@@ -457,8 +472,9 @@ def _loop(
         )
         if logger is not None:
             log_tick(logger, t, obs, act, s.task.last_scan, s.scan, behaviour)
-            if act.replanned and ag.plan is not None and ag.plan.success:
-                logger.path(t, ag.plan.waypoints, topic="/plan/global")
+            plan = getattr(ag, "plan", None)
+            if act.replanned and plan is not None and plan.success:
+                logger.path(t, plan.waypoints, topic="/plan/global")
         behaviour = act.behaviour
         ts = s.env.step(np.array([act.v, act.w]))
         for h in s.hooks:

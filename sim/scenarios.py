@@ -12,7 +12,8 @@ scenario can also be read from a TOML file::
     goal = [3.5, 2.5]                 # x, y [m]                   (or goal_cell = [row, col])
     goal_tolerance = 0.2              # [m]
     time_limit = 60.0                 # [s] simulated
-    planner = "iaco-dwa"              # iaco-dwa | astar-dwa | iaco-pid | dwa
+    planner = "iaco-dwa"              # any planner the registry resolves (iaco-dwa planners); a
+                                      # "file.py:Name" path is relative to this file
     seed = 0
     walls = true                      # a wall around the map
     ground_truth = false              # local planner sees true obstacles instead of the range scan
@@ -41,18 +42,22 @@ import numpy as np
 from iaco_dwa.benchmarks import classic_20x20
 from iaco_dwa.errors import IacoDwaError, ScenarioError
 from iaco_dwa.grid import GridMap, load_map
+from sim.planners import BUILTIN, check_planner, resolve_spec_path
 
 __all__ = [
     "PLANNER_NAMES",
     "SCENARIOS",
     "Scenario",
+    "barn_world_scenario",
     "get_scenario",
     "load_scenario_toml",
     "scenario",
     "scenario_names",
 ]
 
-PLANNER_NAMES: tuple[str, ...] = ("iaco-dwa", "astar-dwa", "iaco-pid", "dwa", "dwa-fixed")
+#: The built-in planner names, a view of :data:`sim.planners.BUILTIN` (the registry, which also resolves entry
+#: points and ``module:Name`` / ``file.py:Name`` specs).
+PLANNER_NAMES: tuple[str, ...] = tuple(BUILTIN)
 
 
 @dataclass(frozen=True, eq=False)
@@ -67,7 +72,7 @@ class Scenario:
         goal: Goal ``(x, y)`` [m], world frame.
         goal_tolerance: Distance [m] to the goal that counts as reached.
         time_limit: Simulated seconds before the episode ends as a timeout.
-        planner: One of :data:`PLANNER_NAMES`.
+        planner: A planner :func:`sim.planners.resolve_planner` resolves (checked here).
         seed: Seed of the episode's random generator (planner, sensor noise).
         params: Overrides ``{"group.field": value}`` applied to the parameter dataclasses.
         walls: Put a wall around the map in the scene.
@@ -96,9 +101,10 @@ class Scenario:
     def __post_init__(self) -> None:
         where = f"scenario {self.name!r}" if self.source == "registry" else self.source
         if self.planner not in PLANNER_NAMES:
-            raise ScenarioError(
-                f"{where}: unknown planner {self.planner!r} (known: {', '.join(PLANNER_NAMES)})"
-            )
+            try:
+                check_planner(self.planner)
+            except ScenarioError as e:
+                raise ScenarioError(f"{where}: {e}") from None
         for label, value in (("goal_tolerance", self.goal_tolerance), ("time_limit", self.time_limit)):
             if not (math.isfinite(value) and value > 0):
                 raise ScenarioError(f"{where}: {label} must be a positive number, got {value!r}")
@@ -140,7 +146,8 @@ def scenario_names() -> list[str]:
 
 
 def get_scenario(name_or_path: str | Path) -> Scenario:
-    """A registered scenario by name, or one read from a ``.toml`` file.
+    """A registered scenario by name, a BARN world as ``barn:ID`` (:func:`barn_world_scenario`), or one read
+    from a ``.toml`` file.
 
     Raises:
         ScenarioError: for an unknown name (listing the known ones) or a bad file.
@@ -148,10 +155,12 @@ def get_scenario(name_or_path: str | Path) -> Scenario:
     s = str(name_or_path)
     if s in SCENARIOS:
         return SCENARIOS[s][1]()
+    if s.startswith("barn:"):
+        return barn_world_scenario(s)
     if s.endswith(".toml") or Path(s).is_file():
         return load_scenario_toml(s)
     raise ScenarioError(
-        f"unknown scenario {s!r} (known: {', '.join(scenario_names())}; or give a .toml file)"
+        f"unknown scenario {s!r} (known: {', '.join(scenario_names())}; barn:ID; or give a .toml file)"
     )
 
 
@@ -268,6 +277,8 @@ def load_scenario_toml(path: str | Path) -> Scenario:
     if not isinstance(params, dict):
         raise ScenarioError(f'{where}: [params] must be a table of "group.field" = value')
     kw = _toml_fields(doc, where)
+    if "planner" in kw:
+        kw["planner"] = resolve_spec_path(kw["planner"], p.parent)
     name = doc.get("name", p.stem)
     if not isinstance(name, str):
         raise ScenarioError(f"{where}: 'name' must be a string")
@@ -433,6 +444,24 @@ def barn_scenario(world: Any, time_limit: float = 100.0, planner: str = "iaco-dw
         params=BARN_PARAMS,
         source=f"barn world {world.id}",
     )
+
+
+def barn_world_scenario(name: str) -> Scenario:
+    """``barn:ID``: the BARN world ``ID`` (from :func:`iaco_dwa.benchmarks.load_barn`) as :func:`barn_scenario`.
+
+    Raises:
+        ScenarioError: for an ID that is not a number or not a BARN world.
+    """
+    from iaco_dwa.benchmarks import load_barn
+
+    try:
+        wid = int(name[5:])
+    except ValueError:
+        raise ScenarioError(f"scenario {name!r}: expected barn:ID with a BARN world id") from None
+    worlds = {w.id: w for w in load_barn()}
+    if wid not in worlds:
+        raise ScenarioError(f"scenario {name!r}: no BARN world {wid}")
+    return barn_scenario(worlds[wid])
 
 
 # ---------------------------------------------------------------------- moving obstacles (sim/moving.py)

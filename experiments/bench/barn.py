@@ -17,8 +17,17 @@ Outcomes: ``reached`` (success), ``collision`` (any contact: the episode ends at
 ``stuck`` (15 s within 0.1 m, or 30 s within 0.3 m, of one place, which ends the episode early; in the challenge it would run on to a
 timeout) and ``no_path``. A failure is never a success, whatever its category.
 
-Planners: ``iaco-dwa`` (the paper's), ``astar-dwa`` (A* key nodes, the same IDWA), ``dwa-fixed`` (classic DWA
-with Table 2's Case3 weights, no global path, no Eq (10)).
+Planners: any the registry resolves (:mod:`sim.planners`: a built-in name, an entry point, ``module:Name`` or
+``file.py:Name``); by default ``iaco-dwa`` (the paper's), ``astar-dwa`` (A* key nodes, the same IDWA),
+``dwa-fixed`` (classic DWA with Table 2's Case3 weights, no global path, no Eq (10)). Rows and tables carry the
+agent's own name.
+
+Besides our tables, ``barn_challenge.csv`` has one line per world and planner in the columns the challenge's
+``run.py`` appends to its output file per trial (``world_idx success collided timeout time nav_metric``, as
+``%d %d %d %d %.4f %.4f``), then ``planner``. Where ours differ: ``timeout`` is 1 for every failure that is not a
+collision (``timeout``, and ``stuck`` or ``no_path``, which end our episode early where the challenge would run
+on to its 100 s), ``time`` is the simulated time at the end of our episode [s], and ``nav_metric`` is our
+``score`` (``T_opt`` from ``v_top``, as above).
 """
 
 from __future__ import annotations
@@ -34,6 +43,7 @@ from typing import Any
 import numpy as np
 
 from experiments.io import check_writable, write_figure, write_text
+from experiments.overrides import parse_sets
 from experiments.tables import Column, to_csv, to_markdown, to_terminal
 from iaco_dwa.benchmarks import BarnWorld, benchmarks_dir, load_barn
 from iaco_dwa.errors import ParameterError, ScenarioError
@@ -86,6 +96,8 @@ class BarnRun:
         wall_s: Wall-clock time of the episode [s].
         trajectory: ``(N, 2)`` driven world path [m].
         plan: ``(M, 2)`` global plan waypoints [m] (empty without one).
+        spec: The planner as it was asked for (a registry name or a ``module:Name``/``file.py:Name`` spec);
+            ``planner`` is the agent's own name.
     """
 
     world: int
@@ -100,6 +112,7 @@ class BarnRun:
     wall_s: float
     trajectory: np.ndarray
     plan: np.ndarray
+    spec: str = ""
 
     def as_dict(self) -> dict[str, object]:
         return {
@@ -138,8 +151,8 @@ def _job(job: tuple[str, int, str, int, float, float, tuple[tuple[str, Any], ...
     r = run_episode(sc, seed=seed)
     t_opt = reference_length(world) / v_top
     ok = r.outcome == "reached" and r.collisions == 0 and r.time <= time_limit
-    return BarnRun(wid, planner, r.outcome, ok, r.time, t_opt, barn_score(ok, r.time, t_opt), r.path_length,
-                   r.min_clearance, r.wall_time, r.trajectory[:, 1:3].copy(), r.plan.copy())  # fmt: skip
+    return BarnRun(wid, r.planner, r.outcome, ok, r.time, t_opt, barn_score(ok, r.time, t_opt), r.path_length,
+                   r.min_clearance, r.wall_time, r.trajectory[:, 1:3].copy(), r.plan.copy(), planner)  # fmt: skip
 
 
 def run_barn(
@@ -157,7 +170,7 @@ def run_barn(
 
     Args:
         folder: BARN folder (default ``<benchmarks>/barn``).
-        planners: Agent names (:data:`sim.agents.AGENTS`).
+        planners: Planners the registry resolves (:func:`sim.planners.resolve_planner`).
         limit: Only the first ``limit`` worlds.
         workers: Processes (1: in this process).
         seed: Episode seed.
@@ -168,13 +181,10 @@ def run_barn(
         on_result: Called with each run as it finishes.
 
     Raises:
-        ParameterError: for a bad ``workers``, ``limit`` or ``v_top``; ScenarioError for an unknown planner.
+        ParameterError: for a bad ``workers``, ``limit`` or ``v_top``, or a ``planner.*`` override the planner
+            does not declare; ScenarioError for a planner that resolves to nothing (before any episode runs).
     """
-    from sim.agents import AGENTS
-
-    for p in planners:
-        if p not in AGENTS:
-            raise ScenarioError(f"unknown planner {p!r} (known: {', '.join(AGENTS)})")
+    check_planners(planners, params or {})
     if workers < 1:
         raise ParameterError(f"--workers must be >= 1, got {workers}")
     if limit is not None and limit < 1:
@@ -198,7 +208,25 @@ def run_barn(
                 if on_result is not None:
                     on_result(r)
     order = {p: k for k, p in enumerate(planners)}
-    return sorted(runs, key=lambda r: (r.world, order[r.planner]))
+    return sorted(runs, key=lambda r: (r.world, order[r.spec]))
+
+
+def check_planners(planners: Sequence[str], params: dict[str, Any]) -> None:
+    """Resolve every planner and check the ``planner.*`` overrides against its ``Params``.
+
+    Raises:
+        ScenarioError: for a planner that resolves to nothing; ParameterError for a bad ``planner.*`` override.
+    """
+    from iaco_dwa.params import split_overrides
+    from sim.planners import resolve_planner
+
+    if not planners:
+        raise ScenarioError("no planner to run")
+    own = split_overrides({k: v for k, v in params.items() if k.startswith("planner.")}, {"planner"})[
+        "planner"
+    ]
+    for p in planners:
+        resolve_planner(p).params(own, "--set")
 
 
 SUMMARY_COLUMNS = [
@@ -211,8 +239,19 @@ SUMMARY_COLUMNS = [
     Column("mean_time_s", "mean time [s] (successes)", ".1f"),
     Column("mean_score", "mean score", ".4f"),
 ]
+#: The columns of the BARN challenge's ``run.py`` output line, in its order, then the planner (module docstring).
+CHALLENGE_COLUMNS = [Column(k) for k in ("world_idx", "success", "collided", "timeout", "time", "nav_metric",
+                                         "planner")]  # fmt: skip
 ROW_COLUMNS = [Column(k) for k in ("world", "planner", "outcome", "success", "time_s", "t_opt_s", "score",
                                    "path_length_m", "min_clearance_m", "wall_s")]  # fmt: skip
+
+
+def challenge_row(r: BarnRun) -> dict[str, object]:
+    """One run in the BARN challenge's own columns (:data:`CHALLENGE_COLUMNS`)."""
+    return {"world_idx": r.world, "success": int(r.success), "collided": int(r.outcome == "collision"),
+            "timeout": int(not r.success and r.outcome != "collision"), "time": f"{r.time_s:.4f}",
+            "nav_metric": f"{r.score:.4f}",
+            "planner": r.planner}  # fmt: skip
 
 
 def summarise(runs: Sequence[BarnRun]) -> list[dict[str, object]]:
@@ -276,13 +315,15 @@ def worst_figure(runs: Sequence[BarnRun], folder: str | Path | None, n: int) -> 
 
 def write_outputs(runs: Sequence[BarnRun], out: Path, folder: str | Path | None, worst: int, v_top: float,
                   force: bool = False) -> dict[str, Path]:  # fmt: skip
-    """``barn.csv`` (per world and planner), ``barn_summary.csv``, ``barn.md`` and ``barn_worst.png``."""
-    paths = {k: out / f for k, f in (("csv", "barn.csv"), ("summary", "barn_summary.csv"), ("md", "barn.md"),
-                                     ("png", "barn_worst.png"))}  # fmt: skip
+    """``barn.csv`` (per world and planner), ``barn_challenge.csv`` (the same runs in the challenge's columns),
+    ``barn_summary.csv``, ``barn.md`` and ``barn_worst.png``."""
+    paths = {k: out / f for k, f in (("csv", "barn.csv"), ("challenge", "barn_challenge.csv"),
+                                     ("summary", "barn_summary.csv"), ("md", "barn.md"), ("png", "barn_worst.png"))}  # fmt: skip
     for p in paths.values():
         check_writable(p, force)
     summary = summarise(runs)
     write_text(paths["csv"], to_csv([r.as_dict() for r in runs], ROW_COLUMNS))
+    write_text(paths["challenge"], to_csv([challenge_row(r) for r in runs], CHALLENGE_COLUMNS))
     write_text(paths["summary"], to_csv(summary, SUMMARY_COLUMNS))
     md = [
         "# BARN benchmark (closed loop in MuJoCo, QBot 2e)\n",
@@ -305,34 +346,14 @@ def write_outputs(runs: Sequence[BarnRun], out: Path, folder: str | Path | None,
     return paths
 
 
-def parse_sets(items: Sequence[str] | None) -> dict[str, Any]:
-    """``["group.field=value", ...]`` -> overrides; values are read as TOML (numbers, true/false, "text").
-
-    Raises:
-        ParameterError: naming the item that is not ``group.field=value``.
-    """
-    import tomllib
-
-    out: dict[str, Any] = {}
-    for item in items or []:
-        key, sep, value = item.partition("=")
-        if not sep or "." not in key:
-            raise ParameterError(f"--set needs group.field=value, got {item!r}")
-        try:
-            out[key.strip()] = tomllib.loads(f"v = {value.strip()}")["v"]
-        except tomllib.TOMLDecodeError:
-            raise ParameterError(
-                f"--set {item!r}: the value is not a number, true/false or a quoted text"
-            ) from None
-    return out
-
-
 def run_barn_command(args: argparse.Namespace, planners: list[str]) -> int:
     """``iaco-dwa bench barn``."""
     from tqdm import tqdm
 
-    for f in ("barn.csv", "barn_summary.csv", "barn.md", "barn_worst.png"):
+    for f in ("barn.csv", "barn_challenge.csv", "barn_summary.csv", "barn.md", "barn_worst.png"):
         check_writable(args.out / f, args.force)
+    sets = parse_sets(args.set)
+    check_planners(planners, sets)
     v_top = QBOT_TOP_SPEED if args.v_top is None else args.v_top
     n_worlds = len(load_barn(args.maps))
     total = min(n_worlds, args.limit or n_worlds) * len(planners)
@@ -347,7 +368,7 @@ def run_barn_command(args: argparse.Namespace, planners: list[str]) -> int:
 
     try:
         runs = run_barn(args.maps, planners, limit=args.limit, workers=args.workers, seed=args.seed,
-                        v_top=v_top, params=parse_sets(args.set), on_result=done)  # fmt: skip
+                        v_top=v_top, params=sets, on_result=done)  # fmt: skip
     finally:
         bar.close()
     print(to_terminal(summarise(runs), SUMMARY_COLUMNS, title="BARN (closed loop, MuJoCo)"))

@@ -35,16 +35,21 @@ def register(sub: Any) -> None:
     m.add_argument("--force", action="store_true", help="overwrite earlier results")
     m.set_defaults(func=_movingai)
 
-    b = bs.add_parser("barn", help="closed-loop BARN worlds in MuJoCo (the BARN challenge's score)")
+    b = bs.add_parser("barn", help="closed-loop BARN worlds in MuJoCo (the BARN challenge's score)",
+                      description="Closed-loop BARN worlds in MuJoCo. Writes barn.csv, barn_challenge.csv (the "
+                                  "challenge's run.py columns), barn_summary.csv, barn.md and barn_worst.png.")  # fmt: skip
     b.add_argument("--maps", type=Path, default=None, help="BARN folder (default: <shared/benchmarks>/barn)")
-    b.add_argument("--planners", default="iaco-dwa,astar-dwa,dwa-fixed", help="comma-separated agent names")
+    b.add_argument("--planners", default="iaco-dwa,astar-dwa,dwa-fixed",
+                   help="comma-separated closed-loop planners: names (iaco-dwa planners), package.module:Name or "
+                        "path/to/file.py:Name (default iaco-dwa,astar-dwa,dwa-fixed)")  # fmt: skip
     b.add_argument("--limit", type=int, default=None, help="only the first N worlds")
     b.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     b.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
     b.add_argument("--v-top", type=float, default=None,
                    help="top speed for T_opt [m/s] (default: the QBot 2e's 0.7)")  # fmt: skip
     b.add_argument("--set", action="append", default=[], metavar="GROUP.FIELD=VALUE",
-                   help="scenario override for every episode, on top of BARN_PARAMS (repeatable)")  # fmt: skip
+                   help="scenario override for every episode, on top of BARN_PARAMS (repeatable; "
+                        "planner.FIELD sets a field of the planner's Params)")  # fmt: skip
     b.add_argument("--worst", type=int, default=6, help="worst maps drawn in the PNG grid (default 6)")
     b.add_argument("--out", type=Path, default=Path("runs/barn"), help="output folder")
     b.add_argument("--force", action="store_true", help="overwrite earlier results")

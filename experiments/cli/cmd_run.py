@@ -13,8 +13,9 @@ from tqdm import tqdm
 from experiments.figures import save_episode_figure
 from experiments.gl import gl_problem
 from experiments.io import check_writable, write_text
+from experiments.overrides import SET_METAVAR, parse_sets
 from experiments.tables import Column, to_terminal
-from sim.agents import AGENTS
+from sim.planners import BUILTIN, check_planner
 from sim.scenarios import get_scenario
 
 __all__ = ["METRIC_COLUMNS", "register", "run"]
@@ -35,8 +36,15 @@ METRIC_COLUMNS = [
 
 def register(sub: Any) -> None:
     p = sub.add_parser("run", help="run one closed-loop episode in MuJoCo")
-    p.add_argument("scenario", help="a registered scenario (iaco-dwa scenarios) or a .toml file")
-    p.add_argument("--planner", choices=sorted(AGENTS), default=None, help="default: the scenario's")
+    p.add_argument(
+        "scenario", help="a registered scenario (iaco-dwa scenarios), barn:ID (a BARN world) or a .toml file"
+    )
+    p.add_argument("--planner", default=None, metavar="PLANNER",
+                   help=f"{', '.join(BUILTIN)}, an entry point (iaco-dwa planners), package.module:Name or "
+                        "path/to/file.py:Name (default: the scenario's)")  # fmt: skip
+    p.add_argument("--set", action="append", default=[], metavar=SET_METAVAR,
+                   help="override a scenario parameter, e.g. dwa.v_max=0.4 or planner.FIELD=VALUE for the "
+                        "planner's Params (repeatable)")  # fmt: skip
     p.add_argument("--seed", type=int, default=None, help="default: the scenario's")
     p.add_argument("--log", type=Path, default=None, help="write an MCAP log (open it in Foxglove)")
     p.add_argument("--video", type=Path, default=None, help="write an H.264 mp4 (needs EGL or OSMesa)")
@@ -50,6 +58,11 @@ def register(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     scenario = get_scenario(args.scenario)
+    sets = parse_sets(args.set)
+    if sets:
+        scenario = scenario.with_(params={**dict(scenario.params), **sets})
+    if args.planner is not None:
+        check_planner(args.planner)  # an unknown planner ends here, before any output file is checked
     if args.video is not None and gl_problem():
         print(f"iaco-dwa: notice: no video ({gl_problem()}); running without it", file=sys.stderr)
         args.video = None

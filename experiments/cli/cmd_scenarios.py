@@ -6,6 +6,7 @@ import argparse
 from typing import Any
 
 from experiments.tables import Column, to_terminal
+from sim.planners import known_planners
 from sim.scenarios import SCENARIOS, get_scenario, scenario_names
 
 __all__ = ["register"]
@@ -29,10 +30,18 @@ def run(args: argparse.Namespace) -> int:
                 "start": f"({s.start[0]:.2f}, {s.start[1]:.2f})",
                 "goal": f"({s.goal[0]:.2f}, {s.goal[1]:.2f})",
                 "limit": f"{s.time_limit:g} s",
+                "planner": s.planner,
                 "description": SCENARIOS[name][0],
             }
         )
-    cols = [Column(k) for k in ("name", "size", "cells", "start", "goal", "limit", "description")]
+    cols = [Column(k) for k in ("name", "size", "cells", "start", "goal", "limit", "planner", "description")]
     print(to_terminal(rows, cols))
-    print("\nA scenario can also be a TOML file: iaco-dwa run my_scenario.toml (format: sim/scenarios.py).")
+    print(
+        "\nA scenario can also be a TOML file: iaco-dwa run my_scenario.toml (format: sim/scenarios.py), or a "
+        "BARN world: iaco-dwa run barn:ID."
+    )
+    print(
+        f"Planners: {', '.join(known_planners())} (iaco-dwa planners), or your own as package.module:Name or "
+        "path/to/file.py:Name."
+    )
     return 0

@@ -18,12 +18,13 @@ groups), :mod:`~sim.agents.observation` (:class:`Observation`, :class:`Action`, 
 :mod:`~sim.agents.memory`, :mod:`~sim.agents.perception` (still and moving obstacles from the scan),
 :mod:`~sim.agents.planning` (the global path), :mod:`~sim.agents.behaviours` (follow sub-goals, slow for
 occlusions, turn on the spot, standstill recovery, re-plan), :mod:`~sim.agents.idwa` and
-:mod:`~sim.agents.follower` (the agents); :func:`make_agent` here.
+:mod:`~sim.agents.follower` (the agents). The names are resolved by the planner registry,
+:mod:`sim.planners`; :data:`AGENTS` and :func:`make_agent` here are views of it. The protocol a planner of
+your own implements is in ``docs/agents.md``.
 """
 
 from __future__ import annotations
 
-from iaco_dwa.errors import ScenarioError
 from sim.agents.behaviours import BEHAVIOURS
 from sim.agents.config import (
     QBOT_DWA,
@@ -37,7 +38,7 @@ from sim.agents.config import (
 from sim.agents.follower import FollowerAgent
 from sim.agents.idwa import TABLE2_CASE3, FixedWeightDwaAgent, IdwaAgent
 from sim.agents.memory import ObstacleMemory
-from sim.agents.observation import Action, Agent, Observation
+from sim.agents.observation import Action, Agent, EpisodeStart, Observation, reset_agent
 
 __all__ = [
     "AGENTS",
@@ -47,6 +48,7 @@ __all__ = [
     "Action",
     "Agent",
     "AgentConfig",
+    "EpisodeStart",
     "FixedWeightDwaAgent",
     "FollowerAgent",
     "IdwaAgent",
@@ -58,28 +60,27 @@ __all__ = [
     "ReplanConfig",
     "SharpTurnConfig",
     "make_agent",
+    "reset_agent",
 ]
 
-AGENTS: dict[str, str] = {
-    "iaco-dwa": "IACO global path, IDWA through its key nodes (the paper's IACO-DWA)",
-    "astar-dwa": "A* grid path reduced to key nodes, the same IDWA (a fusion like the paper's references)",
-    "iaco-pid": "IACO global path, pure path follower with a heading PID (the paper's QBot step 3)",
-    "dwa": "IDWA alone, aimed at the final goal (no global path)",
-    "dwa-fixed": "classic DWA, Table 2's Case3 weights, no Eq (10), aimed at the final goal (no global path)",
-}
+
+def __getattr__(name: str) -> object:
+    """``AGENTS``: the built-in planners' descriptions by name, a view of :data:`sim.planners.BUILTIN` (kept for
+    compatibility; :mod:`sim.planners` also resolves entry points and ``module:Name``/``file.py:Name``)."""
+    if name == "AGENTS":
+        from sim.planners import BUILTIN
+
+        return {n: e.description for n, e in BUILTIN.items()}
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def make_agent(name: str, cfg: AgentConfig | None = None) -> Agent:
-    """The agent called ``name`` (one of :data:`AGENTS`)."""
-    c = cfg or AgentConfig()
-    if name == "iaco-dwa":
-        return IdwaAgent("iaco-dwa", "iaco", c)
-    if name == "astar-dwa":
-        return IdwaAgent("astar-dwa", "astar", c)
-    if name == "dwa":
-        return IdwaAgent("dwa", None, c)
-    if name == "iaco-pid":
-        return FollowerAgent(cfg=c)
-    if name == "dwa-fixed":
-        return FixedWeightDwaAgent("dwa-fixed", None, c)
-    raise ScenarioError(f"unknown planner {name!r} (known: {', '.join(AGENTS)})")
+    """The agent ``name`` resolves to in the planner registry (:func:`sim.planners.make_planner`).
+
+    Raises:
+        ScenarioError: (a :class:`sim.planners.PlannerError`) for a name that resolves to no agent.
+    """
+    from sim.planners import make_planner
+
+    agent: Agent = make_planner(name, cfg or AgentConfig())
+    return agent

@@ -1,9 +1,11 @@
-"""What an agent sees (:class:`Observation`), what it returns (:class:`Action`), and the :class:`Agent` protocol."""
+"""What an agent gets once (:class:`EpisodeStart`), what it sees at every tick (:class:`Observation`), what it
+returns (:class:`Action`), and the :class:`Agent` protocol (``docs/agents.md``)."""
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -11,7 +13,7 @@ from iaco_dwa.dwa import Obstacles
 from iaco_dwa.grid import GridMap
 from iaco_dwa.plan import PlanResult
 
-__all__ = ["Action", "Agent", "Observation"]
+__all__ = ["Action", "Agent", "EpisodeStart", "Observation", "reset_agent"]
 
 
 @dataclass(frozen=True)
@@ -64,8 +66,62 @@ class Action:
     behaviour: str = "agent"
 
 
+@dataclass(frozen=True, eq=False)
+class EpisodeStart:
+    """What an agent gets once, before the first tick, in ``reset(episode)``.
+
+    Attributes:
+        scenario: The :class:`sim.scenarios.Scenario` (name, true grid, params, time limit, ...).
+        grid: The grid to plan on [m cells, row 0 at the top]: the scenario's, or the one scanned from the
+            start when the scenario maps (``mapping = true``).
+        start: Start pose ``(x [m], y [m], yaw [rad])``, world frame.
+        goal: Goal ``(x, y)`` [m], world frame.
+        goal_tolerance: Distance [m] to the goal that counts as reached.
+        seed: The episode's seed.
+        rng: The episode's random generator (seeded with ``seed``; shared with the sensor noise).
+        truth: The true obstacles when the scenario gives ground truth (``ground_truth = true``), else None.
+        params: The agent class's ``Params`` with the scenario's ``planner.*`` overrides, or None.
+        robot: The :class:`sim.robot.RobotParams` (``radius`` [m], ``max_speed`` [m/s], ``max_yaw_rate``
+            [rad/s], ...).
+        scan: The :class:`sim.sensors.RangeRingParams` of the range ring (count, min/max range [m]).
+        control_dt: Control period [s]: ``act`` is called every ``control_dt`` simulated seconds.
+    """
+
+    scenario: Any
+    grid: GridMap
+    start: tuple[float, float, float]
+    goal: tuple[float, float]
+    goal_tolerance: float
+    seed: int
+    rng: np.random.Generator
+    truth: Obstacles | None
+    params: Any
+    robot: Any
+    scan: Any
+    control_dt: float
+
+
+def reset_agent(agent: Any, episode: EpisodeStart) -> None:
+    """Call ``agent.reset``: with the :class:`EpisodeStart` when it takes one argument, else the six arguments
+    ``(grid, start, goal, goal_tolerance, rng, truth)`` of the built-in agents (still accepted)."""
+    try:
+        n = len(inspect.signature(agent.reset).parameters)
+    except (TypeError, ValueError):
+        n = 6
+    if n == 1:
+        agent.reset(episode)
+    else:
+        e = episode
+        agent.reset(e.grid, e.start, e.goal, e.goal_tolerance, e.rng, e.truth)
+
+
 class Agent(Protocol):
-    """A policy for :func:`sim.episode.run_episode`."""
+    """A policy for :func:`sim.episode.run_episode` (``docs/agents.md``).
+
+    ``name`` labels its episodes (summary, log, ledger, figures); ``plan`` is its global path (None: none).
+    ``reset`` takes an :class:`EpisodeStart` (or, as the built-in agents do, its six fields
+    ``grid, start, goal, goal_tolerance, rng, truth``); ``act`` is called every control tick.
+    """
 
     name: str
     plan: PlanResult | None
