@@ -351,7 +351,7 @@ def run_barn_command(args: argparse.Namespace, planners: list[str]) -> int:
     from tqdm import tqdm
 
     sets = parse_sets(args.set)
-    check_planners(planners, sets)  # a planner that resolves to nothing ends here, before any output is checked
+    check_planners(planners, sets)  # an unknown planner ends here, before any output is checked
     for f in ("barn.csv", "barn_challenge.csv", "barn_summary.csv", "barn.md", "barn_worst.png"):
         check_writable(args.out / f, args.force)
     v_top = QBOT_TOP_SPEED if args.v_top is None else args.v_top
