@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import csv
 import json
-import textwrap
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -76,7 +75,9 @@ def plugin_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     info = d / "iaco_dwa_test_planners-0.1.dist-info"
     info.mkdir()
     (info / "METADATA").write_text("Metadata-Version: 2.1\nName: iaco-dwa-test-planners\nVersion: 0.1\n")
-    (info / "entry_points.txt").write_text("[iaco_dwa.planners]\nep-straight = ep_planner_mod:EntryPointStraight\n")
+    (info / "entry_points.txt").write_text(
+        "[iaco_dwa.planners]\nep-straight = ep_planner_mod:EntryPointStraight\n"
+    )
     return d
 
 
@@ -189,7 +190,9 @@ def _one_line_error(capsys: pytest.CaptureFixture[str], *parts: str) -> None:
         assert p in err[0], err[0]
 
 
-def test_planner_errors_are_one_line(on_path: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_planner_errors_are_one_line(
+    on_path: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     f = on_path / "my_planner.py"
     cases = [
         ("nope", "unknown planner 'nope'"),
@@ -204,7 +207,9 @@ def test_planner_errors_are_one_line(on_path: Path, tmp_path: Path, capsys: pyte
         _one_line_error(capsys, message)
         assert not summary.exists()
         barn = tmp_path / "barn"
-        assert main(["bench", "barn", "--planners", f"iaco-dwa,{spec}", "--limit", "1", "--out", str(barn)]) == 2
+        assert (
+            main(["bench", "barn", "--planners", f"iaco-dwa,{spec}", "--limit", "1", "--out", str(barn)]) == 2
+        )
         _one_line_error(capsys, message)
         assert not barn.exists()
         cfg = tmp_path / "bad.toml"
@@ -226,7 +231,9 @@ def test_planner_params_are_checked_before_anything_runs(
     assert main(["run", "u_trap", "--set", "planner.speed=0.3", "--quiet"]) == 2
     _one_line_error(capsys, "planner 'iaco-dwa' declares no parameters")
     cfg = tmp_path / "grid.toml"
-    cfg.write_text(f'scenarios = ["u_trap"]\nplanners = ["{spec}", "iaco-dwa"]\n[grid]\n"planner.speed" = [0.3]\n')
+    cfg.write_text(
+        f'scenarios = ["u_trap"]\nplanners = ["{spec}", "iaco-dwa"]\n[grid]\n"planner.speed" = [0.3]\n'
+    )
     ledger = tmp_path / "grid.sqlite"
     assert main(["sweep", str(cfg), "--ledger", str(ledger), "--quiet"]) == 2
     _one_line_error(capsys, "planner 'iaco-dwa' declares no parameters")
