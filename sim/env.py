@@ -51,7 +51,6 @@ from __future__ import annotations
 
 import collections
 import copy
-import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -63,12 +62,12 @@ import numpy as np
 from dm_env import specs
 
 import sim.render  # noqa: F401  (first: headless MUJOCO_GL=egl by default, before mujoco is imported)
-from iaco_dwa.errors import ParameterError, ScenarioError
+from iaco_dwa.errors import ParameterError
 from iaco_dwa.hybrid import SubgoalTracker
 from iaco_dwa.plan import PlanResult
 from sim.agents.planning import plan_global, route_waypoints
 from sim.episode import EpisodeWorld, build_world, planning_grid
-from sim.scenarios import Scenario, barn_scenario, get_scenario
+from sim.scenarios import Scenario, get_scenario
 
 __all__ = [
     "OBSERVATION_KEYS",
@@ -125,13 +124,6 @@ class RewardParams:
         return r + terminal.get(outcome or "", 0.0)
 
 
-@functools.cache
-def _barn_worlds() -> dict[int, Any]:
-    from iaco_dwa.benchmarks import load_barn
-
-    return {w.id: w for w in load_barn()}
-
-
 def resolve_scenario(scenario: str | Path | Scenario) -> Scenario:
     """A :class:`Scenario` from a registered name, a ``.toml`` path, ``barn:ID`` or a Scenario itself.
 
@@ -140,17 +132,7 @@ def resolve_scenario(scenario: str | Path | Scenario) -> Scenario:
     """
     if isinstance(scenario, Scenario):
         return scenario
-    s = str(scenario)
-    if s.startswith("barn:"):
-        try:
-            wid = int(s[5:])
-        except ValueError:
-            raise ScenarioError(f"scenario {s!r}: expected barn:ID with a BARN world id") from None
-        worlds = _barn_worlds()
-        if wid not in worlds:
-            raise ScenarioError(f"scenario {s!r}: no BARN world {wid} (known: {', '.join(map(str, worlds))})")
-        return barn_scenario(worlds[wid])
-    return get_scenario(s)
+    return get_scenario(str(scenario))  # names, .toml paths and barn:ID (sim.scenarios)
 
 
 @dataclass(frozen=True)
