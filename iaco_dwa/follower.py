@@ -15,6 +15,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from iaco_dwa.errors import ParameterError
+from iaco_dwa.limits import (
+    SPEED,
+    TURN,
+    WHY_ACCEL,
+    WHY_DISTANCE,
+    WHY_DT,
+    WHY_GAIN,
+    WHY_SPEED,
+    WHY_TURN,
+    check_limits,
+    limited,
+)
 
 __all__ = ["FollowerParams", "PathFollower"]
 
@@ -41,17 +53,19 @@ class FollowerParams:
         accel_w: Largest change of the turn-rate command [rad/s^2].
     """
 
-    lookahead: float = 0.3  # [m]
-    v_max: float = 0.5  # [m/s]
-    w_max: float = math.radians(90.0)  # [rad/s]
-    kp: float = 2.0  # [1/s]
-    ki: float = 0.0  # [1/s^2]
-    kd: float = 0.1  # [1]
-    slow_angle: float = math.radians(60.0)  # [rad]
-    goal_tolerance: float = 0.05  # [m]
-    dt: float = 0.1  # [s]
-    accel_v: float = 0.2  # [m/s^2]
-    accel_w: float = math.radians(180.0)  # [rad/s^2]
+    lookahead: float = limited(0.3, 0, 100, "m", WHY_DISTANCE, open_lo=True)  # [m]
+    v_max: float = limited(0.5, 0, SPEED, "m/s", WHY_SPEED, open_lo=True)  # [m/s]
+    w_max: float = limited(math.radians(90.0), 0, TURN, "rad/s", WHY_TURN, open_lo=True)  # [rad/s]
+    kp: float = limited(2.0, 0, 1000, "1/s", WHY_GAIN)  # [1/s]
+    ki: float = limited(0.0, 0, 1000, "1/s^2", WHY_GAIN)  # [1/s^2]
+    kd: float = limited(0.1, 0, 1000, "-", WHY_GAIN)  # [1]
+    slow_angle: float = limited(
+        math.radians(60.0), 0, 2 * math.pi, "rad", "a full turn", open_lo=True
+    )  # [rad]
+    goal_tolerance: float = limited(0.05, 0, 100, "m", WHY_DISTANCE, open_lo=True)  # [m]
+    dt: float = limited(0.1, 1e-4, 1.0, "s", WHY_DT)  # [s]
+    accel_v: float = limited(0.2, 0, 50, "m/s^2", WHY_ACCEL, open_lo=True)  # [m/s^2]
+    accel_w: float = limited(math.radians(180.0), 0, 200, "rad/s^2", WHY_ACCEL, open_lo=True)  # [rad/s^2]
 
     def __post_init__(self) -> None:
         for name in (
@@ -71,6 +85,7 @@ class FollowerParams:
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise ParameterError(f"FollowerParams.{name} must be >= 0, got {v!r}")
+        check_limits(self)
 
 
 @dataclass

@@ -512,7 +512,7 @@ def load_map(
     """
     p = Path(path)
     try:
-        raw = p.read_bytes()
+        raw = _read_bounded(p)
     except FileNotFoundError:
         raise MapError(f"{p}: no such map file") from None
     except IsADirectoryError:
@@ -526,6 +526,21 @@ def load_map(
     if "\x00" in text:
         raise MapError(f"{p}: not a text file (contains NUL bytes)")
     return parse_map_text(text, source=str(p), resolution=resolution, origin=origin)
+
+
+def _read_bounded(p: Path) -> bytes:
+    """The bytes of the map file ``p``, refusing one larger than :data:`iaco_dwa.work.MAP_FILE_BYTES` (a
+    device such as ``/dev/zero`` would be read until memory runs out) and a FIFO (opening it would wait for
+    a writer)."""
+    from iaco_dwa.work import MAP_FILE_BYTES
+
+    if p.is_fifo():
+        raise MapError(f"{p}: is a FIFO, not a map file")
+    with p.open("rb") as f:
+        raw = f.read(MAP_FILE_BYTES + 1)
+    if len(raw) > MAP_FILE_BYTES:
+        raise MapError(f"{p}: larger than {MAP_FILE_BYTES // 2**20} MiB, too large for a map file")
+    return raw
 
 
 def cells_array(cells: Iterable[Sequence[int]]) -> np.ndarray:

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from iaco_dwa.errors import ParameterError
+from iaco_dwa.limits import WHY_DISTANCE, check_limits, limited
 
 __all__ = ["SubgoalParams", "SubgoalTracker", "SubgoalUpdate"]
 
@@ -40,10 +41,10 @@ class SubgoalParams:
             :meth:`SubgoalTracker.target`); 0 aims at the current sub-goal itself, as the paper reads.
     """
 
-    switch_radius: float = 0.4  # [m]
-    goal_tolerance: float = 0.2  # [m]
+    switch_radius: float = limited(0.4, 0, 100, "m", WHY_DISTANCE, open_lo=True)  # [m]
+    goal_tolerance: float = limited(0.2, 0, 100, "m", WHY_DISTANCE, open_lo=True)  # [m]
     pass_by: bool = True
-    lookahead: float = 1.5  # [m]
+    lookahead: float = limited(1.5, 0, 100, "m", WHY_DISTANCE)  # [m]
 
     def __post_init__(self) -> None:
         for name in ("switch_radius", "goal_tolerance"):
@@ -52,6 +53,7 @@ class SubgoalParams:
                 raise ParameterError(f"SubgoalParams.{name} must be a positive number of metres, got {v!r}")
         if not (math.isfinite(self.lookahead) and self.lookahead >= 0):
             raise ParameterError(f"SubgoalParams.lookahead must be >= 0 m, got {self.lookahead!r}")
+        check_limits(self)
 
 
 @dataclass(frozen=True)

@@ -27,9 +27,11 @@ from dm_control.mujoco import wrapper
 from dm_control.rl import control
 from dm_env import specs
 
+from iaco_dwa.aco import ACOParams
 from iaco_dwa.dwa import Obstacles
 from iaco_dwa.errors import IacoDwaError, ParameterError
 from iaco_dwa.grid import GridMap
+from iaco_dwa.limits import WHY_DISTANCE, WHY_TIME, check_limits, limited
 from iaco_dwa.params import replace_checked, split_overrides
 from sim.agents import Action, Agent, AgentConfig, Observation, make_agent
 from sim.control import WheelPID
@@ -42,6 +44,7 @@ from sim.robot import QBot, RobotParams
 from sim.scenarios import Scenario
 from sim.scene import build_scene, compile_scene
 from sim.sensors import RangeRingParams, RangeScanner, Scan
+from sim.work import check_episode_work
 
 __all__ = [
     "OUTCOMES",
@@ -56,6 +59,13 @@ __all__ = [
 #: than the model's 72 rangefinders (every 5 degrees) so that box corners are seen within about 2 cm at 0.5 m;
 #: the Kinect it stands in for resolves 640 columns over 58.5 degrees.
 EPISODE_SCAN = RangeRingParams(count=180)
+#: Why ``episode.physics_dt`` lies in [0.1 ms, 10 ms]: 10 kHz is 5x finer than the 2 ms the wheel PID and
+#: the contacts are tuned at (a finer step only multiplies the steps: 1e-9 s would be 1e11 steps a minute);
+#: beyond 10 ms a step moves the robot at top speed 7 mm, a third of its 2 cm collision margin.
+WHY_PHYSICS_DT = "5x finer to 5x coarser than the 2 ms the wheel PID and the contacts are tuned at"
+#: Why ``episode.control_dt`` lies in [1 ms, 1 s]: the range ring and the DWA run once a period; at 1 s the
+#: robot drives 0.7 m blind between two decisions, more than its 0.35 m body.
+WHY_CONTROL_DT = "at 1 s the robot drives 0.7 m blind between two decisions, twice its body"
 PARAM_GROUPS = frozenset(
     {"aco", "dwa", "subgoal", "follower", "robot", "scan", "agent", "episode", "fault", "moving"}
 )
@@ -80,13 +90,13 @@ class EpisodeOptions:
         video_fps: Frames per second of the video, a divisor of the physics rate.
     """
 
-    physics_dt: float = 0.002  # [s]
-    control_dt: float = 0.1  # [s]
-    stuck_window: float = 15.0  # [s]
-    stuck_distance: float = 0.10  # [m]
-    confined_window: float = 30.0  # [s]
-    confined_distance: float = 0.30  # [m]
-    video_fps: float = 20.0  # [Hz]
+    physics_dt: float = limited(0.002, 1e-4, 0.01, "s", WHY_PHYSICS_DT)  # [s]
+    control_dt: float = limited(0.1, 1e-3, 1.0, "s", WHY_CONTROL_DT)  # [s]
+    stuck_window: float = limited(15.0, 0, 3600, "s", WHY_TIME)  # [s]
+    stuck_distance: float = limited(0.10, 0, 100, "m", WHY_DISTANCE, open_lo=True)  # [m]
+    confined_window: float = limited(30.0, 0, 3600, "s", WHY_TIME)  # [s]
+    confined_distance: float = limited(0.30, 0, 100, "m", WHY_DISTANCE, open_lo=True)  # [m]
+    video_fps: float = limited(20.0, 0, 240, "Hz", "the video encoder's limit (sim/render.py)", open_lo=True)
 
     def __post_init__(self) -> None:
         for name in ("physics_dt", "control_dt", "video_fps", "stuck_distance", "confined_distance"):
@@ -100,6 +110,7 @@ class EpisodeOptions:
         ratio = self.control_dt / self.physics_dt
         if abs(ratio - round(ratio)) > 1e-6:
             raise ParameterError("EpisodeOptions.control_dt must be a whole multiple of physics_dt")
+        check_limits(self)
 
 
 class NavigationPhysics(dm_mujoco.Physics):
@@ -259,6 +270,7 @@ def _configs(scenario: Scenario) -> tuple[AgentConfig, RobotParams, RangeRingPar
         groups = split_overrides(scenario.params, PARAM_GROUPS)
     except ParameterError as e:
         raise ParameterError(f"{where}: {e}") from None
+    replace_checked(ACOParams(), groups["aco"], where)  # the planner applies them later: check them now
     cfg = AgentConfig()
     cfg = replace_checked(
         cfg,
@@ -322,6 +334,7 @@ class _Setup:
 def _setup(scenario: Scenario, planner: str, seed: int, agent: Agent | None) -> _Setup:
     """Parameters, agent, hooks, the compiled scene and the dm_control environment (raises on bad input)."""
     cfg, robot, scan_params, opts = _configs(scenario)
+    check_episode_work(scenario, planner, cfg, opts)
     ag = agent if agent is not None else make_agent(planner, cfg)
     rng = np.random.default_rng(seed)
     hooks = scenario_hooks(scenario)

@@ -36,6 +36,7 @@ import mujoco
 import numpy as np
 
 from iaco_dwa.errors import ParameterError
+from iaco_dwa.limits import WHY_TIME, check_limits, limited
 from sim.robot import element_id, raw_mujoco
 from sim.sensors import RangeRingParams, Scan
 
@@ -61,6 +62,11 @@ class EpisodeHook(Protocol):
     def filter_scan(self, scan: Scan) -> Scan: ...
 
 
+WHOLE_TURN = 2.0 * math.pi  # [rad]
+WHY_DIRECTION = "a direction: within one turn either way"
+WHY_AT = "a time in the episode (inf: never; a time past its end never comes)"
+
+
 @dataclass(frozen=True)
 class FaultParams:
     """Faults of one episode (group ``fault``); the defaults inject none.
@@ -83,21 +89,21 @@ class FaultParams:
         stall_at: Time the wheel stalls [s].
     """
 
-    range_noise: float = 0.0  # [m]
-    range_dropout: float = 0.0  # [-]
-    dead_centre: float = 0.0  # [rad]
-    dead_width: float = 0.0  # [rad]
-    dead_from: float = 0.0  # [s]
+    range_noise: float = limited(0.0, 0, 10, "m", "noise of 10 m hides every indoor obstacle")  # [m]
+    range_dropout: float = limited(0.0, 0, 1, "-", "a probability; 1 would be a blind sensor", open_hi=True)
+    dead_centre: float = limited(0.0, -WHOLE_TURN, WHOLE_TURN, "rad", WHY_DIRECTION)  # [rad]
+    dead_width: float = limited(0.0, 0, WHOLE_TURN, "rad", "at most the whole ring")  # [rad]
+    dead_from: float = limited(0.0, 0, math.inf, "s", WHY_AT)  # [s]
     slip_patches: tuple[tuple[float, float, float, float], ...] = ()  # [m]
-    slip_friction: float = 0.05  # [-]
-    torque_cut_at: float = math.inf  # [s]
-    torque_cut_factor: float = 1.0  # [-]
-    push_at: float = math.inf  # [s]
-    push_force: float = 0.0  # [N]
-    push_direction: float = 0.0  # [rad]
-    push_duration: float = 0.3  # [s]
+    slip_friction: float = limited(0.05, 0, 1, "-", "the wheels' own friction is 1")  # [-]
+    torque_cut_at: float = limited(math.inf, 0, math.inf, "s", WHY_AT)  # [s]
+    torque_cut_factor: float = limited(1.0, 0, 1, "-", "a share of the torque limit")  # [-]
+    push_at: float = limited(math.inf, 0, math.inf, "s", WHY_AT)  # [s]
+    push_force: float = limited(0.0, 0, 10_000, "N", "a tonne-force, 300x the QBot's weight")  # [N]
+    push_direction: float = limited(0.0, -WHOLE_TURN, WHOLE_TURN, "rad", WHY_DIRECTION)  # [rad]
+    push_duration: float = limited(0.3, 0, 3600, "s", WHY_TIME, open_lo=True)  # [s]
     stall_wheel: str = ""
-    stall_at: float = 0.0  # [s]
+    stall_at: float = limited(0.0, 0, math.inf, "s", WHY_AT)  # [s]
 
     def __post_init__(self) -> None:
         def check(name: str, ok: bool, what: str) -> None:
@@ -139,6 +145,7 @@ class FaultParams:
                     f"FaultParams.slip_patches: each patch is (x0, y0, x1, y1) with x0 < x1, y0 < y1, got {p!r}"
                 )
         object.__setattr__(self, "slip_patches", patches)
+        check_limits(self)
 
     @property
     def any(self) -> bool:

@@ -25,6 +25,7 @@ import numpy as np
 
 from iaco_dwa.errors import ParameterError
 from iaco_dwa.grid import GridMap
+from iaco_dwa.limits import check_limits, limited
 from sim.robot import element_id, raw_mujoco
 from sim.scene import OBSTACLE_GROUP
 from sim.sensors import RangeRingParams, Scan
@@ -42,6 +43,9 @@ __all__ = [
 ]
 
 _RGBA = [0.85, 0.25, 0.2, 1.0]
+#: At most this many moving obstacles: each is a mocap body moved every physics step and a cluster the
+#: tracker follows; a hundred people fill any indoor scene the testbed builds.
+MAX_MOVING = 100
 
 
 @dataclass(frozen=True)
@@ -57,9 +61,14 @@ class MovingParams:
 
     obstacles: tuple[tuple[float, ...], ...] = ()  # [m, m, m, m, m/s, m, s]
     pingpong: bool = False
-    height: float = 1.0  # [m]
+    height: float = limited(1.0, 0, 10, "m", "taller than any indoor ceiling", open_lo=True)  # [m]
 
     def __post_init__(self) -> None:
+        if len(self.obstacles) > MAX_MOVING:
+            raise ParameterError(
+                f"MovingParams.obstacles: at most {MAX_MOVING} moving obstacles (each is a mocap body moved every "
+                f"physics step), got {len(self.obstacles)}"
+            )
         obs = tuple(tuple(float(v) for v in o) for o in self.obstacles)
         for k, o in enumerate(obs):
             if len(o) != 7 or not all(math.isfinite(v) for v in o):
@@ -72,6 +81,7 @@ class MovingParams:
                 )
         if not (math.isfinite(self.height) and self.height > 0):
             raise ParameterError(f"MovingParams.height must be positive, got {self.height!r}")
+        check_limits(self)
         object.__setattr__(self, "obstacles", obs)
 
 

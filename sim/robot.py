@@ -19,6 +19,9 @@ import mujoco
 import numpy as np
 
 from iaco_dwa.errors import ParameterError
+from iaco_dwa.limits import SPEED, TURN, WHY_SIZE, WHY_SPEED, WHY_TURN, check_limits, limited
+
+WHY_MASS = "a forklift's order; MuJoCo's contacts need masses within a few decades of each other"
 
 __all__ = ["ROBOT_PREFIX", "QBot", "RobotParams", "element_id", "raw_mujoco", "robot_prefix", "yaw_quat"]
 
@@ -45,15 +48,17 @@ class RobotParams:
         torque_limit: Largest wheel torque either motor gives [N m]; chosen (see ``models/README.md``).
     """
 
-    radius: float = 0.175  # [m]
-    height: float = 0.27  # [m]
-    wheel_radius: float = 0.035  # [m]
-    track: float = 0.235  # [m]
-    max_speed: float = 0.7  # [m/s]
-    max_yaw_rate: float = math.pi  # [rad/s]
-    mass: float = 3.5  # [kg]
-    wheel_mass: float = 0.1  # [kg]
-    torque_limit: float = 0.35  # [N m]
+    radius: float = limited(0.175, 0, 5, "m", WHY_SIZE, open_lo=True)  # [m]
+    height: float = limited(0.27, 0, 5, "m", "taller than any indoor ceiling", open_lo=True)  # [m]
+    wheel_radius: float = limited(0.035, 0, 5, "m", WHY_SIZE, open_lo=True)  # [m]
+    track: float = limited(0.235, 0, 10, "m", WHY_SIZE, open_lo=True)  # [m]
+    max_speed: float = limited(0.7, 0, SPEED, "m/s", WHY_SPEED, open_lo=True)  # [m/s]
+    max_yaw_rate: float = limited(math.pi, 0, TURN, "rad/s", WHY_TURN, open_lo=True)  # [rad/s]
+    mass: float = limited(3.5, 0, 10_000, "kg", WHY_MASS, open_lo=True)  # [kg]
+    wheel_mass: float = limited(0.1, 0, 1000, "kg", WHY_MASS, open_lo=True)  # [kg]
+    torque_limit: float = limited(
+        0.35, 0, 10_000, "N m", "a motor's stall torque, 30,000x the QBot's", open_lo=True
+    )
 
     def __post_init__(self) -> None:
         for name in (
@@ -82,6 +87,7 @@ class RobotParams:
             raise ParameterError(
                 f"RobotParams.mass ({self.mass} kg) must exceed the two wheels ({2 * self.wheel_mass} kg)"
             )
+        check_limits(self)
 
     @property
     def max_wheel_speed(self) -> float:

@@ -28,11 +28,15 @@ import mujoco
 import numpy as np
 
 from iaco_dwa.errors import ParameterError
+from iaco_dwa.limits import WHY_DISTANCE, check_limits, limited
 from sim.robot import element_id, raw_mujoco, robot_prefix
 
 __all__ = ["RangeRingParams", "RangeScanner", "Scan", "ring_angles"]
 
 _RING_NAME = re.compile(r"range(\d+)")
+#: Why a ring has at most 4096 rays: 0.09 deg apart, finer than planar lidars (0.25 deg and coarser) and than
+#: the Kinect's 640 columns over 58.5 deg; every ray is cast at control rate and logged each tick.
+WHY_RAYS = "0.09 deg apart, finer than any planar lidar; every ray is cast and logged each tick"
 
 
 @dataclass(frozen=True)
@@ -53,12 +57,14 @@ class RangeRingParams:
         dropout: Probability that a ray returns nothing [-].
     """
 
-    count: int = 72  # [-]
-    fov: float = 2.0 * math.pi  # [rad]
-    min_range: float = 0.5  # [m]
-    max_range: float = 6.0  # [m]
-    noise_std: float = 0.0  # [m]
-    dropout: float = 0.0  # [-]
+    count: int = limited(72, 1, 4096, "-", WHY_RAYS)  # [-]
+    fov: float = limited(
+        2.0 * math.pi, 0, 2.0 * math.pi + 1e-12, "rad", "at most a full circle", open_lo=True
+    )
+    min_range: float = limited(0.5, 0, 100, "m", WHY_DISTANCE)  # [m]
+    max_range: float = limited(6.0, 0, 100, "m", WHY_DISTANCE, open_lo=True)  # [m]
+    noise_std: float = limited(0.0, 0, 10, "m", "noise of 10 m hides every indoor obstacle")  # [m]
+    dropout: float = limited(0.0, 0, 1, "-", "a probability; 1 would be a blind sensor", open_hi=True)  # [-]
 
     def __post_init__(self) -> None:
         if not isinstance(self.count, int) or isinstance(self.count, bool) or self.count < 1:
@@ -75,6 +81,7 @@ class RangeRingParams:
             raise ParameterError(f"RangeRingParams.noise_std must be >= 0 m, got {self.noise_std!r}")
         if not math.isfinite(self.dropout) or not 0.0 <= self.dropout < 1.0:
             raise ParameterError(f"RangeRingParams.dropout must lie in [0, 1), got {self.dropout!r}")
+        check_limits(self)
 
     @property
     def full_circle(self) -> bool:

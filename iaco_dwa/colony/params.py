@@ -9,6 +9,11 @@ from typing import Any
 import numpy as np
 
 from iaco_dwa.errors import ParameterError
+from iaco_dwa.limits import WHY_SIZE, check_limits, limited
+
+WHY_EXPONENT = "an exponent of Eq (2): at 100 the choice is already greedy, and powers grow towards overflow"
+WHY_RATE = "an evaporation rate (Eq 8)"
+WHY_SCALE = "a pheromone scale: a million times the default changes nothing but the round-off"
 
 __all__ = ["HAVE_NUMBA", "ACOParams"]
 
@@ -65,25 +70,27 @@ class ACOParams:
         backend: Ant-walk back-end: ``"auto"`` (numba if installed), ``"numba"`` or ``"numpy"``.
     """
 
-    n_ants: int = 50  # [-]
-    n_iterations: int = 100  # [-]
-    alpha: float = 1.0  # [-]
-    beta: float = 7.0  # [-]
-    lam: float = 1.0  # [-]
-    rho: float = 0.3  # [-]
-    rho_min: float = 0.2  # [-]
-    rho_max: float = 0.5  # [-]
-    Q: float = 1.0  # [m]
-    q0: float = 0.0  # [-]
-    tau0: float | None = None  # [-]
-    tau_min: float = 0.05  # [x tau0]
-    tau_max: float = 20.0  # [x tau0]
-    mu_min: float = 0.05  # [-]
+    n_ants: int = limited(
+        50, 1, 10_000, "-", "200x the paper's 50; the colony's memory grows with it (work limits)"
+    )
+    n_iterations: int = limited(100, 1, 100_000, "-", "1000x the paper's 100 (see the work limits)")
+    alpha: float = limited(1.0, 0, 100, "-", WHY_EXPONENT)
+    beta: float = limited(7.0, 0, 100, "-", WHY_EXPONENT)
+    lam: float = limited(1.0, 0, 100, "-", WHY_EXPONENT)
+    rho: float = limited(0.3, 0, 1, "-", WHY_RATE, open_lo=True, open_hi=True)
+    rho_min: float = limited(0.2, 0, 1, "-", WHY_RATE, open_lo=True, open_hi=True)
+    rho_max: float = limited(0.5, 0, 1, "-", WHY_RATE, open_lo=True, open_hi=True)
+    Q: float = limited(1.0, 0, 1e6, "m", WHY_SCALE, open_lo=True)
+    q0: float = limited(0.0, 0, 1, "-", "a probability")
+    tau0: float | None = limited(None, 0, 1e6, "-", WHY_SCALE, open_lo=True)
+    tau_min: float = limited(0.05, 0, 1, "x tau0", "a floor at most the initial pheromone", open_lo=True)
+    tau_max: float = limited(20.0, 1, 1e6, "x tau0", WHY_SCALE)
+    mu_min: float = limited(0.05, 0, 1, "-", "a floor of the angle factor, itself in [0, 1]", open_lo=True)
     dead_end: str = "drop"
     shortcut: bool = False
     mu_mode: str = "x_axis"
     corner_cutting: bool = False
-    robot_radius: float = 0.175  # [m]
+    robot_radius: float = limited(0.175, 0, 5, "m", WHY_SIZE)
     angle_heuristic: bool = True
     adaptive_q0: bool = True
     reward_punish: bool = True
@@ -91,7 +98,7 @@ class ACOParams:
     optimise_path: bool = True
     elitist: bool = True
     smoothing: str = "greedy"
-    candidates: int = 1  # [-]
+    candidates: int = limited(1, 1, 1000, "-", "each candidate is key-node optimised: 1000 is minutes")
     backend: str = "auto"
 
     def __post_init__(self) -> None:
@@ -142,6 +149,7 @@ class ACOParams:
             raise ParameterError(f"ACOParams.backend must be auto, numba or numpy, got {self.backend!r}")
         if self.backend == "numba" and not HAVE_NUMBA:
             raise ParameterError("ACOParams.backend='numba' but numba is not installed")
+        check_limits(self)
 
     @classmethod
     def iaco(cls, **overrides: Any) -> ACOParams:

@@ -19,6 +19,7 @@ from iaco_dwa.colony.params import ACOParams
 from iaco_dwa.colony.walk import _get_shortcut, _get_walk, _recount_lengths
 from iaco_dwa.errors import ParameterError
 from iaco_dwa.gridgraph import STEP, GridGraph
+from iaco_dwa.work import check_colony_work
 
 __all__ = ["ColonyRun", "run_colony"]
 
@@ -188,8 +189,13 @@ def _update(
 def run_colony(
     graph: GridGraph, start: int, goal: int, params: ACOParams, rng: np.random.Generator
 ) -> ColonyRun:
-    """Run ``n_iterations`` iterations of ``n_ants`` ants from node ``start`` to node ``goal``."""
+    """Run ``n_iterations`` iterations of ``n_ants`` ants from node ``start`` to node ``goal``.
+
+    Raises:
+        ParameterError: if the run would exceed the colony's work limits (:func:`iaco_dwa.work.check_colony_work`).
+    """
     p = params
+    check_colony_work(p, graph.n)
     res = graph.grid.resolution
     n = graph.n
     nbr = graph.nbr

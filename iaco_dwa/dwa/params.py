@@ -8,6 +8,21 @@ from dataclasses import dataclass
 import numpy as np
 
 from iaco_dwa.errors import ParameterError
+from iaco_dwa.limits import (
+    SPEED,
+    TURN,
+    WHY_ACCEL,
+    WHY_DISTANCE,
+    WHY_DT,
+    WHY_HORIZON,
+    WHY_RES,
+    WHY_SIZE,
+    WHY_SPEED,
+    WHY_TURN,
+    check_limits,
+    limited,
+)
+from iaco_dwa.work import check_dwa_work
 
 __all__ = ["DWAParams", "DWAWeights", "RobotState", "wrap_angle"]
 
@@ -24,30 +39,41 @@ class DWAParams:
     Angles are stored in radians; the defaults are Table 3's degrees converted.
     """
 
-    v_max: float = 0.5  # [m/s] maximum linear speed
-    v_min: float = 0.0  # [m/s] minimum linear speed (0: no reversing)
-    accel_v: float = 0.2  # [m/s^2] linear acceleration limit v_a
-    w_max: float = math.radians(20.0)  # [rad/s] maximum |angular speed| (20 deg/s)
-    accel_w: float = math.radians(50.0)  # [rad/s^2] angular acceleration limit w_a (50 deg/s^2)
-    v_resolution: float = 0.01  # [m/s] linear velocity resolution
-    w_resolution: float = math.radians(1.0)  # [rad/s] angular velocity resolution (1 deg/s)
-    dt: float = 0.1  # [s] time resolution: rollout step and control period of the window
-    horizon: float = 3.0  # [s] forecast period
-    robot_radius: float = 0.175  # [m] collision radius of the robot disc (QBot 2e: 0.35 m diameter)
-    clearance_cap: float = 1.0  # [m] the Dist critic saturates at this clearance
-    clearance_stride: int = 1  # [steps] sampled fallback only (sweeps >= pi): check every this many steps
+    # limits (iaco_dwa.limits, docs/parameters.md): practical bounds far outside every run; the window's work
+    # (candidates x rollout steps) is bounded as a whole in __post_init__ (iaco_dwa.work)
+    v_max: float = limited(0.5, 0, SPEED, "m/s", WHY_SPEED, open_lo=True)  # maximum linear speed
+    v_min: float = limited(
+        0.0, -SPEED, 0, "m/s", "reversing no faster than the forward limit"
+    )  # (0: no reversing)
+    accel_v: float = limited(0.2, 0, 50, "m/s^2", WHY_ACCEL, open_lo=True)  # linear acceleration limit v_a
+    w_max: float = limited(
+        math.radians(20.0), 0, TURN, "rad/s", WHY_TURN, open_lo=True
+    )  # max |angular speed|
+    accel_w: float = limited(
+        math.radians(50.0), 0, 200, "rad/s^2", WHY_ACCEL, open_lo=True
+    )  # w_a (50 deg/s^2)
+    v_resolution: float = limited(0.01, 1e-4, SPEED, "m/s", WHY_RES)  # linear velocity resolution
+    w_resolution: float = limited(math.radians(1.0), 1e-4, TURN, "rad/s", WHY_RES)  # (1 deg/s)
+    # [s] time resolution: rollout step and control period of the window
+    dt: float = limited(0.1, 1e-4, 1.0, "s", WHY_DT)
+    horizon: float = limited(3.0, 0, 60, "s", WHY_HORIZON, open_lo=True)  # [s] forecast period
+    # [m] collision radius of the robot disc (QBot 2e: 0.35 m diameter)
+    robot_radius: float = limited(0.175, 0, 5, "m", WHY_SIZE)
+    clearance_cap: float = limited(1.0, 0, 100, "m", WHY_DISTANCE)  # [m] the Dist critic saturates here
+    # [steps] sampled fallback only (sweeps >= pi): check every this many steps
+    clearance_stride: int = limited(1, 1, 100_000, "steps", "no more than the rollout steps can be")
     normalisation: str = "sum"  # delta of Eq (9): "sum" (score / sum over candidates) or "minmax"
     velocity_score: str = (
         "abs"  # Vel of Eq (9): "abs" (|v|) or "forward" (max(v, 0): reversing earns nothing)
     )
-    moving_step: float = 0.05  # [s] time step of the check against moving obstacles (moving_clearance)
+    # [s] time step of the check against moving obstacles (moving_clearance)
+    moving_step: float = limited(0.05, 1e-3, 10, "s", WHY_DT, open_lo=False)
     # [s] the check against moving obstacles goes on this long past the horizon, the robot standing where its
     # path ended (0: off; not part of the paper): a path that ends in a walker's way is refused although the
     # walker gets there only after the horizon
-    moving_rest: float = 0.0
-    berth_speed: float = (
-        0.1  # [m/s] MovingPoints.berth is kept only while a candidate that keeps it is this fast
-    )
+    moving_rest: float = limited(0.0, 0, 60, "s", WHY_HORIZON)
+    # [m/s] MovingPoints.berth is kept only while a candidate that keeps it is this fast
+    berth_speed: float = limited(0.1, 0, SPEED, "m/s", WHY_SPEED)
 
     def __post_init__(self) -> None:
         positive = ("v_max", "accel_v", "w_max", "accel_w", "v_resolution", "w_resolution", "dt", "horizon")
@@ -88,6 +114,8 @@ class DWAParams:
             raise ParameterError(
                 f"DWAParams.normalisation must be 'sum' or 'minmax', got {self.normalisation!r}"
             )
+        check_limits(self)
+        check_dwa_work(self)
 
     @property
     def steps(self) -> int:

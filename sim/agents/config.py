@@ -17,6 +17,20 @@ from iaco_dwa.dwa import DWAParams
 from iaco_dwa.errors import ParameterError
 from iaco_dwa.follower import FollowerParams
 from iaco_dwa.hybrid import SubgoalParams
+from iaco_dwa.limits import (
+    SPEED,
+    WHY_ANGLE,
+    WHY_DISTANCE,
+    WHY_SIZE,
+    WHY_SPEED,
+    WHY_TIME,
+    check_limits,
+    limited,
+)
+
+#: Why ``agent.predict_s`` is at most 10 s: a walker's straight line is a guess beyond a few seconds (2 s is
+#: used), and in ``"strip"`` mode every hit is copied once per 0.25 s of it.
+WHY_PREDICT = "a walker's straight line is a guess beyond seconds; strips copy every hit per 0.25 s"
 
 __all__ = [
     "QBOT_DWA",
@@ -319,34 +333,38 @@ class AgentConfig:
     dwa: DWAParams = field(default_factory=lambda: QBOT_DWA)
     subgoal: SubgoalParams = field(default_factory=SubgoalParams)
     follower: FollowerParams = field(default_factory=FollowerParams)
-    robot_radius: float = 0.175  # [m]
-    safety_margin: float = 0.10  # [m]
-    max_candidates_logged: int = 40
-    shortcut_slack: float = 0.5  # [-]
-    memory_s: float = 10.0  # [s]
-    memory_blind: float = 0.6  # [m]
-    recovery_after: float = 1.5  # [s]
-    recovery_heading: float = math.radians(15.0)  # [rad]
-    replan_after: float = 0.0  # [s]
-    replan_progress: float = 0.3  # [m]
-    replan_near: float = 0.1  # [m]
-    predict_s: float = 0.0  # [s]
-    sharp_turn: float = 0.0  # [rad]
-    sharp_turn_exit: float = math.radians(5.0)  # [rad]
-    crawl_speed: float = 0.0  # [m/s]
-    crawl_turn: float = math.radians(20.0)  # [rad]
-    sharp_turn_moving_gap: float = 0.0  # [m]
+    robot_radius: float = limited(0.175, 0, 5, "m", WHY_SIZE, open_lo=True)  # [m]
+    safety_margin: float = limited(0.10, 0, 5, "m", WHY_SIZE)  # [m]
+    max_candidates_logged: int = limited(40, 0, 10_000, "-", "every one is written to the log each tick")
+    shortcut_slack: float = limited(0.5, 0, 1, "-", "a share of safety_margin")  # [-]
+    memory_s: float = limited(10.0, 0, 3600, "s", WHY_TIME)  # [s]
+    memory_blind: float = limited(0.6, 0, 100, "m", WHY_DISTANCE)  # [m]
+    recovery_after: float = limited(1.5, 0, math.inf, "s", "inf: never")  # [s]
+    recovery_heading: float = limited(math.radians(15.0), 0, math.pi, "rad", WHY_ANGLE)  # [rad]
+    replan_after: float = limited(0.0, 0, 3600, "s", WHY_TIME)  # [s]
+    replan_progress: float = limited(0.3, 0, 100, "m", WHY_DISTANCE)  # [m]
+    replan_near: float = limited(0.1, 0, 100, "m", WHY_DISTANCE)  # [m]
+    predict_s: float = limited(0.0, 0, 10, "s", WHY_PREDICT)  # [s]
+    sharp_turn: float = limited(0.0, 0, math.pi, "rad", WHY_ANGLE)  # [rad]
+    sharp_turn_exit: float = limited(math.radians(5.0), 0, math.pi, "rad", WHY_ANGLE, open_lo=True)  # [rad]
+    crawl_speed: float = limited(0.0, 0, SPEED, "m/s", WHY_SPEED)  # [m/s]
+    crawl_turn: float = limited(math.radians(20.0), 0, math.pi, "rad", WHY_ANGLE)  # [rad]
+    sharp_turn_moving_gap: float = limited(0.0, 0, 100, "m", WHY_DISTANCE)  # [m]
     predict_mode: str = "strip"
-    predict_margin: float = 0.05  # [m]
-    predict_map_margin: float = 0.1  # [m]
+    predict_margin: float = limited(0.05, 0, 10, "m", WHY_SIZE)  # [m]
+    predict_map_margin: float = limited(0.1, 0, 10, "m", WHY_SIZE)  # [m]
     predict_occlusion: bool = False
-    occlusion_reaction: float = 0.0  # [s]
-    occlusion_floor: float = 0.15  # [m/s]
-    occlusion_jump: float = 0.6  # [m]
-    phantom_speed: float = 0.5  # [m/s]
-    phantom_radius: float = 0.2  # [m]
+    occlusion_reaction: float = limited(
+        0.0, 0, 60, "s", "a reaction time of a minute stops the robot at every corner"
+    )
+    occlusion_floor: float = limited(0.15, 0, SPEED, "m/s", WHY_SPEED)  # [m/s]
+    occlusion_jump: float = limited(0.6, 0, 100, "m", WHY_DISTANCE)  # [m]
+    phantom_speed: float = limited(
+        0.5, 0, 10, "m/s", "faster than a sprinting person (about 10 m/s)"
+    )  # [m/s]
+    phantom_radius: float = limited(0.2, 0, 10, "m", WHY_SIZE)  # [m]
     occlusion_by_movers: bool = True
-    standing_berth: float = 0.0  # [m]
+    standing_berth: float = limited(0.0, 0, 10, "m", WHY_SIZE)  # [m]
 
     def __post_init__(self) -> None:
         self.groups()  # every behaviour's group validates its own fields
@@ -359,6 +377,7 @@ class AgentConfig:
             raise ParameterError(f"robot_radius must be positive, got {self.robot_radius!r}")
         if not (math.isfinite(self.safety_margin) and self.safety_margin >= 0):
             raise ParameterError(f"safety_margin must be >= 0, got {self.safety_margin!r}")
+        check_limits(self)
 
     def groups(self) -> tuple[object, ...]:
         """Every behaviour's config group, built (and so validated) from the flat fields."""
