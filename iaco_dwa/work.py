@@ -38,9 +38,10 @@ DWA_POINTS = 250_000
 #: bytes): 4 GiB, a quarter of a 16 GB machine, leaves room for MuJoCo and a second sweep worker. The
 #: defaults on a 1000 x 1000 map need 0.85 GB.
 COLONY_BYTES = 4 * 2**30
-#: Ant walks of one colony run (ants x iterations): 10 million, 2,000x the paper's 50 x 100; a walk costs at
-#: least one step per cell of its path, so this is hours on a small map already.
-COLONY_WALKS = 10_000_000
+#: Ant walks of one colony run (ants x iterations): one million, 200x the paper's 50 x 100; a walk costs at
+#: least one step per cell of its path (and each iteration a pheromone update of the whole map), so a run at
+#: the limit is long even on a 20 x 20 map.
+COLONY_WALKS = 1_000_000
 #: Bytes read from a map file: 64 MiB, 60x the largest MovingAI map of the benchmarks (1024 x 1024 cells as
 #: text is about 1 MB); a larger "map" (``/dev/zero``, a disk image) is refused instead of read into memory.
 MAP_FILE_BYTES = 64 * 2**20

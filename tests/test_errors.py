@@ -295,3 +295,48 @@ def test_cli_plan_on_random_maps_never_tracebacks(
     assert code in (0, 1, 2)
     if code == 2:
         assert err.getvalue().count("\n") == 1 and err.getvalue().startswith("iaco-dwa: error: ")
+
+
+# ------------------------------------------------------------------ unbounded inputs (issue 16: limits, work)
+@pytest.mark.parametrize(
+    ("params", "needle"),
+    [
+        ('"dwa.horizon" = 1e6', "DWAParams.horizon must lie in (0, 60] s"),
+        ('"dwa.v_resolution" = 1e-9', "DWAParams.v_resolution must lie in [0.0001, 5] m/s"),
+        ('"dwa.dt" = 1e-9', "DWAParams.dt must lie in [0.0001, 1] s"),
+        ('"dwa.v_resolution" = 1e-4\n"dwa.horizon" = 30.0', "one DWA decision would roll out"),
+        ('"scan.count" = 10000000', "RangeRingParams.count must lie in [1, 4096]"),
+        ('"episode.physics_dt" = 1e-9', "EpisodeOptions.physics_dt must lie in [0.0001, 0.01] s"),
+        ('"aco.n_ants" = 1000000000', "ACOParams.n_ants must lie in [1, 10000]"),
+        ('"aco.n_ants" = 10000\n"aco.n_iterations" = 1000', "aco.n_ants x aco.n_iterations"),
+        ('"episode.control_dt" = 1.0', "episode.control_dt (1 s) is longer than time_limit (0.5 s)"),
+        ('"episode.physics_dt" = 1e-4', "physics steps (limit 10,000,000)"),
+    ],
+)
+def test_unbounded_parameters_are_refused_before_the_run(
+    work: Path, params: str, needle: str, capsys
+) -> None:  # type: ignore[no-untyped-def]
+    # 0.5 s: shorter than the control period asked for; 3000 s at 0.1 ms: 30 million physics steps
+    limit = "0.5" if "control_dt" in params else "3000.0" if params.endswith("1e-4") else "5.0"
+    (work / "s.toml").write_text(SCENARIO + f"time_limit = {limit}\n[params]\n{params}\n")
+    _one_line_exit_2(["run", "s.toml", "--quiet", "--log", "new.mcap"], needle, capsys)
+    assert not (work / "new.mcap").exists()
+
+
+def test_a_device_as_map_is_refused_after_a_bounded_read(work: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    _one_line_exit_2(
+        ["plan", "--map", "/dev/zero", "--start", "0,0", "--goal", "1,1"], "too large for a map file", capsys
+    )
+    (work / "s.toml").write_text(SCENARIO.replace("ok.txt", "/dev/zero"))
+    _one_line_exit_2(["run", "s.toml", "--quiet"], "/dev/zero: larger than 64 MiB", capsys)
+
+
+def test_a_map_too_dense_for_a_scene_is_refused_before_it_is_built(work: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    import numpy as np
+
+    occ = np.random.default_rng(0).random((1000, 1000)) < 0.05
+    occ[:10, :10] = False
+    (work / "dense.txt").write_text("\n".join(" ".join("1" if v else "0" for v in row) for row in occ) + "\n")
+    toml = 'map = "dense.txt"\nresolution = 0.05\nwalls = false\nstart = [0.25, 49.75, 0.0]\ngoal = [0.3, 49.7]\n'
+    (work / "s.toml").write_text(toml)
+    _one_line_exit_2(["run", "s.toml", "--quiet"], "boxes in the MuJoCo scene (limit 20,000)", capsys)

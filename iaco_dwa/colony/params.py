@@ -73,7 +73,7 @@ class ACOParams:
     n_ants: int = limited(
         50, 1, 10_000, "-", "200x the paper's 50; the colony's memory grows with it (work limits)"
     )
-    n_iterations: int = limited(100, 1, 100_000, "-", "1000x the paper's 100 (see the work limits)")
+    n_iterations: int = limited(100, 1, 10_000, "-", "100x the paper's 100 (see the work limits)")
     alpha: float = limited(1.0, 0, 100, "-", WHY_EXPONENT)
     beta: float = limited(7.0, 0, 100, "-", WHY_EXPONENT)
     lam: float = limited(1.0, 0, 100, "-", WHY_EXPONENT)
