@@ -256,8 +256,9 @@ def test_a_100x100_grid_builds_well_under_a_second() -> None:
     occ[45:55, 45:55] = False
     grid = GridMap(occ, resolution=0.1)
     build_scene(grid, (5.0, 5.0, 0.0))  # warm the robot-file cache
-    t0 = time.perf_counter()
+    # CPU time of this process, not wall time: other work on a loaded machine must not fail the bound
+    t0 = time.process_time()
     m = compile_scene(build_scene(grid, (5.0, 5.0, 0.0)))
-    assert time.perf_counter() - t0 < 0.5
+    assert time.process_time() - t0 < 0.5
     back = rasterise_boxes(_obstacle_boxes(m), grid.extent, grid.resolution, "back")
     assert np.array_equal(back.occupancy, grid.occupancy)
