@@ -2,19 +2,38 @@
 
 Every file an experiment writes goes through :func:`write_bytes` (or its text/figure forms): the content is
 written to a temporary file in the same folder and renamed into place, so a crash leaves either the old file
-or the new one, never half of one. An existing file is kept unless ``force`` is given.
+or the new one, never half of one. An existing file is kept unless ``force`` is given. What is not a regular
+file (a folder, a device node, a FIFO, a socket) is never replaced, with ``force`` or without, and two outputs
+of one command that resolve to the same file (the same name, a relative and an absolute path, a symlink) are
+refused before any work is done (:func:`check_outputs`).
+
+The writers that stream into a file (the MCAP log, :class:`sim.log.EpisodeLog`; the mp4,
+:class:`sim.render.VideoRecorder`) follow the same rule with a temporary name of their own beside the target
+(:func:`partial_path`: ``run.mcap`` -> ``.run.partial.mcap``), renamed into place when they finish.
 """
 
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 from iaco_dwa.errors import IacoDwaError
 
-__all__ = ["OutputError", "check_writable", "ensure_dir", "write_bytes", "write_figure", "write_text"]
+__all__ = [
+    "OutputError",
+    "check_outputs",
+    "check_regular",
+    "check_writable",
+    "ensure_dir",
+    "partial_path",
+    "write_bytes",
+    "write_figure",
+    "write_text",
+]
 
 
 class OutputError(IacoDwaError):
@@ -33,11 +52,64 @@ def ensure_dir(path: str | Path) -> Path:
     return p
 
 
+def partial_path(path: str | Path) -> Path:
+    """The temporary name a streaming writer uses beside ``path`` until it finishes: ``.STEM.partial.SUFFIX``.
+
+    ``runs/a/run.mcap`` -> ``runs/a/.run.partial.mcap``; ``v.mp4`` -> ``.v.partial.mp4``. A hidden name with
+    the real suffix, so a crash leaves the earlier file untouched and the cut one where ``inspect --recover``
+    (or ffmpeg, for a video) finds it.
+    """
+    p = Path(path)
+    return p.with_name(f".{p.stem}.partial{p.suffix}")
+
+
+def check_regular(path: str | Path) -> None:
+    """Raise :class:`OutputError` if ``path`` exists and is not a regular file (``force`` does not matter)."""
+    p = Path(path)
+    try:
+        mode = os.stat(p).st_mode
+    except OSError:
+        return  # missing (or a dangling symlink): a new file is made
+    if stat.S_ISDIR(mode):
+        raise OutputError(f"{p}: is a folder, not a file")
+    if not stat.S_ISREG(mode):
+        kind = (
+            "a FIFO" if stat.S_ISFIFO(mode)
+            else "a device node" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode)
+            else "a socket" if stat.S_ISSOCK(mode) else "not a regular file"
+        )  # fmt: skip
+        raise OutputError(
+            f"{p}: is {kind}, not a regular file; an output never replaces it (not even with --force)"
+        )
+
+
+def check_outputs(outputs: Mapping[str, str | Path | None], force: bool = False) -> None:
+    """Check every output of one command before any work: each writable, no two the same file.
+
+    Args:
+        outputs: ``{"--log": path, "--video": path, ...}``; None values are skipped.
+        force: Existing regular files may be replaced.
+
+    Raises:
+        OutputError: the first output at fault, naming it (two outputs that resolve to one file name both).
+    """
+    seen: dict[str, str] = {}
+    for flag, path in outputs.items():
+        if path is None:
+            continue
+        check_writable(path, force=force)
+        key = os.path.realpath(path)
+        if key in seen:
+            raise OutputError(
+                f"{path}: {seen[key]} and {flag} are the same file; give each output its own name"
+            )
+        seen[key] = flag
+
+
 def check_writable(path: str | Path, force: bool = False) -> Path:
     """Raise :class:`OutputError` unless ``path`` may be written now (before any work is done)."""
     p = Path(path)
-    if p.is_dir():
-        raise OutputError(f"{p}: is a folder, not a file")
+    check_regular(p)
     if p.exists() and not force:
         raise OutputError(f"{p}: exists already (pass --force to overwrite it)")
     folder = ensure_dir(p.parent if str(p.parent) else Path("."))
@@ -55,6 +127,7 @@ def check_writable(path: str | Path, force: bool = False) -> Path:
 def write_bytes(path: str | Path, data: bytes, force: bool = True) -> Path:
     """Atomically write ``data`` to ``path`` (temporary file + rename)."""
     p = Path(path)
+    check_regular(p)
     if p.exists() and not force:
         raise OutputError(f"{p}: exists already (pass --force to overwrite it)")
     folder = ensure_dir(p.parent if str(p.parent) else Path("."))

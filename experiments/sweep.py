@@ -129,7 +129,7 @@ def load_sweep(path: str | Path) -> SweepConfig:
 
     p = Path(path)
     try:
-        doc = tomllib.loads(p.read_text(encoding="utf-8"))
+        doc = tomllib.loads(p.read_text(encoding="utf-8-sig"))
     except FileNotFoundError:
         raise ScenarioError(f"{p}: no such sweep file") from None
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as e:
@@ -164,6 +164,8 @@ def load_sweep(path: str | Path) -> SweepConfig:
         seeds = list(seeds_raw)
     else:
         raise ScenarioError(f"{where}: 'seeds' must be a count >= 1 or a list of whole numbers")
+    if any(v < 0 for v in seeds):
+        raise ScenarioError(f"{where}: 'seeds' must be whole numbers >= 0, got {min(seeds)}")
     tl = doc.get("time_limit")
     if tl is not None and (isinstance(tl, bool) or not isinstance(tl, int | float) or not tl > 0):
         raise ScenarioError(f"{where}: 'time_limit' must be a positive number of seconds")

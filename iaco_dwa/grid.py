@@ -520,7 +520,7 @@ def load_map(
     except OSError as e:
         raise MapError(f"{p}: cannot read the map file ({e.strerror})") from None
     try:
-        text = raw.decode("utf-8")
+        text = raw.decode("utf-8-sig")  # a UTF-8 BOM (Windows editors) is dropped, not an unknown character
     except UnicodeDecodeError as e:
         raise MapError(f"{p}: not a text file (byte {e.start} is not UTF-8)") from None
     if "\x00" in text:

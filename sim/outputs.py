@@ -38,11 +38,14 @@ class Outputs:
     video_error: str = ""
 
     def abort(self) -> None:
-        """Close what is open after an error (the log says ``aborted``)."""
-        if self.logger is not None:
-            self.logger.close({"outcome": "aborted"})
-        if self.recorder is not None:
-            self.recorder.close()
+        """Close what is open after an error or an interrupt: the log is finished with the outcome
+        ``aborted``, the partial video is removed (an earlier video of that name stays)."""
+        try:
+            if self.logger is not None:
+                self.logger.close({"outcome": "aborted"})
+        finally:
+            if self.recorder is not None:
+                self.recorder.discard()
 
 
 def open_log(

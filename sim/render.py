@@ -2,7 +2,8 @@
 
 * GL backend: ``MUJOCO_GL`` (``egl`` by default, ``osmesa`` when asked; ``glfw``/``glx`` need a display).
   MuJoCo reads the variable once, when ``mujoco`` is first imported, so it must be set before that: importing
-  this module sets the default ``egl`` if the variable is unset and ``mujoco`` is not imported yet. EGL and
+  the package ``sim`` normalises it (:mod:`sim.gl_env`: ``egl`` when unset or empty, lower case), and a mujoco
+  imported earlier with another backend is refused with a :class:`RenderError`, not an abort. EGL and
   OSMesa both run on the CPU here (Mesa llvmpipe / softpipe). The GL context is made in the process that
   renders (a context does not survive ``fork``) and every renderer is closed explicitly: one left open at
   exit fails inside the GL library's shutdown.
@@ -23,7 +24,6 @@
 from __future__ import annotations
 
 import os
-import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,12 +32,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from iaco_dwa.errors import IacoDwaError
+from sim.gl_env import mujoco_backend
 
 if TYPE_CHECKING:
     import mujoco
-
-if "mujoco" not in sys.modules:
-    os.environ.setdefault("MUJOCO_GL", "egl")
 
 __all__ = [
     "GL_BACKENDS",
@@ -95,6 +93,21 @@ def _mujoco() -> Any:
     return mujoco
 
 
+def _check_imported_backend(backend: str) -> None:
+    """Refuse, in one line, a MuJoCo that was imported with another backend than ``MUJOCO_GL`` says now.
+
+    That happens when the caller imported ``mujoco`` before ``sim`` (which sets ``MUJOCO_GL``,
+    :mod:`sim.gl_env`): without ``MUJOCO_GL`` MuJoCo chose GLFW, and making a renderer without a display
+    aborts the whole process (libc++abi) instead of raising.
+    """
+    chosen = mujoco_backend()
+    if chosen and chosen != backend:
+        raise RenderError(
+            f"offscreen rendering unavailable (MUJOCO_GL={backend}): mujoco was imported before sim, with the "
+            f"{chosen} backend; set MUJOCO_GL={backend} before importing mujoco (or import sim first)"
+        )
+
+
 def _renderer(
     model: Any, width: int, height: int, shadow_size: int | None = None, multisamples: int | None = None
 ) -> Any:
@@ -106,6 +119,7 @@ def _renderer(
     """
     backend = gl_backend()
     mujoco = _mujoco()
+    _check_imported_backend(backend)
     vis, quality = model.vis.global_, model.vis.quality
     saved = (vis.offwidth, vis.offheight, quality.shadowsize, quality.offsamples)
     vis.offwidth, vis.offheight = max(vis.offwidth, width), max(vis.offheight, height)
@@ -266,6 +280,8 @@ class VideoRecorder:
         folder = self.path.parent if str(self.path.parent) else Path(".")
         if not folder.is_dir():
             raise RenderError(f"{self.path}: the folder {folder} does not exist")
+        if self.path.exists() and not self.path.is_file():
+            raise RenderError(f"{self.path}: is not a regular file; the video never replaces it")
         self.width, self.height, self.fps = width, height, float(fps)
         if path_style not in ("line", "capsule"):
             raise RenderError(f"path_style must be 'line' or 'capsule', got {path_style!r}")
@@ -293,6 +309,9 @@ class VideoRecorder:
                 output_params=["-crf", "20", "-preset", "veryfast", "-movflags", "+faststart"],
             )
             self._writer.send(None)  # start ffmpeg now, so a failure shows here and not at the first frame
+            # imageio-ffmpeg does not look at ffmpeg's exit status: keep the process to check it in close()
+            gen_frame = getattr(self._writer, "gi_frame", None)
+            self._proc = gen_frame.f_locals.get("p") if gen_frame is not None else None
         except Exception as e:
             self._renderer.close()
             raise RenderError(f"{self.path}: cannot start the video encoder ({e})") from None
@@ -349,10 +368,32 @@ class VideoRecorder:
         self.frames += 1
         return img
 
-    def close(self) -> VideoInfo:
-        """Finish the mp4, close the renderer (always) and rename the file into place."""
+    def discard(self) -> None:
+        """Stop without a video (an interrupted episode): close ffmpeg and the renderer, remove the partial file.
+
+        An earlier file at ``path`` is left as it was.
+        """
         if self._closed:
-            assert self.info is not None
+            return
+        self._closed = True
+        try:
+            self._writer.close()
+        except Exception:
+            pass
+        finally:
+            self._renderer.close()
+            self._tmp.unlink(missing_ok=True)
+
+    def close(self) -> VideoInfo:
+        """Finish the mp4, close the renderer (always) and rename the file into place.
+
+        Raises:
+            RenderError: ffmpeg failed (a full disk: "Error writing trailer"); the partial file is removed and
+                an earlier file at ``path`` is left as it was.
+        """
+        if self._closed:
+            if self.info is None:
+                raise RenderError(f"{self.path}: the video was discarded or failed; nothing was written")
             return self.info
         self._closed = True
         try:
@@ -362,9 +403,21 @@ class VideoRecorder:
             raise RenderError(f"{self.path}: the video encoder failed ({e})") from None
         finally:
             self._renderer.close()
+        code = getattr(self._proc, "returncode", 0)
+        if code not in (0, None) or (self.frames and not self._tmp.is_file()):
+            self._tmp.unlink(missing_ok=True)  # e.g. "Error writing trailer" on a full disk
+            raise RenderError(
+                f"{self.path}: the video encoder failed (ffmpeg exit code {code}); no video written"
+            )
         if self.frames == 0:
             self._tmp.unlink(missing_ok=True)
         else:
-            os.replace(self._tmp, self.path)
+            try:
+                os.replace(self._tmp, self.path)
+            except OSError as e:
+                self._tmp.unlink(missing_ok=True)
+                raise RenderError(
+                    f"{self.path}: cannot move the video into place ({e.strerror or e})"
+                ) from None
         self.info = VideoInfo(self.path, self.frames, self.width, self.height, self.fps, self.dropped)
         return self.info

@@ -99,6 +99,8 @@ class Scenario:
             raise ScenarioError(
                 f"{where}: unknown planner {self.planner!r} (known: {', '.join(PLANNER_NAMES)})"
             )
+        if isinstance(self.seed, bool) or not hasattr(self.seed, "__index__") or self.seed.__index__() < 0:
+            raise ScenarioError(f"{where}: seed must be a whole number >= 0, got {self.seed!r}")
         for label, value in (("goal_tolerance", self.goal_tolerance), ("time_limit", self.time_limit)):
             if not (math.isfinite(value) and value > 0):
                 raise ScenarioError(f"{where}: {label} must be a positive number, got {value!r}")
@@ -180,7 +182,7 @@ def _read_toml(p: Path) -> dict[str, Any]:
     except OSError as e:
         raise ScenarioError(f"{p}: cannot read the scenario file ({e.strerror or e})") from None
     try:
-        return tomllib.loads(raw.decode("utf-8"))
+        return tomllib.loads(raw.decode("utf-8-sig"))  # a UTF-8 BOM (Windows editors) is not an error
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as e:
         raise ScenarioError(f"{p}: not a valid TOML file ({e})") from None
 

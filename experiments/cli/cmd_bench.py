@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from experiments.cli.args import seed_arg
 from iaco_dwa.errors import ParameterError
 
 __all__ = ["register"]
@@ -28,7 +29,7 @@ def register(sub: Any) -> None:
     m.add_argument("--planners", default="iaco,iaco-bt,iaco-ls,aco,astar,anyangle",
                    help="comma-separated planner names")  # fmt: skip
     m.add_argument("--maps", default=None, help="only these map stems (comma-separated)")
-    m.add_argument("--seed", type=int, default=0, help="seed of the ant colonies (default 0)")
+    m.add_argument("--seed", type=seed_arg, default=0, help="seed of the ant colonies (default 0)")
     m.add_argument("--anyangle-max-free", type=int, default=2100,
                    help="any-angle only on maps with at most this many free cells (default 2100)")  # fmt: skip
     m.add_argument("--out", type=Path, default=Path("runs/movingai"), help="output folder")
@@ -40,7 +41,7 @@ def register(sub: Any) -> None:
     b.add_argument("--planners", default="iaco-dwa,astar-dwa,dwa-fixed", help="comma-separated agent names")
     b.add_argument("--limit", type=int, default=None, help="only the first N worlds")
     b.add_argument("--workers", type=int, default=1, help="processes (default 1)")
-    b.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
+    b.add_argument("--seed", type=seed_arg, default=0, help="episode seed (default 0)")
     b.add_argument("--v-top", type=float, default=None,
                    help="top speed for T_opt [m/s] (default: the QBot 2e's 0.7)")  # fmt: skip
     b.add_argument("--set", action="append", default=[], metavar="GROUP.FIELD=VALUE",

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from experiments import registry
+from experiments.cli.args import seed_arg
 
 __all__ = ["register"]
 
@@ -17,7 +18,7 @@ def register(sub: Any) -> None:
     for exp in registry.all_experiments().values():
         e = names.add_parser(exp.name, help=exp.summary, description=exp.summary)
         e.add_argument("--out", type=Path, default=None, help="output folder (default: runs/NAME)")
-        e.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
+        e.add_argument("--seed", type=seed_arg, default=0, help="base seed, >= 0 (default 0)")
         e.add_argument("--force", action="store_true", help="overwrite earlier results in --out")
         if exp.add_args:
             exp.add_args(e)

@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+from experiments.cli.args import seed_arg
 from experiments.io import check_writable, write_figure
 from experiments.tables import Column, to_terminal
 from iaco_dwa.errors import ParameterError
@@ -34,7 +35,7 @@ def register(sub: Any) -> None:
     p.add_argument("--start", required=True, help="start cell ROW,COL (row 0 at the top)")
     p.add_argument("--goal", required=True, help="goal cell ROW,COL")
     p.add_argument("--algo", default="iaco", choices=sorted(PLANNERS), help="planner (default iaco)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the ant colonies (default 0)")
+    p.add_argument("--seed", type=seed_arg, default=0, help="seed of the ant colonies (default 0)")
     p.add_argument("--resolution", type=float, default=1.0, help="cell side [m] (default 1)")
     p.add_argument("--png", type=Path, default=None, help="also draw the map and the path into this PNG")
     p.add_argument("--force", action="store_true", help="overwrite an existing --png")

@@ -10,9 +10,10 @@ from typing import Any
 
 from tqdm import tqdm
 
+from experiments.cli.args import seed_arg
 from experiments.figures import save_episode_figure
 from experiments.gl import gl_problem
-from experiments.io import check_writable, write_text
+from experiments.io import OutputError, check_outputs, write_text
 from experiments.tables import Column, to_terminal
 from sim.agents import AGENTS
 from sim.scenarios import get_scenario
@@ -37,7 +38,9 @@ def register(sub: Any) -> None:
     p = sub.add_parser("run", help="run one closed-loop episode in MuJoCo")
     p.add_argument("scenario", help="a registered scenario (iaco-dwa scenarios) or a .toml file")
     p.add_argument("--planner", choices=sorted(AGENTS), default=None, help="default: the scenario's")
-    p.add_argument("--seed", type=int, default=None, help="default: the scenario's")
+    p.add_argument(
+        "--seed", type=seed_arg, default=None, help="default: the scenario's (a whole number >= 0)"
+    )
     p.add_argument("--log", type=Path, default=None, help="write an MCAP log (open it in Foxglove)")
     p.add_argument("--video", type=Path, default=None, help="write an H.264 mp4 (needs EGL or OSMesa)")
     p.add_argument("--camera", default="top", help="video camera: top or chase (default top)")
@@ -50,12 +53,13 @@ def register(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     scenario = get_scenario(args.scenario)
+    outputs = {"--log": args.log, "--video": args.video, "--plot": args.plot, "--summary": args.summary}
+    check_outputs(outputs, force=args.force)  # every one writable, no two the same file, before any work
+    if args.video is not None and args.video.suffix.lower() != ".mp4":
+        raise OutputError(f"{args.video}: --video writes an H.264 mp4; give a file name ending in .mp4")
     if args.video is not None and gl_problem():
         print(f"iaco-dwa: notice: no video ({gl_problem()}); running without it", file=sys.stderr)
         args.video = None
-    for out in (args.log, args.video, args.plot, args.summary):
-        if out is not None:
-            check_writable(out, force=args.force)
     result = run_and_report(scenario, args.planner, args.seed, args.log, args.video, args.camera, args.quiet)
     if args.plot is not None:
         save_episode_figure(

@@ -46,8 +46,12 @@ Metadata records: ``episode`` (written first: scenario, parameters, seed as give
 :meth:`EpisodeLog.close`). MCAP metadata values are strings; :func:`read_log` turns outcome values that
 parse as JSON numbers/booleans back into numbers/booleans.
 
-Crash safety: the file is written in place (not atomically: a half-written log is worth more than none).
-Messages are collected in compressed chunks (lz4 by default) and the open chunk is written out
+Crash safety: the log is written to a temporary file beside its target, ``.STEM.partial.mcap``
+(:func:`partial_log_path`: ``runs/run.mcap`` -> ``runs/.run.partial.mcap``), and renamed into place when
+:meth:`EpisodeLog.close` has finished it, so an earlier file of that name stays whole until the new one is
+complete (a rerun with ``--force`` that is killed, or hits a full disk, loses nothing). A half-written log
+is worth more than none: the partial file is left behind, and ``iaco-dwa inspect run.mcap --recover`` finds
+it. Messages are collected in compressed chunks (lz4 by default) and the open chunk is written out
 (``mcap.Writer.flush``) at least once per ``flush_every_s`` of simulated time, so a process killed at any
 moment leaves a file whose completed chunks :func:`recover` reads back; only the last, unflushed chunk is
 lost. ``flush`` does not
@@ -57,7 +61,7 @@ lost. ``flush`` does not
 from sim.log.common import BASE_FRAME, TOPICS, WORLD_FRAME, LogError
 from sim.log.reader import Event, LogData, grid_from_message, read_log
 from sim.log.recovery import RecoverReport, recover
-from sim.log.writer import EpisodeLog, episode_metadata
+from sim.log.writer import EpisodeLog, episode_metadata, partial_log_path
 
 __all__ = [
     "BASE_FRAME",
@@ -70,6 +74,7 @@ __all__ = [
     "RecoverReport",
     "episode_metadata",
     "grid_from_message",
+    "partial_log_path",
     "read_log",
     "recover",
 ]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import json
 import math
 import os
@@ -12,14 +13,16 @@ from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
+from mcap.data_stream import ReadDataStream
 from mcap.decoder import DecoderFactory as McapDecoderFactory
 from mcap.exceptions import McapError
-from mcap.reader import make_reader
-from mcap.records import Schema
+from mcap.reader import breakup_chunk, make_reader
+from mcap.records import Chunk, Schema
 from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
 
 from iaco_dwa.grid import GridMap
 from sim.log.common import _LEVEL_NAMES, _OCCUPIED, LogError
+from sim.log.writer import partial_log_path
 
 __all__ = ["Event", "LogData", "grid_from_message", "read_log"]
 
@@ -185,6 +188,49 @@ def _counts(summary: Any) -> tuple[dict[str, int], dict[str, str]]:
     return topics, schemas
 
 
+def _check_chunks(f: IO[bytes], summary: Any, p: Path) -> None:
+    """Read every chunk once with its CRC checked; a damaged one is a :class:`LogError` that says which.
+
+    The seeking reader checks only the chunks a query reads, and a flipped byte in a chunk's compressed
+    data can decode to wrong messages without a complaint: this pass makes a damaged file never read like
+    an intact one.
+    """
+    index = sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)
+    for i, ci in enumerate(index):
+        try:
+            f.seek(ci.chunk_start_offset + 1 + 8, io.SEEK_SET)
+            breakup_chunk(Chunk.read(ReadDataStream(f)), validate_crc=True)
+        except Exception as e:  # a CRC mismatch, a broken lz4/zstd frame, a cut record: all say "damaged"
+            topics = sorted(
+                {summary.channels[c].topic for c in ci.message_index_offsets if c in summary.channels}
+            )
+            why = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+            raise LogError(
+                f"{p}: chunk {i + 1} of {len(index)} is damaged (bytes {ci.chunk_start_offset}.."
+                f"{ci.chunk_start_offset + ci.chunk_length}, t {ci.message_start_time * 1e-9:.3f}.."
+                f"{ci.message_end_time * 1e-9:.3f} s, topics {', '.join(topics) or 'none'}: {why}); "
+                f"`iaco-dwa inspect {p} --recover` gets back the chunks before it"
+            ) from None
+    f.seek(0)
+
+
+#: The schema each topic :func:`read_log` decodes must have (a foreign MCAP may use the same topic names).
+_EXPECTED_SCHEMAS = {
+    "/robot/pose": "foxglove.PoseInFrame",
+    "/robot/velocity": "iaco_dwa.Velocity",
+    "/events": "foxglove.Log",
+}
+
+
+def _check_schemas(schemas: dict[str, str], p: Path) -> None:
+    for topic, want in _EXPECTED_SCHEMAS.items():
+        if topic in schemas and schemas[topic] != want:
+            raise LogError(
+                f"{p}: not a log written by iaco-dwa (topic {topic} has schema {schemas[topic]!r}, "
+                f"expected {want!r})"
+            )
+
+
 def _samples(reader: Any, topics: dict[str, int]) -> tuple[list[Any], list[Any], list[Event]]:
     """The poses ``(t, x, y, yaw)``, velocities ``(v, w)`` and events of the log, in time order."""
     poses: list[tuple[float, float, float, float]] = []
@@ -211,6 +257,12 @@ def read_log(path: str | Path) -> LogData:
     """
     p = Path(path)
     if not p.is_file():
+        partial = partial_log_path(p)
+        if partial.is_file():
+            raise LogError(
+                f"{p}: no such file, but {partial} is the unfinished log of an episode that was killed; get "
+                f"back what it wrote with `iaco-dwa inspect {p} --recover`"
+            )
         raise LogError(f"{p}: no such file")
     try:
         with open(p, "rb") as f:
@@ -221,13 +273,15 @@ def read_log(path: str | Path) -> LogData:
                 raise _unreadable(p, "no summary section")
             stats = summary.statistics
             topics, schemas = _counts(summary)
+            _check_schemas(schemas, p)
+            _check_chunks(f, summary, p)
             meta: dict[str, dict[str, str]] = {}
             for rec in reader.iter_metadata():
                 meta[rec.name] = dict(rec.metadata)
             poses, vels, events = _samples(reader, topics)
     except LogError:
         raise
-    except (McapError, struct.error, ValueError, KeyError, EOFError) as e:
+    except (McapError, struct.error, ValueError, KeyError, EOFError, AttributeError, TypeError) as e:
         raise _unreadable(p, f"{type(e).__name__}: {e}") from None
     except OSError as e:
         raise LogError(f"{p}: cannot read ({e.strerror or e})") from None

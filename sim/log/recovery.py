@@ -14,8 +14,9 @@ from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
 
 from sim.log.common import LogError
+from sim.log.writer import partial_log_path
 
-__all__ = ["RecoverReport", "recover"]
+__all__ = ["RecoverReport", "recover", "recover_source"]
 
 
 @dataclass(frozen=True)
@@ -135,6 +136,13 @@ def _write_records(fh: IO[bytes], src: Path, recs: _Records, size: int) -> dict[
     return topics
 
 
+def recover_source(path: str | Path) -> Path:
+    """The file :func:`recover` reads for ``path``: its unfinished temporary file if there is one, else itself."""
+    p = Path(path)
+    partial = partial_log_path(p)
+    return partial if partial.is_file() else p
+
+
 def recover(path: str | Path, out_path: str | Path) -> RecoverReport:
     """Copy every complete record of an unfinished or truncated log into a new, finished MCAP file.
 
@@ -144,10 +152,14 @@ def recover(path: str | Path, out_path: str | Path) -> RecoverReport:
     schemas, channels, messages and metadata, plus a ``recovery`` metadata record. It is written to a
     temporary file and renamed into place; checking that ``out_path`` may be overwritten is the caller's job.
 
+    The source is ``path`` itself, or, when its temporary file ``.STEM.partial.mcap`` exists beside it (the
+    episode writing ``path`` was killed before it finished: :func:`sim.log.partial_log_path`), that file: the
+    cut episode is the newer one, ``path`` (if any) is an earlier, finished log.
+
     Raises:
         LogError: The source is missing or does not even start like an MCAP file, or ``out_path`` is the source.
     """
-    src, out = Path(path), Path(out_path)
+    src, out = recover_source(path), Path(out_path)
     if not src.is_file():
         raise LogError(f"{src}: no such file")
     if out.resolve() == src.resolve():

@@ -5,6 +5,8 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
+import stat
 import sys
 from collections.abc import Mapping
 from importlib import metadata as importlib_metadata
@@ -27,7 +29,7 @@ from iaco_dwa.grid import GridMap
 from sim.log.common import _LEVELS, _LINE_Z, _OCCUPIED, BASE_FRAME, WORLD_FRAME, LogError
 from sim.log.encoding import _ENTITIES_FIELD, _color, _entity_bytes, _field, _line_header, _stamp
 
-__all__ = ["EpisodeLog", "episode_metadata"]
+__all__ = ["EpisodeLog", "episode_metadata", "partial_log_path"]
 
 _COMPRESSION = {"lz4": CompressionType.LZ4, "zstd": CompressionType.ZSTD, "none": CompressionType.NONE}
 
@@ -119,6 +121,63 @@ def episode_metadata(scenario: str, seed: int | None, **parameters: object) -> d
     return out
 
 
+def partial_log_path(path: str | Path) -> Path:
+    """Where :class:`EpisodeLog` writes until it closes: ``run.mcap`` -> ``.run.partial.mcap`` beside it."""
+    p = Path(path)
+    return p.with_name(f".{p.stem}.partial{p.suffix}")
+
+
+class _LogStream:
+    """The open temporary file of a log: a failed write (a full disk) becomes one :class:`LogError` line."""
+
+    def __init__(self, f: IO[bytes], target: Path, partial: Path) -> None:
+        self._f, self._target, self._partial = f, target, partial
+        self.failed = ""
+
+    def _fail(self, e: OSError) -> LogError:
+        self.failed = e.strerror or str(e)
+        return LogError(
+            f"{self._target}: cannot write the episode log ({self.failed}); an earlier file of that name is "
+            f"untouched, what was written is in {self._partial}"
+        )
+
+    def write(self, b: Any) -> int:
+        try:
+            return self._f.write(b)
+        except OSError as e:
+            raise self._fail(e) from None
+
+    def flush(self) -> None:
+        try:
+            self._f.flush()
+        except OSError as e:
+            raise self._fail(e) from None
+
+    def tell(self) -> int:
+        return self._f.tell()
+
+    def close(self) -> None:
+        try:
+            self._f.close()
+        except OSError as e:
+            raise self._fail(e) from None
+
+
+def _open_partial(target: Path) -> tuple[_LogStream, Path]:
+    """Open the temporary file of the log ``target`` (refusing a target that is not a regular file)."""
+    try:
+        mode = os.stat(target).st_mode
+    except OSError:
+        mode = None
+    if mode is not None and not stat.S_ISREG(mode):
+        raise LogError(f"{target}: is not a regular file; the episode log never replaces it")
+    partial = partial_log_path(target)
+    try:
+        return _LogStream(open(partial, "wb"), target, partial), partial
+    except OSError as e:
+        raise LogError(f"{target}: cannot write the episode log ({e.strerror or e})") from None
+
+
 class EpisodeLog:
     """Writes one episode to an MCAP file (a context manager).
 
@@ -126,7 +185,10 @@ class EpisodeLog:
     arguments, so the log knows nothing of the simulator or the planners.
 
     Args:
-        path: The file to write; created (or replaced) at once and written in place.
+        path: The file to write. Everything (with the periodic chunk flushes) goes to a temporary file beside
+            it, ``.STEM.partial.mcap`` (:func:`partial_log_path`), renamed to ``path`` when :meth:`close`
+            finishes the file: an earlier ``path`` stays as it was until then, and a killed process leaves
+            the partial file, which ``iaco-dwa inspect path --recover`` finds.
         metadata: The ``episode`` metadata record: scenario, parameters, seed, ... (strings; package versions
             are added as ``version.*``).
         flush_every_s: Simulated time between chunk flushes [s]; a killed process loses at most this much
@@ -139,7 +201,8 @@ class EpisodeLog:
         messages_written: Messages written so far (all topics).
 
     Raises:
-        LogError: The file cannot be created, or an argument is malformed.
+        LogError: The file cannot be created or written (a full disk: one line, the earlier file kept), it is
+            not a regular file, or an argument is malformed.
     """
 
     def __init__(
@@ -160,10 +223,7 @@ class EpisodeLog:
         if compression not in _COMPRESSION:
             raise LogError(f"compression must be one of {', '.join(_COMPRESSION)}, got {compression!r}")
         self.flush_every_s = float(flush_every_s)
-        try:
-            self._stream: IO[bytes] = open(self.file, "wb")
-        except OSError as e:
-            raise LogError(f"{self.file}: cannot write the episode log ({e.strerror or e})") from None
+        self._stream, self.partial = _open_partial(self.file)
         self._writer = McapWriter(self._stream, compression=_COMPRESSION[compression])
         self._writer.start(profile="", library="iaco-dwa sim.log")
         self._writer.add_metadata("episode", {**dict(metadata), **_versions()})
@@ -379,12 +439,28 @@ class EpisodeLog:
         self._proto("/events", ns, Log(timestamp=_stamp(ns), level=_LEVELS[level], name=name, message=text))
 
     def close(self, outcome: Mapping[str, object]) -> None:
-        """Write the ``outcome`` metadata record (values as strings, numbers as JSON) and finish the file."""
+        """Write the ``outcome`` metadata record (values as strings, numbers as JSON), finish the file and
+        rename it into place. After a failed write (which raised :class:`LogError` then) the unfinished
+        temporary file is left for ``inspect --recover`` and nothing is renamed."""
         if self._closed:
             return
         self._closed = True
         try:
-            self._writer.add_metadata("outcome", {str(k): _metadata_value(v) for k, v in outcome.items()})
-            self._writer.finish()
+            if not self._stream.failed:
+                self._writer.add_metadata("outcome", {str(k): _metadata_value(v) for k, v in outcome.items()})
+                self._writer.finish()
         finally:
-            self._stream.close()
+            try:
+                self._stream.close()
+            finally:
+                if not self._stream.failed:  # after a failed write (raised then) the partial file is kept
+                    self._rename()
+
+    def _rename(self) -> None:
+        """Move the finished temporary file into place (the earlier file is replaced only now)."""
+        try:
+            os.replace(self.partial, self.file)
+        except OSError as e:
+            raise LogError(
+                f"{self.file}: cannot move the finished log into place ({e.strerror or e}); it is {self.partial}"
+            ) from None
