@@ -83,27 +83,32 @@ def check_regular(path: str | Path) -> None:
         )
 
 
-def check_outputs(outputs: Mapping[str, str | Path | None], force: bool = False) -> None:
-    """Check every output of one command before any work: each writable, no two the same file.
+def check_outputs(
+    outputs: Mapping[str, str | Path | None],
+    force: bool = False,
+    inputs: Mapping[str, str | Path | None] | None = None,
+) -> None:
+    """Check every output of one command before any work: each writable, no two the same file, none an input.
 
     Args:
         outputs: ``{"--log": path, "--video": path, ...}``; None values are skipped.
         force: Existing regular files may be replaced.
+        inputs: Files the command reads (``{"--summary": ledger}``): no output may be one of them.
 
     Raises:
         OutputError: the first output at fault, naming it (two outputs that resolve to one file name both).
     """
-    seen: dict[str, str] = {}
-    for flag, path in outputs.items():
-        if path is None:
-            continue
-        check_writable(path, force=force)
+    seen: dict[str, str] = {os.path.realpath(p): f"the input {f}" for f, p in (inputs or {}).items() if p}
+    given = [(flag, path) for flag, path in outputs.items() if path is not None]
+    for flag, path in given:  # first: one file named twice (with --force too)
         key = os.path.realpath(path)
         if key in seen:
             raise OutputError(
                 f"{path}: {seen[key]} and {flag} are the same file; give each output its own name"
             )
         seen[key] = flag
+    for _, path in given:
+        check_writable(path, force=force)
 
 
 def check_writable(path: str | Path, force: bool = False) -> Path:

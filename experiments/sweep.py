@@ -34,10 +34,13 @@ import multiprocessing as mp
 import os
 import time
 import tomllib
+from collections import Counter
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from experiments.ledger import Ledger, LedgerRow
 from iaco_dwa.errors import IacoDwaError, ScenarioError
@@ -51,7 +54,9 @@ __all__ = [
     "pending",
     "run_spec",
     "run_sweep",
+    "scenario_digest",
     "summary_rows",
+    "validate_sweep",
 ]
 
 #: Metrics of :meth:`sim.episode.EpisodeResult.summary` that depend on the machine, not the episode.
@@ -77,15 +82,28 @@ class EpisodeSpec:
     seed: int
     params: tuple[tuple[str, Any], ...] = ()
     time_limit: float | None = None
+    scenario_digest: str = ""
 
     def params_json(self) -> str:
         return json.dumps(dict(self.params), sort_keys=True, separators=(",", ":"))
 
+    def settings_json(self) -> str:
+        """What else makes the episode besides scenario, planner, seed and overrides (the ledger's
+        ``settings``): the digest of the scenario's content and the time limit."""
+        return json.dumps({"scenario_digest": self.scenario_digest, "time_limit": self.time_limit},
+                          sort_keys=True, separators=(",", ":"))  # fmt: skip
+
     @property
     def hash(self) -> str:
-        """16 hex digits of SHA-256 over the canonical JSON of every field."""
+        """16 hex digits of SHA-256 over the canonical JSON of every field.
+
+        With ``scenario_digest`` (always, from :func:`load_sweep`) the key follows the scenario's content,
+        not its name: an edited scenario file, map or registered scenario is a new episode and runs again.
+        """
         doc = {"sweep": self.sweep, "scenario": self.scenario, "planner": self.planner, "seed": self.seed,
                "params": dict(self.params), "time_limit": self.time_limit}  # fmt: skip
+        if self.scenario_digest:
+            doc["scenario_digest"] = self.scenario_digest
         blob = json.dumps(doc, sort_keys=True, separators=(",", ":")).encode()
         return hashlib.sha256(blob).hexdigest()[:16]
 
@@ -179,13 +197,18 @@ def load_sweep(path: str | Path) -> SweepConfig:
             raise ScenarioError(f"{where}: [grid] {k!r} must be a non-empty list of values")
         if k in fixed:
             raise ScenarioError(f"{where}: {k!r} is both in [params] and in [grid]")
-    for s in scenarios:  # fail before anything runs
-        _scenario(s)
+    digests = {s: scenario_digest(_scenario(s)) for s in scenarios}  # fail before anything runs
     gkeys = sorted(grid)
     points = [dict(zip(gkeys, combo, strict=True)) for combo in itertools.product(*(grid[k] for k in gkeys))]
     episodes = tuple(
         EpisodeSpec(
-            name, s, pl, int(seed), tuple(sorted({**fixed, **pt}.items())), None if tl is None else float(tl)
+            name,
+            s,
+            pl,
+            int(seed),
+            tuple(sorted({**fixed, **pt}.items())),
+            None if tl is None else float(tl),
+            digests[s],
         )
         for s in scenarios
         for pl in planners
@@ -195,7 +218,67 @@ def load_sweep(path: str | Path) -> SweepConfig:
     for flag in ("log", "video"):
         if not isinstance(doc.get(flag, False), bool):
             raise ScenarioError(f"{where}: '{flag}' must be true or false")
-    return SweepConfig(name, episodes, bool(doc.get("log", False)), bool(doc.get("video", False)), where)
+    config = SweepConfig(name, episodes, bool(doc.get("log", False)), bool(doc.get("video", False)), where)
+    validate_sweep(config)
+    return config
+
+
+def scenario_digest(sc: Any) -> str:
+    """16 hex digits of SHA-256 over what a scenario drives: the map's cells, size and place, the start, the
+    goal, every field and override (not its name, description or file path)."""
+    g = sc.grid
+    doc = {
+        "cells": hashlib.sha256(np.ascontiguousarray(g.occupancy, dtype=np.uint8).tobytes()).hexdigest(),
+        "shape": list(g.occupancy.shape), "resolution": g.resolution, "origin": list(g.origin),
+        "start": list(sc.start), "goal": list(sc.goal), "goal_tolerance": sc.goal_tolerance,
+        "time_limit": sc.time_limit, "planner": sc.planner, "seed": sc.seed, "params": dict(sc.params),
+        "walls": sc.walls, "obstacle_height": sc.obstacle_height, "ground_truth": sc.ground_truth,
+        "mapping": sc.mapping,
+    }  # fmt: skip
+    blob = json.dumps(doc, sort_keys=True, separators=(",", ":"), default=str).encode()
+    return hashlib.sha256(blob).hexdigest()[:16]
+
+
+def validate_sweep(config: SweepConfig) -> None:
+    """Check every episode's configuration before the first one runs: every parameter value of every grid
+    point (the parameter sets, faults, moving obstacles, the agent), and a GL backend if video is asked.
+
+    Raises:
+        IacoDwaError: the first fault as one line, naming the sweep file and the episode's overrides.
+    """
+    from sim.agents import make_agent
+    from sim.episode import _configs, scenario_hooks
+
+    where = config.source or config.name
+    checked: set[tuple[str, str, str, float | None]] = set()
+    for e in config.episodes:
+        key = (e.scenario, e.planner, e.params_json(), e.time_limit)
+        if key in checked:
+            continue
+        checked.add(key)
+        try:
+            sc = _with_spec(_scenario(e.scenario), e)
+            cfg = _configs(sc)[0]
+            scenario_hooks(sc)
+            make_agent(e.planner, cfg)
+        except IacoDwaError as err:
+            raise ScenarioError(f"{where}: {e.scenario} with {e.params_json()}: {err}") from None
+        except (TypeError, ValueError) as err:  # a value of the wrong shape that the checks let through
+            raise ScenarioError(f"{where}: {e.scenario} with {e.params_json()}: {err}") from None
+    if config.video:
+        from sim.render import probe_gl
+
+        status = probe_gl()
+        if not status.available:
+            raise ScenarioError(f"{where}: video = true, but {status.reason}")
+
+
+def _with_spec(sc: Any, spec: EpisodeSpec) -> Any:
+    """The scenario with the episode's overrides and time limit."""
+    changes: dict[str, Any] = {"params": {**dict(sc.params), **dict(spec.params)}}
+    if spec.time_limit is not None:
+        changes["time_limit"] = spec.time_limit
+    return sc.with_(**changes)
 
 
 def _scenario(name: str) -> Any:
@@ -222,16 +305,16 @@ def run_spec(job: tuple[EpisodeSpec, str | None, str | None]) -> dict[str, Any]:
     """
     spec, log, video = job
     row: dict[str, Any] = {"hash": spec.hash, "sweep": spec.sweep, "scenario": spec.scenario,
-                           "planner": spec.planner, "seed": spec.seed, "params": spec.params_json()}  # fmt: skip
+                           "planner": spec.planner, "seed": spec.seed, "params": spec.params_json(),
+                           "settings": spec.settings_json()}  # fmt: skip
     t0 = time.perf_counter()
     try:
         from sim.episode import run_episode
 
-        sc = _scenario(spec.scenario)
-        changes: dict[str, Any] = {"params": {**dict(sc.params), **dict(spec.params)}}
-        if spec.time_limit is not None:
-            changes["time_limit"] = spec.time_limit
-        sc = sc.with_(**changes)
+        base = _scenario(spec.scenario)
+        if spec.scenario_digest and scenario_digest(base) != spec.scenario_digest:
+            raise ScenarioError(f"{spec.scenario}: the scenario changed since the sweep was loaded")
+        sc = _with_spec(base, spec)
         r = run_episode(sc, planner=spec.planner, seed=spec.seed, log=log, video=video)
         summary = r.summary()
         metrics = {k: v for k, v in summary.items() if k not in _NONDETERMINISTIC}
@@ -291,6 +374,8 @@ class SweepStats:
         done: Finished now with an outcome.
         failed: Raised now (recorded as ``failed``).
         wall_s: Wall-clock time of the call [s].
+        held: Pending, but claimed by another sweep running on the same ledger (left to it).
+        errors: The distinct errors of the failed episodes with their counts, most frequent first.
     """
 
     total: int
@@ -298,6 +383,8 @@ class SweepStats:
     done: int
     failed: int
     wall_s: float
+    held: int = 0
+    errors: tuple[tuple[str, int], ...] = ()
 
 
 def run_sweep(
@@ -317,9 +404,13 @@ def run_sweep(
     t0 = time.perf_counter()
     lp = Path(ledger_path)
     files = lp.with_name(lp.stem + "_files")
+    errors: Counter[str] = Counter()
     with Ledger(lp) as ledger:
         todo = pending(config, ledger)
         skipped = len({e.hash for e in config.episodes}) - len(todo)
+        mine = set(ledger.claim([e.hash for e in todo]))  # another sweep on this ledger keeps the rest
+        held = len(todo) - len(mine)
+        todo = [e for e in todo if e.hash in mine]
         if config.log or config.video:
             files.mkdir(parents=True, exist_ok=True)
         jobs = [
@@ -335,21 +426,27 @@ def run_sweep(
                 ledger.record(row)
                 n_done += row["status"] == "done"
                 n_failed += row["status"] == "failed"
+                if row["status"] == "failed":
+                    errors[str(row.get("error", "")).splitlines()[0] if row.get("error") else "?"] += 1
                 if on_row is not None:
                     on_row(row)
 
-        if not jobs:
-            pass
-        elif workers == 1 and ray_address is None:
-            take(run_spec(j) for j in jobs)
-        else:
-            pool = make_pool(workers, ray_address)
-            try:
-                take(pool.imap_unordered(run_spec, jobs))
-            finally:
-                pool.terminate()
-                pool.join()
-    return SweepStats(len(config.episodes), skipped, n_done, n_failed, time.perf_counter() - t0)
+        try:
+            if not jobs:
+                pass
+            elif workers == 1 and ray_address is None:
+                take(run_spec(j) for j in jobs)
+            else:
+                pool = make_pool(workers, ray_address)
+                try:
+                    take(pool.imap_unordered(run_spec, jobs))
+                finally:
+                    pool.terminate()
+                    pool.join()
+        finally:
+            ledger.release()
+    return SweepStats(len(config.episodes), skipped, n_done, n_failed, time.perf_counter() - t0, held,
+                      tuple(errors.most_common()))  # fmt: skip
 
 
 def ray_address_from(arg: str | None) -> str | None:
@@ -361,11 +458,11 @@ def ray_address_from(arg: str | None) -> str | None:
 def summary_rows(rows: Sequence[LedgerRow]) -> list[dict[str, object]]:
     """Grouped by scenario, planner and parameter overrides: episodes, failed, success rate, mean time and
     driven length of the reached episodes, collisions."""
-    groups: dict[tuple[str, str, str], list[LedgerRow]] = {}
+    groups: dict[tuple[str, str, str, str, str], list[LedgerRow]] = {}
     for r in rows:
-        groups.setdefault((r.scenario, r.planner, r.params), []).append(r)
+        groups.setdefault((r.scenario, r.planner, r.params, r.sweep, r.settings or ""), []).append(r)
     out: list[dict[str, object]] = []
-    for (scen, planner, params), rs in sorted(groups.items()):
+    for (scen, planner, params, sweep, settings), rs in sorted(groups.items()):
         done = [r for r in rs if r.status == "done"]
         reached = [r.metrics_dict for r in done if r.outcome == "reached"]
         out.append(
@@ -373,6 +470,7 @@ def summary_rows(rows: Sequence[LedgerRow]) -> list[dict[str, object]]:
                 "scenario": Path(scen).stem if scen.endswith(".toml") else scen,
                 "planner": planner,
                 "params": "" if params == "{}" else params,
+                "settings": _settings_label(sweep, settings),
                 "episodes": len(rs),
                 "failed": len(rs) - len(done),
                 "success": len(reached) / len(done) if done else math.nan,
@@ -382,6 +480,20 @@ def summary_rows(rows: Sequence[LedgerRow]) -> list[dict[str, object]]:
             }
         )
     return out
+
+
+def _settings_label(sweep: str, settings: str) -> str:
+    """The sweep, the scenario's content digest (first 8 digits) and the time limit of a summary group."""
+    try:
+        doc = json.loads(settings) if settings else {}
+    except ValueError:
+        doc = {}
+    parts = [sweep]
+    if doc.get("scenario_digest"):
+        parts.append(f"scenario {str(doc['scenario_digest'])[:8]}")
+    if doc.get("time_limit") is not None:
+        parts.append(f"limit {doc['time_limit']:g} s")
+    return ", ".join(parts)
 
 
 def _mean(v: Sequence[float]) -> float:

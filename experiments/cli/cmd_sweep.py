@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import Any
 
 from iaco_dwa.errors import ParameterError
 
 __all__ = ["register"]
+
+_MAX_ERRORS = 5  # distinct errors of failed episodes shown after a sweep
 
 SUMMARY_HELP = "print the table of a ledger, grouped by scenario, planner and parameters (no sweep is run)"
 
@@ -62,12 +65,21 @@ def run(args: argparse.Namespace) -> int:
         bar.close()
     print(f"{cfg.name}: {stats.total} episodes, {stats.skipped} already in the ledger, {stats.done} done now, "
           f"{stats.failed} failed, {stats.wall_s:.1f} s ({'ray ' + address if address else 'local pool'})")  # fmt: skip
+    if stats.held:
+        print(f"{stats.held} episodes left to another sweep running on this ledger (they are claimed by it)")
+    for error, n in stats.errors[:_MAX_ERRORS]:
+        print(f"failed {n}x: {error}", file=sys.stderr)
+    if len(stats.errors) > _MAX_ERRORS:
+        print(
+            f"... and {len(stats.errors) - _MAX_ERRORS} other errors (column 'error' of the ledger)",
+            file=sys.stderr,
+        )
     print(f"ledger: {ledger}")
     return 0 if stats.failed == 0 else 1
 
 
 def _summary(args: argparse.Namespace) -> int:
-    from experiments.io import check_writable, write_figure
+    from experiments.io import check_outputs, write_figure
     from experiments.ledger import Ledger, LedgerError
     from experiments.sweep import summary_figure, summary_rows
     from experiments.tables import Column, to_terminal
@@ -75,10 +87,11 @@ def _summary(args: argparse.Namespace) -> int:
     if not args.summary.is_file():
         raise LedgerError(f"{args.summary}: no such ledger")
     if args.plot is not None:
-        check_writable(args.plot, args.force)
-    with Ledger(args.summary) as led:
+        check_outputs({"--plot": args.plot}, args.force, inputs={"--summary": args.summary})
+    with Ledger.open_readonly(args.summary) as led:  # never writes to its input, refuses a foreign file
         rows = summary_rows(led.rows())
-    cols = [Column("scenario"), Column("planner"), Column("params"), Column("episodes"), Column("failed"),
+    cols = [Column("scenario"), Column("planner"), Column("params"), Column("settings"), Column("episodes"),
+            Column("failed"),
             Column("success", "success", ".3f"), Column("collision", "collision", ".3f"),
             Column("mean_time_s", "mean time [s]", ".2f"), Column("mean_length_m", "mean length [m]", ".3f")]  # fmt: skip
     print(to_terminal(rows, cols, title=f"sweep ledger {args.summary}"))
