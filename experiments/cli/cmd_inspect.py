@@ -6,7 +6,9 @@
   driven path (``/robot/pose``).
 * ``--recover [OUT.mcap]``: for a log whose episode was killed (no summary, cut mid-chunk): copy everything
   readable into a new, finished file (default ``FILE.recovered.mcap``), report what was saved, then inspect
-  (and plot) the recovered file. An existing output is kept unless ``--force``.
+  (and plot) the recovered file. An existing output is kept unless ``--force``. When the episode writing
+  FILE.mcap was killed, what it wrote is in ``.FILE.partial.mcap`` beside it (the earlier FILE.mcap, if any,
+  is untouched): ``--recover`` reads that file.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from experiments.io import check_writable, write_figure
+from experiments.io import check_outputs, write_figure
 from experiments.tables import Column, to_terminal
 from sim.log import LogData, LogError, read_log, recover
 
@@ -188,13 +190,17 @@ def run(args: argparse.Namespace) -> int:
             )
         args.file, args.recover = Path(args.recover), _DEFAULT  # `inspect --recover FILE.mcap`
     src: Path = args.file
-    plot_out = check_writable(args.plot, args.force) if args.plot else None
+    out = None
     if args.recover is not None:
         out = recovered_path(src) if args.recover == _DEFAULT else Path(args.recover)
-        check_writable(out, args.force)
+    check_outputs({"--plot": args.plot, "--recover": out}, args.force, inputs={"FILE.mcap": src})
+    plot_out = args.plot
+    if out is not None:
         rep = recover(src, out)
         state = "a finished file" if rep.complete else f"cut at byte {rep.bytes_read} of {rep.bytes_total}"
-        print(f"recovered {rep.messages} messages from {src} ({state}; stopped: {rep.stopped}) into {out}")
+        print(
+            f"recovered {rep.messages} messages from {rep.source} ({state}; stopped: {rep.stopped}) into {out}"
+        )
         src = out
         print()
     log = read_log(src)

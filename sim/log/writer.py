@@ -11,7 +11,7 @@ import sys
 from collections.abc import Mapping
 from importlib import metadata as importlib_metadata
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, cast
 
 import numpy as np
 from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
@@ -224,7 +224,7 @@ class EpisodeLog:
             raise LogError(f"compression must be one of {', '.join(_COMPRESSION)}, got {compression!r}")
         self.flush_every_s = float(flush_every_s)
         self._stream, self.partial = _open_partial(self.file)
-        self._writer = McapWriter(self._stream, compression=_COMPRESSION[compression])
+        self._writer = McapWriter(cast(IO[bytes], self._stream), compression=_COMPRESSION[compression])
         self._writer.start(profile="", library="iaco-dwa sim.log")
         self._writer.add_metadata("episode", {**dict(metadata), **_versions()})
         self._channels: dict[str, int] = {}
