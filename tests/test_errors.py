@@ -295,3 +295,384 @@ def test_cli_plan_on_random_maps_never_tracebacks(
     assert code in (0, 1, 2)
     if code == 2:
         assert err.getvalue().count("\n") == 1 and err.getvalue().startswith("iaco-dwa: error: ")
+
+
+# ------------------------------------------------------------------ issue 16: never lose a result
+TINY = SCENARIO + "time_limit = 2.0\nwalls = false\n"
+CLI = "import sys; from experiments.cli import main; sys.exit(main(sys.argv[1:]))"
+
+
+def _env(**extra: str) -> dict[str, str]:
+    return {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": "egl", **extra}
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["--log", "x.out", "--video", "x.out"],
+        ["--log", "x.out", "--summary", "x.out"],
+        ["--plot", "x.out", "--summary", "./x.out"],
+        ["--log", "x.out", "--summary", "link.out"],  # a symlink to x.out
+        ["--log", "x.out", "--summary", "{abs}"],  # the same file by its absolute path
+    ],
+)
+def test_two_outputs_one_file_refused_before_the_episode(work: Path, argv: list[str], capsys) -> None:  # type: ignore[no-untyped-def]
+    (work / "link.out").symlink_to(work / "x.out")
+    argv = [a.replace("{abs}", str(work / "x.out")) for a in argv]
+    for force in ([], ["--force"]):
+        _one_line_exit_2(["run", "u_trap", "--quiet", *argv, *force], "are the same file", capsys)
+    assert not (work / "x.out").exists()
+
+
+def test_non_regular_outputs_refused_even_with_force(work: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    os.mkfifo(work / "fifo")
+    for flag in ("--log", "--summary", "--plot", "--video"):
+        _one_line_exit_2(["run", "u_trap", "--quiet", flag, "fifo", "--force"], "is a FIFO", capsys)
+    _one_line_exit_2(["run", "u_trap", "--quiet", "--summary", "/dev/null", "--force"], "device node", capsys)
+    args = ["plan", "--map", "ok.txt", "--start", "0,0", "--goal", "2,2", "--png", "fifo", "--force"]
+    _one_line_exit_2(args, "is a FIFO", capsys)
+    import stat
+
+    assert stat.S_ISFIFO(os.stat(work / "fifo").st_mode)
+
+
+def test_video_that_is_not_mp4_refused_before_the_episode(work: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    _one_line_exit_2(
+        ["run", "u_trap", "--quiet", "--video", "v.txt"], "give a file name ending in .mp4", capsys
+    )
+    assert not (work / "v.txt").exists()
+
+
+def test_log_keeps_the_earlier_file_until_the_new_one_is_finished(work: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    """A log that dies (no close) or fails to write leaves the earlier file whole, the partial one beside it
+    for `inspect --recover`."""
+    from sim.log import EpisodeLog, LogError, partial_log_path
+
+    old = work / "run.mcap"
+    old.write_bytes(b"an earlier good log")
+    log = EpisodeLog(old, {"scenario": "x"}, flush_every_s=0.1)
+    for k in range(30):
+        log.pose(k * 0.1, 0.01 * k, 0.0, 0.0, 0.1, 0.0)
+    log._stream.flush()  # what a killed process leaves: flushed chunks, no footer
+    assert old.read_bytes() == b"an earlier good log"
+    partial = partial_log_path(old)
+    assert partial.name == ".run.partial.mcap" and partial.stat().st_size > 0
+    _one_line_exit_2(["inspect", "gone.mcap"], "no such file", capsys)
+    assert main(["inspect", "run.mcap", "--recover", "back.mcap"]) == 0
+    assert "from .run.partial.mcap" in capsys.readouterr().out
+    # a full disk: the write fails, one line, the earlier file untouched, nothing renamed
+    full = EpisodeLog(work / "full.mcap", {"scenario": "x"})
+
+    class Full:
+        def write(self, b: bytes) -> int:
+            raise OSError(28, "No space left on device")
+
+        def flush(self) -> None: ...
+        def close(self) -> None: ...
+        def tell(self) -> int:
+            return 0
+
+    full._stream._f = Full()  # type: ignore[assignment]
+    with pytest.raises(LogError, match="No space left on device") as e:
+        full.close({"outcome": "reached"})
+    assert "\n" not in str(e.value) and not (work / "full.mcap").exists()
+
+
+def test_failed_video_is_reported_never_written(work: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """ffmpeg failing at the end (a full disk: "Error writing trailer") is a RenderError; a good earlier
+    video stays and no partial file is left."""
+    import mujoco
+
+    from sim.render import RenderError, VideoRecorder, probe_gl
+
+    if not probe_gl().available:
+        pytest.skip("no GL backend")
+    (work / "v.mp4").write_bytes(b"a good video")
+    model = mujoco.MjModel.from_xml_string(
+        "<mujoco><worldbody><geom size='1 1 0.1' type='box'/></worldbody></mujoco>"
+    )
+    data = mujoco.MjData(model)
+    rec = VideoRecorder(model, work / "v.mp4", width=32, height=32)
+    rec.add_frame(data)
+    monkeypatch.setattr(rec._proc, "returncode", 228, raising=False)
+    real_close = rec._writer.close
+
+    def close_then_fail() -> None:
+        real_close()
+        rec._proc.returncode = 228  # what ffmpeg returns after "Error writing trailer"
+
+    rec._writer = type("W", (), {"close": staticmethod(close_then_fail)})()
+    with pytest.raises(RenderError, match="ffmpeg exit code 228"):
+        rec.close()
+    assert (work / "v.mp4").read_bytes() == b"a good video"
+    assert sorted(p.name for p in work.iterdir() if "partial" in p.name) == []
+
+
+@pytest.mark.parametrize("sig", ["SIGTERM", "SIGHUP"])
+def test_sigterm_and_sighup_end_like_ctrl_c(work: Path, sig: str) -> None:
+    import signal
+    import time
+
+    (work / "long.toml").write_text(SCENARIO + "time_limit = 600.0\nwalls = false\n")
+    (work / "v.mp4").write_bytes(b"a good video")
+    argv = ["run", "long.toml", "--log", "l.mcap", "--video", "v.mp4", "--force"]
+    proc = subprocess.Popen([sys.executable, "-c", CLI, *argv], env=_env(), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+    deadline = time.monotonic() + 120
+    while not (work / ".l.partial.mcap").exists() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    time.sleep(1.0)
+    proc.send_signal(getattr(signal, sig))
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert f"interrupted ({sig})" in err and "Traceback" not in err
+    from sim.log import read_log
+
+    assert read_log(work / "l.mcap").outcome == {"outcome": "aborted"}
+    assert (work / "v.mp4").read_bytes() == b"a good video"
+    assert not [p.name for p in work.iterdir() if "partial" in p.name]
+
+
+# ------------------------------------------------------------------ issue 16: sweeps
+def _sweep_file(work: Path, extra: str = "", seeds: int = 2) -> Path:
+    (work / "tiny.toml").write_text(TINY)
+    f = work / "sw.toml"
+    f.write_text(f'name = "sw"\nscenarios = ["tiny.toml"]\nplanners = ["dwa"]\nseeds = {seeds}\n{extra}')
+    return f
+
+
+def test_two_sweeps_on_one_ledger_never_run_one_episode_twice(work: Path) -> None:
+    f = _sweep_file(work, seeds=4)
+    argv = ["sweep", str(f), "--ledger", "l.sqlite", "--quiet"]
+    procs = [
+        subprocess.Popen([sys.executable, "-c", CLI, *argv], env=_env(), stdout=subprocess.PIPE, text=True)
+        for _ in range(2)
+    ]
+    outs = [p.communicate(timeout=300)[0] for p in procs]
+    assert all(p.returncode == 0 for p in procs), outs
+    import re
+
+    ran = [int(re.search(r"(\d+) done now", o).group(1)) for o in outs]  # type: ignore[union-attr]
+    assert sum(ran) == 4, outs  # each episode ran in exactly one of the two
+    from experiments.ledger import Ledger
+
+    with Ledger.open_readonly(work / "l.sqlite") as led:
+        rows = led.rows()
+    assert len(rows) == 4 and all(r.status == "done" for r in rows)
+
+
+def test_sweep_resumes_on_content_not_on_the_file_name(work: Path) -> None:
+    from experiments.sweep import load_sweep
+
+    f = _sweep_file(work)
+    before = {e.hash for e in load_sweep(f).episodes}
+    assert before == {e.hash for e in load_sweep(f).episodes}
+    (work / "tiny.toml").write_text(TINY.replace("goal = [2.5, 0.5]", "goal = [2.5, 1.5]"))
+    assert before.isdisjoint({e.hash for e in load_sweep(f).episodes})  # an edited goal reruns
+    (work / "tiny.toml").write_text(TINY)
+    (work / "ok.txt").write_text("0 0 0\n0 0 0\n0 0 0\n")  # so does an edited map
+    assert before.isdisjoint({e.hash for e in load_sweep(f).episodes})
+
+
+def test_sweep_summary_never_writes_to_its_input(work: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    import sqlite3
+
+    (work / "text.sqlite").write_text("some notes\n")
+    (work / "empty.sqlite").write_bytes(b"")
+    db = sqlite3.connect(work / "other.sqlite")
+    db.execute("CREATE TABLE things (a)")
+    db.commit()
+    db.close()
+    db = sqlite3.connect(work / "own.sqlite")
+    db.execute("CREATE TABLE episodes (id INTEGER, name TEXT)")
+    db.commit()
+    db.close()
+    cases = {"text.sqlite": "not a SQLite file", "empty.sqlite": "an empty file",
+             "other.sqlite": "without an 'episodes' table", "own.sqlite": "other columns"}  # fmt: skip
+    before = {n: (work / n).read_bytes() for n in cases}
+    for name, needle in cases.items():
+        _one_line_exit_2(["sweep", "--summary", name], needle, capsys)
+        # the sweep itself refuses them as a ledger too
+        f = _sweep_file(work)
+        _one_line_exit_2(["sweep", str(f), "--ledger", name, "--quiet"], needle, capsys)
+    assert {n: (work / n).read_bytes() for n in cases} == before
+    assert not [p.name for p in work.iterdir() if p.name.endswith(("-wal", "-shm", "-journal"))]
+
+
+def test_sweep_summary_keeps_different_settings_apart(work: Path) -> None:
+    from experiments.ledger import Ledger
+    from experiments.sweep import summary_rows
+
+    base = {"sweep": "s", "scenario": "u_trap", "planner": "dwa", "seed": 0, "params": "{}", "status": "done",
+            "outcome": "reached", "metrics": '{"time_s": 1.0, "path_length_m": 1.0}'}  # fmt: skip
+    with Ledger(work / "l.sqlite") as led:
+        led.record({**base, "hash": "a", "settings": '{"scenario_digest":"11111111","time_limit":10.0}'})
+        led.record({**base, "hash": "b", "settings": '{"scenario_digest":"11111111","time_limit":30.0}'})
+        led.record({**base, "hash": "c", "settings": '{"scenario_digest":"22222222","time_limit":30.0}'})
+        rows = summary_rows(led.rows())
+    assert len(rows) == 3 and all(r["episodes"] == 1 for r in rows)
+
+
+@pytest.mark.parametrize(
+    ("extra", "needle"),
+    [
+        ('[grid]\n"dwa.v_max" = [0.3, -1.0]\n', "DWAParams.v_max must be a positive finite number"),
+        ('[params]\n"fault.push_force" = -5.0\n', "FaultParams.push_force must be"),
+        ('[params]\n"dwa.speed" = 1.0\n', "DWAParams has no parameter 'speed'"),
+        ('planners = ["rrt"]\n', "unknown planner 'rrt'"),
+    ],
+)
+def test_whole_sweep_validated_before_the_first_episode(work: Path, extra: str, needle: str, capsys) -> None:  # type: ignore[no-untyped-def]
+    f = _sweep_file(work)
+    text = f.read_text()
+    if extra.startswith("planners"):
+        text = text.replace('planners = ["dwa"]\n', "")
+    f.write_text(text + extra)
+    _one_line_exit_2(["sweep", str(f), "--ledger", "l.sqlite", "--quiet"], needle, capsys)
+    assert not (work / "l.sqlite").exists()
+
+
+def test_sweep_video_without_gl_is_refused(work: Path, monkeypatch: pytest.MonkeyPatch, capsys) -> None:  # type: ignore[no-untyped-def]
+    import sim.render
+    from sim.render import GlStatus
+
+    monkeypatch.setattr(
+        sim.render, "probe_gl", lambda: GlStatus(False, "egl", "offscreen rendering unavailable")
+    )
+    f = _sweep_file(work, "video = true\n")
+    _one_line_exit_2(
+        ["sweep", str(f), "--ledger", "l.sqlite", "--quiet"], "video = true, but offscreen", capsys
+    )
+
+
+def test_failed_sweep_episodes_show_their_reasons(
+    work: Path, monkeypatch: pytest.MonkeyPatch, capsys
+) -> None:  # type: ignore[no-untyped-def]
+    import sim.episode
+
+    def boom(*a: object, **k: object) -> None:
+        raise RuntimeError("the wheels fell off")
+
+    monkeypatch.setattr(sim.episode, "run_episode", boom)
+    f = _sweep_file(work)
+    assert main(["sweep", str(f), "--ledger", "l.sqlite", "--quiet"]) == 1
+    assert "failed 2x: RuntimeError: the wheels fell off" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ issue 16: inspect
+def _small_log(path: Path) -> None:
+    from sim.log import EpisodeLog
+
+    with EpisodeLog(path, {"scenario": "x"}, flush_every_s=0.5, compression="none") as log:
+        for k in range(40):
+            log.pose(k * 0.1, 0.01 * k, 0.0, 0.0, 0.1, 0.0)
+            log.event(k * 0.1, "tick", "x" * 50)
+        log.close({"outcome": "reached"})
+
+
+def test_inspect_names_a_damaged_chunk(work: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    from mcap.reader import make_reader
+
+    _small_log(work / "l.mcap")
+    assert main(["inspect", "l.mcap"]) == 0
+    capsys.readouterr()
+    with open(work / "l.mcap", "rb") as fh:
+        chunks = sorted(make_reader(fh).get_summary().chunk_indexes, key=lambda c: c.chunk_start_offset)  # type: ignore[union-attr]
+    raw = bytearray((work / "l.mcap").read_bytes())
+    c = chunks[2]
+    raw[c.chunk_start_offset + c.chunk_length - 10] ^= 0xFF  # a flipped byte inside chunk 3's records
+    (work / "l.mcap").write_bytes(bytes(raw))
+    _one_line_exit_2(["inspect", "l.mcap"], f"chunk 3 of {len(chunks)} is damaged", capsys)
+
+
+def test_inspect_foreign_mcap_with_our_topic_names(work: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    from mcap.writer import Writer
+
+    with open(work / "f.mcap", "wb") as fh:
+        w = Writer(fh)
+        w.start()
+        sid = w.register_schema("my.Pose", "jsonschema", b"{}")
+        cid = w.register_channel("/robot/pose", "json", sid)
+        w.add_message(cid, log_time=1, data=b'{"x": 1}', publish_time=1)
+        w.finish()
+    _one_line_exit_2(["inspect", "f.mcap"], "not a log written by iaco-dwa (topic /robot/pose", capsys)
+
+
+# ------------------------------------------------------------------ issue 16: tracebacks
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["run", "u_trap", "--seed", "-1"],
+        ["plan", "--map", "ok.txt", "--start", "0,0", "--goal", "2,2", "--seed=-1"],
+        ["experiment", "table1", "--seed=-1"],
+        ["bench", "movingai", "--seed=-1"],
+    ],
+)
+def test_negative_seed_is_a_usage_error(work: Path, argv: list[str], capsys) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and err.count("\n") == 1 and "a seed must be a whole number >= 0" in err, err
+
+
+def test_negative_seed_in_toml_and_sweep(work: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    (work / "s.toml").write_text(SCENARIO + "seed = -1\n")
+    _one_line_exit_2(["run", "s.toml", "--quiet"], "seed must be a whole number >= 0, got -1", capsys)
+    f = _sweep_file(work)
+    f.write_text(f.read_text().replace("seeds = 2", "seeds = [0, -3]"))
+    _one_line_exit_2(["sweep", str(f), "--quiet"], "'seeds' must be whole numbers >= 0, got -3", capsys)
+
+
+def test_utf8_bom_in_map_and_toml_is_accepted(work: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    (work / "bom.txt").write_bytes(b"\xef\xbb\xbf" + OPEN_3X3.encode())
+    assert main(["plan", "--map", "bom.txt", "--start", "0,0", "--goal", "2,2", "--algo", "astar"]) == 0
+    (work / "bom.toml").write_bytes(b"\xef\xbb\xbf" + SCENARIO.replace("ok.txt", "bom.txt").encode())
+    from sim.scenarios import get_scenario
+
+    assert get_scenario(str(work / "bom.toml")).grid.occupancy.shape == (3, 3)
+    f = _sweep_file(work)
+    f.write_bytes(b"\xef\xbb\xbf" + f.read_bytes())
+    from experiments.sweep import load_sweep
+
+    assert len(load_sweep(f).episodes) == 2
+
+
+@pytest.mark.parametrize("value", ["EGL", " egl ", ""])
+def test_mujoco_gl_normalised_before_mujoco_and_dm_control(work: Path, value: str) -> None:
+    code = "import sim, os, dm_control.mujoco; print(os.environ['MUJOCO_GL'])"
+    p = subprocess.run([sys.executable, "-c", code], env=_env(MUJOCO_GL=value), capture_output=True, text=True,
+                       timeout=120)  # fmt: skip
+    assert p.returncode == 0 and p.stdout.strip() == "egl", p.stderr
+    p = subprocess.run([sys.executable, "-c", CLI, "plan", "--map", "ok.txt", "--start", "0,0", "--goal", "2,2"],
+                       env=_env(MUJOCO_GL=value), capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert p.returncode == 0 and p.stderr == "", p.stderr
+
+
+def test_video_through_the_api_after_import_mujoco_never_aborts(work: Path) -> None:
+    """mujoco imported first without MUJOCO_GL chose GLFW (no display: an abort when a renderer is made):
+    the episode runs and logs, and says why there is no video."""
+    (work / "s.toml").write_text(TINY)
+    code = (
+        "import mujoco\n"
+        "from sim.episode import run_episode\nfrom sim.scenarios import get_scenario\n"
+        "r = run_episode(get_scenario('s.toml'), log='l.mcap', video='v.mp4')\n"
+        "print('video_error:', r.video_error)\n"
+    )
+    env = {k: v for k, v in _env().items() if k not in ("MUJOCO_GL", "DISPLAY", "WAYLAND_DISPLAY")}
+    p = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=180)
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert "mujoco was imported before sim, with the glfw backend" in p.stdout
+    from sim.log import read_log
+
+    assert read_log(work / "l.mcap").outcome is not None and not (work / "v.mp4").exists()
+
+
+def test_broken_pipe_is_quiet(work: Path) -> None:
+    p = subprocess.Popen([sys.executable, "-c", CLI, "scenarios"], env=_env(), stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE)  # fmt: skip
+    assert p.stdout is not None
+    p.stdout.read(1)
+    p.stdout.close()  # what `| head -c 1` does
+    _, err = p.communicate(timeout=120)
+    assert b"Traceback" not in err and b"BrokenPipeError" not in err, err
+    assert p.returncode in (0, 141)
