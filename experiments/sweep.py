@@ -250,6 +250,7 @@ def validate_sweep(config: SweepConfig) -> None:
     from sim.episode import _configs, scenario_hooks
 
     where = config.source or config.name
+    scenarios: dict[str, Any] = {}
     checked: set[tuple[str, str, str, float | None]] = set()
     for e in config.episodes:
         key = (e.scenario, e.planner, e.params_json(), e.time_limit)
@@ -257,7 +258,9 @@ def validate_sweep(config: SweepConfig) -> None:
             continue
         checked.add(key)
         try:
-            sc = _with_spec(_scenario(e.scenario), e)
+            if e.scenario not in scenarios:
+                scenarios[e.scenario] = _scenario(e.scenario)
+            sc = _with_spec(scenarios[e.scenario], e)
             cfg = _configs(sc)[0]
             scenario_hooks(sc)
             make_agent(e.planner, cfg)

@@ -18,6 +18,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from experiments.io import write_text
 from experiments.tables import Column, to_markdown, to_terminal
 from sim.scenarios import get_scenario
 
@@ -172,4 +173,4 @@ def main(out: Path, runner: Callable[..., Any] | None = None) -> None:
         "## Video\n",
         video + "\n",
     ]
-    (out / "episode.md").write_text("\n".join(md))
+    write_text(out / "episode.md", "\n".join(md))
