@@ -8,6 +8,10 @@ from __future__ import annotations
 
 from typing import Any
 
+from sim.gl_env import normalise_mujoco_gl
+
+normalise_mujoco_gl()  # before any module of sim imports mujoco or dm_control (sim/gl_env.py)
+
 __all__ = ["make_env"]
 
 

@@ -10,9 +10,10 @@ from typing import Any
 
 from tqdm import tqdm
 
+from experiments.cli.args import seed_arg
 from experiments.figures import save_episode_figure
 from experiments.gl import gl_problem
-from experiments.io import check_writable, write_text
+from experiments.io import OutputError, check_outputs, write_text
 from experiments.overrides import SET_METAVAR, parse_sets
 from experiments.tables import Column, to_terminal
 from sim.planners import BUILTIN, check_planner
@@ -45,7 +46,9 @@ def register(sub: Any) -> None:
     p.add_argument("--set", action="append", default=[], metavar=SET_METAVAR,
                    help="override a scenario parameter, e.g. dwa.v_max=0.4 or planner.FIELD=VALUE for the "
                         "planner's Params (repeatable)")  # fmt: skip
-    p.add_argument("--seed", type=int, default=None, help="default: the scenario's")
+    p.add_argument(
+        "--seed", type=seed_arg, default=None, help="default: the scenario's (a whole number >= 0)"
+    )
     p.add_argument("--log", type=Path, default=None, help="write an MCAP log (open it in Foxglove)")
     p.add_argument("--video", type=Path, default=None, help="write an H.264 mp4 (needs EGL or OSMesa)")
     p.add_argument("--camera", default="top", help="video camera: top or chase (default top)")
@@ -63,12 +66,13 @@ def run(args: argparse.Namespace) -> int:
         scenario = scenario.with_(params={**dict(scenario.params), **sets})
     if args.planner is not None:
         check_planner(args.planner)  # an unknown planner ends here, before any output file is checked
+    outputs = {"--log": args.log, "--video": args.video, "--plot": args.plot, "--summary": args.summary}
+    check_outputs(outputs, force=args.force)  # every one writable, no two the same file, before any work
+    if args.video is not None and args.video.suffix.lower() != ".mp4":
+        raise OutputError(f"{args.video}: --video writes an H.264 mp4; give a file name ending in .mp4")
     if args.video is not None and gl_problem():
         print(f"iaco-dwa: notice: no video ({gl_problem()}); running without it", file=sys.stderr)
         args.video = None
-    for out in (args.log, args.video, args.plot, args.summary):
-        if out is not None:
-            check_writable(out, force=args.force)
     result = run_and_report(scenario, args.planner, args.seed, args.log, args.video, args.camera, args.quiet)
     if args.plot is not None:
         save_episode_figure(
