@@ -322,4 +322,6 @@ def make_env(
         sc = sc.with_(params={**dict(sc.params), **dict(params)})
     rp = reward if isinstance(reward, RewardParams) else RewardParams(mode=str(reward))
     s = sc.seed if seed is None else int(seed)
+    if s < 0:
+        raise ParameterError(f"seed must be a whole number >= 0, got {s}")
     return NavigationEnv(build_world(sc, s), rp, discount)

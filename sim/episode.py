@@ -456,6 +456,8 @@ def run_episode(
     """
     planner = planner or scenario.planner
     seed = scenario.seed if seed is None else int(seed)
+    if seed < 0:
+        raise ParameterError(f"seed must be a whole number >= 0, got {seed}")
     s = _setup(scenario, planner, seed, agent)
     out = Outputs()
     wall0 = time.perf_counter()

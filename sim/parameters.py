@@ -20,7 +20,8 @@ loaded, with one line naming the field (exit 2 on the command line, `ParameterEr
 ranges are practical bounds, far outside every value the project's scenarios, benchmarks and tests use; the
 finer rules (`v_min <= 0`, `rho_min <= rho_max`, `sharp_turn_exit < sharp_turn`, ...) are each class's own.
 The default column is the value an episode starts from (`dwa`: the QBot's `QBOT_DWA`, `scan`: the episode's
-180-ray ring).
+180-ray ring). The group `planner` holds the fields of the chosen planner's own `Params` (`docs/agents.md`):
+their limits are the planner's (a field declared with `iaco_dwa.limits.limited` is checked the same way).
 
 ## Work limits
 

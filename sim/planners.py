@@ -35,6 +35,7 @@ from pathlib import Path
 from typing import Any
 
 from iaco_dwa.errors import ParameterError, ScenarioError
+from iaco_dwa.limits import check_limits
 from iaco_dwa.params import replace_checked
 
 __all__ = [
@@ -109,7 +110,12 @@ def build_params(params_class: type | None, name: str, overrides: Mapping[str, A
         base = params_class()
     except (TypeError, ValueError) as e:
         raise ParameterError(f"{prefix}planner {name!r}: Params() without arguments failed ({e})") from None
-    return replace_checked(base, dict(overrides), where)
+    params = replace_checked(base, dict(overrides), where)
+    try:
+        check_limits(params, f"planner.{name}")  # fields declared with iaco_dwa.limits.limited
+    except ParameterError as e:
+        raise ParameterError(f"{prefix}{e}") from None
+    return params
 
 
 def _builtins() -> dict[str, PlannerEntry]:

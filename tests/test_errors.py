@@ -721,3 +721,15 @@ def test_broken_pipe_is_quiet(work: Path) -> None:
     _, err = p.communicate(timeout=120)
     assert b"Traceback" not in err and b"BrokenPipeError" not in err, err
     assert p.returncode in (0, 141)
+
+
+def test_a_negative_seed_through_the_api_is_a_parameter_error() -> None:
+    from iaco_dwa.errors import ParameterError
+    from sim.env import make_env
+    from sim.episode import run_episode
+    from sim.scenarios import get_scenario
+
+    with pytest.raises(ParameterError, match="seed must be a whole number >= 0, got -1"):
+        run_episode(get_scenario("u_trap"), seed=-1)
+    with pytest.raises(ParameterError, match="seed must be a whole number >= 0, got -3"):
+        make_env("u_trap", seed=-3)

@@ -43,7 +43,8 @@ def test_doc_matches_the_code() -> None:
 
 
 def test_every_group_and_numeric_field_has_limits() -> None:
-    assert set(GROUPS) == set(PARAM_GROUPS)
+    # planner.*: each planner's own Params (docs/agents.md), not a group of this package
+    assert set(GROUPS) == set(PARAM_GROUPS) - {"planner"}
     for group, defaults in GROUPS.items():
         limited = dict(field_limits(type(defaults)))
         for f in dataclasses.fields(defaults):
