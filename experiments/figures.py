@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from experiments.io import write_figure
-from experiments.plots import draw_grid, new_axes
+from experiments.plots import draw_grid, fit_limits, new_axes
 from iaco_dwa.grid import GridMap
 
 __all__ = ["PLANNER_STYLE", "episode_figure", "planner_style", "save_episode_figure"]
@@ -50,7 +50,7 @@ def episode_figure(
         fig.set_size_inches(6.0, max(3.0, 6.0 * aspect))
         ax = axes[0, 0]
     inflated = grid.inflate(robot_radius) if robot_radius else None
-    draw_grid(ax, grid, inflated)
+    draw_grid(ax, grid, inflated, f"inflation (robot radius {robot_radius:g} m)" if robot_radius else "")
     if plan is not None and len(plan) > 1:
         ax.plot(
             plan[:, 0],
@@ -66,6 +66,7 @@ def episode_figure(
         xy = np.asarray(xy, float)
         if len(xy):
             ax.plot(xy[:, 0], xy[:, 1], label=label, **planner_style(label, k))
+    fit_limits(ax, grid.extent, [np.asarray(xy, float) for _, xy in runs])  # a run off the map stays in view
     if start is not None:
         ax.plot(start[0], start[1], "o", color="red", ms=8, label="start")
     if goal is not None:

@@ -32,11 +32,13 @@ from iaco_dwa.errors import IacoDwaError, ParameterError
 from iaco_dwa.grid import GridMap
 from iaco_dwa.params import replace_checked, split_overrides
 from sim.agents import Action, Agent, AgentConfig, Observation, make_agent
+from sim.cameras import check_camera, check_video_path
 from sim.control import WheelPID
 from sim.faults import EpisodeHook
 from sim.mapping import grid_from_points
 from sim.moving import MovingContact, MovingObstacles, moving_contact
 from sim.outputs import Outputs, end_text, log_tick, metadata, open_log, open_video
+from sim.overlay import OverlayState, parse_layers
 from sim.result import OUTCOMES, EpisodeResult, measure
 from sim.robot import QBot, RobotParams
 from sim.scenarios import Scenario
@@ -375,6 +377,7 @@ def run_episode(
     camera: str = "top",
     progress: Callable[[float, float], None] | None = None,
     agent: Agent | None = None,
+    overlay: str | None = None,
 ) -> EpisodeResult:
     """Run one closed-loop episode.
 
@@ -385,34 +388,54 @@ def run_episode(
         log: MCAP file to write (None: no log).
         video: mp4 file to write (None: no video). A missing GL backend does not stop the episode: the result
             says why there is no video.
-        camera: Camera for the video.
+        camera: Camera for the video (:mod:`sim.cameras`: ``top``, ``follow``, ``chase``, ``head`` or a camera
+            of the model); an unknown one raises before anything is simulated.
         progress: Called as ``progress(t, time_limit)`` every control tick.
         agent: A ready-made agent (overrides ``planner``).
+        overlay: The video's overlay layers, comma-separated (:func:`sim.overlay.parse_layers`; None: the
+            defaults, ``"none"``: only the global path). Overlays never change what is driven.
 
     Raises:
         IacoDwaError: for invalid scenarios or parameters (before anything is simulated or written).
     """
     planner = planner or scenario.planner
     seed = scenario.seed if seed is None else int(seed)
+    layers = _check_video(video, camera, overlay)
     s = _setup(scenario, planner, seed, agent)
+    if video is not None:
+        check_camera(camera, s.model)
     out = Outputs()
     wall0 = time.perf_counter()
     try:
         ts = s.env.reset()
-        plan_grid = _reset_agent(s, logging=log is not None)
+        plan_grid = _reset_agent(s, logging=log is not None or "candidates" in layers)
         plan = s.agent.plan
         if log is not None:
             meta = metadata(s.scenario, planner, seed, s.cfg, s.robot, s.scan, s.opts)
-            out.logger = open_log(Path(log), meta, plan_grid, plan, planner, s.scenario.name, seed)
+            out.logger = open_log(Path(log), meta, plan_grid, plan, planner, s.scenario.name, seed,
+                                  goal=s.scenario.goal, tolerance=s.scenario.goal_tolerance, model=s.model,
+                                  robot=s.robot, start=s.scenario.start)  # fmt: skip
         if video is not None:
+            out.overlay = _overlay_state(s, layers, plan, planner)
             out.recorder, out.video_error = open_video(
-                s.model, Path(video), camera, s.opts.video_fps, s.opts.physics_dt, s.physics, plan
+                s.model,
+                Path(video),
+                camera,
+                s.opts.video_fps,
+                s.opts.physics_dt,
+                s.physics,
+                plan,
+                out.overlay,
+                s.scenario.grid.extent,
             )
         trace = _Trace()
         outcome = (
-            "no_path" if plan is not None and not plan.success else _loop(s, ts, trace, out.logger, progress)
+            "no_path"
+            if plan is not None and not plan.success
+            else _loop(s, ts, trace, out.logger, progress, out.overlay)
         )
         contact, wall = _finish(s, trace, outcome, out.logger, wall0)
+        out.end_video(s.physics.data.ptr, trace.rows[-1][0], trace.rows[-1][1:4], outcome)
     except BaseException:
         out.abort()
         raise
@@ -423,6 +446,26 @@ def run_episode(
                      video_path=None if out.recorder is None else str(video), video_error=out.video_error,
                      behaviours=dict(trace.behaviours))  # fmt: skip
     return _close(result, out)
+
+
+def _check_video(video: str | Path | None, camera: str, overlay: str | None) -> frozenset[str]:
+    """The overlay layers of the video (empty without a video); a bad path, camera or layer raises now."""
+    if video is None:
+        return frozenset()
+    check_video_path(video)
+    check_camera(camera)  # against the robot's cameras; the scene's are checked once it is built
+    return parse_layers(overlay)
+
+
+def _overlay_state(s: _Setup, layers: frozenset[str], plan: Any, planner: str) -> OverlayState | None:
+    """What the video's overlays draw (None without layers: the plain video with the global path)."""
+    if not layers:
+        return None
+    sc = s.scenario
+    key = np.asarray(plan.waypoints, dtype=float) if plan is not None and plan.success else None
+    ov = OverlayState(layers, sc.goal, sc.goal_tolerance, key, planner)
+    ov.add_trail(sc.start[0], sc.start[1])
+    return ov
 
 
 def _reset_agent(s: _Setup, logging: bool) -> GridMap:
@@ -441,8 +484,9 @@ def _reset_agent(s: _Setup, logging: bool) -> GridMap:
 
 
 def _loop(
-    s: _Setup, ts: Any, trace: _Trace, logger: Any, progress: Callable[[float, float], None] | None
-) -> str:
+    s: _Setup, ts: Any, trace: _Trace, logger: Any, progress: Callable[[float, float], None] | None,
+    overlay: OverlayState | None = None,
+) -> str:  # fmt: skip
     """Run the control loop until the episode ends; return its outcome."""
     scenario, physics, ag = s.scenario, s.physics, s.agent
     behaviour = ""
@@ -456,9 +500,13 @@ def _loop(
             t, pose, vel, act, _clearance(scenario.grid, pose[0], pose[1], s.robot.radius, scenario.walls)
         )
         if logger is not None:
-            log_tick(logger, t, obs, act, s.task.last_scan, s.scan, behaviour)
+            route = _route(s, ag) if act.switched else None
+            log_tick(logger, t, obs, act, s.task.last_scan, s.scan, behaviour, route)
             if act.replanned and ag.plan is not None and ag.plan.success:
                 logger.path(t, ag.plan.waypoints, topic="/plan/global")
+        if overlay is not None:
+            new = ag.plan.waypoints if act.replanned and ag.plan is not None and ag.plan.success else None
+            overlay.update(t, pose, vel, act, obs.scan_points, new)
         behaviour = act.behaviour
         ts = s.env.step(np.array([act.v, act.w]))
         for h in s.hooks:
@@ -470,6 +518,14 @@ def _loop(
             progress(float(physics.data.time), scenario.time_limit)
         if ts.last():
             return s.task.outcome or "timeout"
+
+
+def _route(s: _Setup, ag: Agent) -> np.ndarray:
+    """The waypoints the agent drives (start, key nodes, goal) for the log's sub-goals."""
+    from sim.agents.planning import route_waypoints
+
+    plan = ag.plan if ag.plan is not None and ag.plan.success else None
+    return route_waypoints(plan, s.scenario.start, s.scenario.goal)
 
 
 def _finish(

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -187,23 +187,6 @@ class VideoInfo:
     """Overlay segments not drawn because the scene's geom buffer was full (0 normally)."""
 
 
-def _camera(mujoco: Any, model: Any, camera: str) -> Any:
-    """A camera id, or for ``top`` without such a camera in the model, a free camera looking straight down."""
-    cid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
-    if cid >= 0:
-        return cid
-    if camera != "top":
-        names = [model.camera(i).name for i in range(model.ncam)]
-        raise RenderError(f"camera {camera!r} is not in the model (cameras: {', '.join(names) or 'none'})")
-    cam = mujoco.MjvCamera()
-    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-    cam.lookat[:] = model.stat.center
-    cam.distance = 1.6 * model.stat.extent
-    cam.elevation = -90.0
-    cam.azimuth = 90.0  # +x to the right, +y up in the image
-    return cam
-
-
 def _overlay(item: Overlay) -> tuple[np.ndarray, np.ndarray]:
     if isinstance(item, tuple):
         pts, rgba = item
@@ -228,8 +211,8 @@ class VideoRecorder:
     Args:
         model: The ``mujoco.MjModel`` to render (its offscreen buffer is grown to the frame size if smaller).
         path: The mp4 file to write.
-        camera: A camera name of the model; ``"top"`` falls back to a free camera straight above the scene
-            when the model has no camera of that name.
+        camera: A camera name (:mod:`sim.cameras`: ``top``, ``follow``, ``chase``, ``head`` or a camera of the
+            model); ``"top"`` is a free camera straight above the scene (above ``extent`` when given).
         width, height: Frame size [px], even numbers (yuv420p halves the chroma resolution).
         fps: Frames per second of the video (the caller decides which physics states become frames).
         path_style: ``"line"`` (GL lines, ``max(2, width // 160)`` pixels wide) or ``"capsule"``.
@@ -239,6 +222,7 @@ class VideoRecorder:
             On the CPU (Mesa llvmpipe) the shadow map dominates: a 20-box scene from above rendered at
             640x480 in about 12 frames/s with 4096 and 4 samples, 36 with 1024 and none, 116 without shadows
             (bench_log); seen from above the difference is slight, hence the defaults.
+        extent: ``(x0, x1, y0, y1)`` [m] the ``top`` camera must show (None: the model's extent).
 
     Raises:
         RenderError: No usable GL backend, an unknown camera, a bad size, or ffmpeg cannot start.
@@ -256,6 +240,7 @@ class VideoRecorder:
         path_width: float = 0.03,
         shadow_size: int | None = 1024,
         multisamples: int | None = 0,
+        extent: tuple[float, float, float, float] | None = None,
     ) -> None:
         for name, v in (("width", width), ("height", height)):
             if not isinstance(v, int) or v < 16 or v % 2:
@@ -273,7 +258,9 @@ class VideoRecorder:
         self.path_width = float(path_width) if path_style == "capsule" else float(max(2, width // 160))
         self._mj = _mujoco()
         self._model = model
-        self._cam = _camera(self._mj, model, camera)
+        from sim.cameras import resolve_camera
+
+        self._cam = resolve_camera(self._mj, model, camera, extent, (width, height))
         self.frames = 0
         self.dropped = 0
         self._renderer = _renderer(model, width, height, shadow_size, multisamples)
@@ -331,8 +318,21 @@ class VideoRecorder:
         """
         return t >= self.frames / self.fps - 1e-9
 
-    def add_frame(self, data: mujoco.MjData, overlay_paths: Sequence[Overlay] = ()) -> np.ndarray:
+    def add_frame(
+        self,
+        data: mujoco.MjData,
+        overlay_paths: Sequence[Overlay] = (),
+        scene_hook: Callable[[Any], int] | None = None,
+        image_hook: Callable[[np.ndarray], np.ndarray] | None = None,
+    ) -> np.ndarray:
         """Render the current state of ``data`` with the overlay paths and append it to the video.
+
+        Args:
+            data: The state to render.
+            overlay_paths: Polylines to draw into the scene.
+            scene_hook: Called with the ``mjvScene`` after ``mjv_updateScene`` (and the overlay paths), before
+                rendering: it adds its own geoms (never past ``maxgeom``) and returns how many it had to drop.
+            image_hook: Called with the rendered RGB frame; returns the frame to write (e.g. with text on it).
 
         Returns:
             The frame, (height, width, 3) uint8 RGB.
@@ -341,7 +341,11 @@ class VideoRecorder:
             raise RenderError(f"{self.path}: the video recorder is closed already")
         self._renderer.update_scene(data, camera=self._cam)
         self._draw(overlay_paths)
+        if scene_hook is not None:
+            self.dropped += int(scene_hook(self._renderer.scene))
         img = self._renderer.render()
+        if image_hook is not None:
+            img = image_hook(img)
         try:
             self._writer.send(np.ascontiguousarray(img))
         except Exception as e:

@@ -28,6 +28,7 @@ COMMAND_MODULES: list[str] = [
     "experiments.cli.cmd_plan",
     "experiments.cli.cmd_inspect",
     "experiments.cli.cmd_run",
+    "experiments.cli.cmd_compare",
     "experiments.report",
     "experiments.cli.cmd_bench",
     "experiments.cli.cmd_sweep",

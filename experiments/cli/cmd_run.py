@@ -15,6 +15,7 @@ from experiments.gl import gl_problem
 from experiments.io import check_writable, write_text
 from experiments.tables import Column, to_terminal
 from sim.agents import AGENTS
+from sim.overlay import LAYERS, parse_layers
 from sim.scenarios import get_scenario
 
 __all__ = ["METRIC_COLUMNS", "register", "run"]
@@ -40,7 +41,19 @@ def register(sub: Any) -> None:
     p.add_argument("--seed", type=int, default=None, help="default: the scenario's")
     p.add_argument("--log", type=Path, default=None, help="write an MCAP log (open it in Foxglove)")
     p.add_argument("--video", type=Path, default=None, help="write an H.264 mp4 (needs EGL or OSMesa)")
-    p.add_argument("--camera", default="top", help="video camera: top or chase (default top)")
+    p.add_argument(
+        "--camera",
+        default="top",
+        help="video camera: top (the whole map, from above), follow (tracks the robot), chase (behind the "
+        "robot), head (the Kinect's view), or a camera of the model such as qbot/chase (default top)",
+    )
+    p.add_argument(
+        "--overlay",
+        default=None,
+        metavar="LAYERS",
+        help=f"what the video draws over the scene, comma-separated: {', '.join(LAYERS)}; or all, none "
+        f"(default: all but rays)",
+    )
     p.add_argument("--plot", type=Path, default=None, help="write a PNG of the map, plan and driven path")
     p.add_argument("--summary", type=Path, default=None, help="write the metrics as JSON")
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
@@ -48,15 +61,28 @@ def register(sub: Any) -> None:
     p.set_defaults(func=run)
 
 
+def check_video_args(video: Path | None, camera: str, overlay: str | None) -> None:
+    """A bad video path, camera or overlay layer is a user error now, before any episode runs."""
+    from sim.cameras import check_camera, check_video_path
+
+    if video is not None:
+        check_video_path(video)
+    check_camera(camera)
+    parse_layers(overlay)
+
+
 def run(args: argparse.Namespace) -> int:
     scenario = get_scenario(args.scenario)
+    check_video_args(args.video, args.camera, args.overlay)
     if args.video is not None and gl_problem():
         print(f"iaco-dwa: notice: no video ({gl_problem()}); running without it", file=sys.stderr)
         args.video = None
     for out in (args.log, args.video, args.plot, args.summary):
         if out is not None:
             check_writable(out, force=args.force)
-    result = run_and_report(scenario, args.planner, args.seed, args.log, args.video, args.camera, args.quiet)
+    result = run_and_report(
+        scenario, args.planner, args.seed, args.log, args.video, args.camera, args.quiet, args.overlay
+    )
     if args.plot is not None:
         save_episode_figure(
             args.plot, scenario.grid, [(result.planner, result.trajectory[:, 1:3])], plan=result.plan,
@@ -72,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
 
 def run_and_report(
     scenario: Any, planner: str | None, seed: int | None, log: Path | None, video: Path | None, camera: str,
-    quiet: bool = False,
+    quiet: bool = False, overlay: str | None = None,
 ) -> Any:  # fmt: skip
     """Run with a progress bar over simulated time, print the metrics table and output paths."""
     from sim.episode import run_episode
@@ -86,7 +112,7 @@ def run_and_report(
 
     try:
         result = run_episode(scenario, planner=planner, seed=seed, log=log, video=video, camera=camera,
-                             progress=progress)  # fmt: skip
+                             progress=progress, overlay=overlay)  # fmt: skip
     finally:
         bar.close()
     print(to_terminal([result.summary()], METRIC_COLUMNS, title=f"\n{scenario.name} (seed {result.seed})"))

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from iaco_dwa.dwa import IDWA, DWADecision, DWAWeights, IDWAStep, Obstacles, RobotState
+from iaco_dwa.dwa import IDWA, DWADecision, DWAWeights, IDWAStep, MovingPoints, Obstacles, RobotState
 from iaco_dwa.grid import GridMap
 from iaco_dwa.hybrid import SubgoalTracker, SubgoalUpdate
 from iaco_dwa.plan import PlanResult
@@ -105,7 +105,8 @@ class IdwaAgent:
         assert obstacles is not None
         keep = self.log_candidates and self.cfg.max_candidates_logged > 0
         step = self._follow.step(tick, obstacles, tracker.remaining((x, y)), v_cap, keep)
-        return self._action(step, upd, self._drive(tick, step, v_cap), replanned=new is not None)
+        act = self._action(step, upd, self._drive(tick, step, v_cap), replanned=new is not None)
+        return act if percept is None else _with_percept(act, percept.remembered, percept.moving)
 
     def _drive(self, tick: Tick, step: IDWAStep, v_cap: float) -> Command:
         """The command of the behaviour that drives this tick: the IDWA's, unless one takes it over."""
@@ -134,7 +135,21 @@ class IdwaAgent:
             admissible=bool(d.admissible),
             replanned=replanned,
             behaviour=cmd.behaviour,
+            reason=str(d.reason),
         )
+
+
+def _with_percept(act: Action, remembered: np.ndarray, moving: MovingPoints | None) -> Action:
+    """The action with what the DWA saw: the remembered still points and the tracked movers (the moving
+    points that do move; the standing ones and the turning-back copies are left out)."""
+    movers = None
+    if moving is not None and len(moving.points):
+        speed = np.hypot(moving.velocities[:, 0], moving.velocities[:, 1])
+        keep = speed > 0
+        if moving.turn_back is not None:
+            keep &= ~np.asarray(moving.turn_back, dtype=bool)
+        movers = (moving.points[keep], moving.velocities[keep])
+    return replace(act, memory=remembered, movers=movers)
 
 
 def _logged_candidates(d: DWADecision, most: int) -> np.ndarray | None:

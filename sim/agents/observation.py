@@ -49,6 +49,12 @@ class Action:
         behaviour: The behaviour whose command this is (``follow_subgoals``, ``slow_for_occlusion``,
             ``turn_on_spot``, ``standstill_recovery``, ``replan``, ``follow_path``; ``agent`` for an agent
             that names none); counted in :meth:`sim.episode.EpisodeResult.summary`.
+        reason: Why the local planner chose as it did (the DWA decision's ``reason``: ``"ok"``, ``"evade: ..."``,
+            ``"no admissible candidate ..."``), or "" for an agent without one. Shown by the video's HUD.
+        memory: ``(K, 2)`` the still obstacle points the DWA remembers, world [m], or None (logged on
+            ``/dwa/memory``).
+        movers: ``(points (M, 2) [m], velocities (M, 2) [m/s])`` of the tracked moving hits, world, or None
+            (logged on ``/dwa/movers``, drawn as predicted paths in the video).
     """
 
     v: float
@@ -62,6 +68,9 @@ class Action:
     admissible: bool = True
     replanned: bool = False
     behaviour: str = "agent"
+    reason: str = ""
+    memory: np.ndarray | None = None
+    movers: tuple[np.ndarray, np.ndarray] | None = None
 
 
 class Agent(Protocol):

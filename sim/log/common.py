@@ -6,7 +6,7 @@ from foxglove_schemas_protobuf.Log_pb2 import Log
 
 from iaco_dwa.errors import IacoDwaError
 
-__all__ = ["BASE_FRAME", "TOPICS", "WORLD_FRAME", "LogError"]
+__all__ = ["BASE_FRAME", "EPISODE_TOPICS", "TOPICS", "WORLD_FRAME", "LogError"]
 
 #: The topics :class:`EpisodeLog` writes, with their schema names.
 TOPICS: dict[str, str] = {
@@ -22,9 +22,19 @@ TOPICS: dict[str, str] = {
     "/events": "foxglove.Log",
 }
 
+#: The topics an episode's log holds besides :data:`TOPICS` (:func:`sim.outputs.log_tick`, :func:`open_log`).
+EPISODE_TOPICS: dict[str, str] = {
+    **TOPICS,
+    "/plan/goal": "foxglove.SceneUpdate",
+    "/robot/footprint": "foxglove.SceneUpdate",
+    "/scan/points": "foxglove.PointCloud",
+    "/dwa/memory": "foxglove.PointCloud",
+    "/dwa/movers": "foxglove.SceneUpdate",
+}
+
 WORLD_FRAME = "world"
 BASE_FRAME = "base_link"
-_OCCUPIED = 100  # Foxglove's "map" colour mode: 0 free .. 100 occupied (ROS OccupancyGrid values)
+_OCCUPIED = 100  # the map's occupancy field: 0 free .. 100 occupied (ROS OccupancyGrid values)
 _LINE_Z = 0.02  # height of drawn paths and trajectories above the floor [m]
 _LEVELS = {
     "debug": Log.DEBUG,

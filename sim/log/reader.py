@@ -65,11 +65,21 @@ def _yaw(qz: float, qw: float) -> float:
 
 
 def grid_from_message(msg: Any, name: str = "map") -> GridMap:
-    """A decoded ``foxglove.Grid`` of ``/map`` back as a :class:`GridMap` (rows flipped back: row 0 north)."""
+    """A decoded ``foxglove.Grid`` of ``/map`` back as a :class:`GridMap` (rows flipped back: row 0 north).
+
+    Reads the field ``occupancy`` (``uint8``, 0 free .. 100 occupied) at its offset within each cell: the
+    coloured cells of :mod:`sim.log.scene` as well as the one-byte cells of earlier logs.
+    """
     cols = int(msg.column_count)
-    if cols <= 0 or msg.cell_stride != 1 or msg.row_stride != cols or len(msg.data) % cols:
-        raise LogError(f"{name}: not a grid written by EpisodeLog (uint8 cells, one byte each)")
-    cells = np.frombuffer(msg.data, dtype=np.uint8).reshape(-1, cols)[::-1]
+    field = next((f for f in msg.fields if f.name == "occupancy"), None)
+    stride = int(msg.cell_stride)
+    if (
+        cols <= 0 or field is None or stride < 1 or field.offset >= stride or msg.row_stride != cols * stride
+        or len(msg.data) % msg.row_stride
+    ):  # fmt: skip
+        raise LogError(f"{name}: not a grid written by EpisodeLog (a uint8 field 'occupancy' in every cell)")
+    raw = np.frombuffer(msg.data, dtype=np.uint8).reshape(-1, cols, stride)
+    cells = raw[..., field.offset][::-1]
     return GridMap(
         cells >= _OCCUPIED // 2,
         resolution=float(msg.cell_size.x),

@@ -1,4 +1,5 @@
-"""The writer of the episode logs: :class:`EpisodeLog` (topics and encodings in :mod:`sim.log`)."""
+"""The writer of the episode logs: :class:`EpisodeLog` (topics and encodings in :mod:`sim.log`, the 3D panel's
+messages in :mod:`sim.log.scene`)."""
 
 from __future__ import annotations
 
@@ -13,10 +14,8 @@ from typing import IO, Any
 
 import numpy as np
 from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
-from foxglove_schemas_protobuf.Grid_pb2 import Grid
 from foxglove_schemas_protobuf.LaserScan_pb2 import LaserScan
 from foxglove_schemas_protobuf.Log_pb2 import Log
-from foxglove_schemas_protobuf.PackedElementField_pb2 import PackedElementField
 from foxglove_schemas_protobuf.PoseInFrame_pb2 import PoseInFrame
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from mcap.writer import CompressionType
@@ -24,8 +23,18 @@ from mcap.writer import Writer as McapWriter
 from mcap_protobuf.schema import build_file_descriptor_set
 
 from iaco_dwa.grid import GridMap
-from sim.log.common import _LEVELS, _LINE_Z, _OCCUPIED, BASE_FRAME, WORLD_FRAME, LogError
-from sim.log.encoding import _ENTITIES_FIELD, _color, _entity_bytes, _field, _line_header, _stamp
+from sim.log.common import _LEVELS, BASE_FRAME, WORLD_FRAME, LogError
+from sim.log.encoding import _ENTITIES_FIELD, _entity_bytes, _field, _line_header, _stamp
+from sim.log.scene import (
+    LASER_FRAME,
+    footprint_update,
+    goal_update,
+    map_grid,
+    movers_update,
+    point_cloud,
+    static_transform,
+    subgoals_update,
+)
 
 __all__ = ["EpisodeLog", "episode_metadata"]
 
@@ -262,7 +271,7 @@ class EpisodeLog:
         self._json("/robot/velocity", ns, {"v": float(v), "w": float(w)}, _VELOCITY_SCHEMA)
 
     def scan(self, t: float, angles: Any, ranges: Any, range_min: float, range_max: float) -> None:
-        """A planar range scan in base_link.
+        """A planar range scan in the ``laser`` frame (``base_link`` raised to the ring's height).
 
         Args:
             t: Simulated time [s].
@@ -290,7 +299,7 @@ class EpisodeLog:
             )
         msg = LaserScan(
             timestamp=_stamp(ns),
-            frame_id=BASE_FRAME,
+            frame_id=LASER_FRAME,
             start_angle=float(a[0]),
             end_angle=float(a[-1]),
             ranges=r.tolist(),
@@ -299,24 +308,11 @@ class EpisodeLog:
         self._proto("/scan", ns, msg)
 
     def grid(self, t: float, grid: GridMap) -> None:
-        """The occupancy map (see the module docstring for the row order)."""
+        """The occupancy map, coloured for the 3D panel (row order and fields: :mod:`sim.log.scene`)."""
         self._check_open()
         ns = _ns(t)
         self._tick(ns)
-        occ = np.ascontiguousarray(grid.occupancy[::-1], dtype=np.uint8) * np.uint8(_OCCUPIED)
-        msg = Grid(
-            timestamp=_stamp(ns),
-            frame_id=WORLD_FRAME,
-            column_count=grid.width,
-            row_stride=grid.width,
-            cell_stride=1,
-            fields=[PackedElementField(name="occupancy", offset=0, type=PackedElementField.UINT8)],
-            data=occ.tobytes(),
-        )
-        msg.pose.position.x, msg.pose.position.y = grid.origin
-        msg.pose.orientation.w = 1.0
-        msg.cell_size.x = msg.cell_size.y = grid.resolution
-        self._proto("/map", ns, msg)
+        self._proto("/map", ns, map_grid(ns, grid))
 
     def path(self, t: float, xy: Any, topic: str = "/plan/global") -> None:
         """A path in the world frame as one line strip, shape (N, 2) [m]."""
@@ -327,21 +323,56 @@ class EpisodeLog:
         data = _field(_ENTITIES_FIELD, _entity_bytes(ns, "path", [pts], self._path_header))
         self._write(topic, ns, data, self._channel(topic, SceneUpdate()))
 
-    def subgoals(self, t: float, xy: Any) -> None:
-        """The sub-goals (key nodes of the global path) as spheres of 0.15 m on ``/plan/subgoals``, (N, 2) [m]."""
+    def subgoals(self, t: float, xy: Any, current: int | None = None) -> None:
+        """The sub-goals (key nodes of the global path) on ``/plan/subgoals``, (N, 2) [m]: spheres of 0.15 m,
+        the ``current`` one (an index, or None) larger and magenta."""
         self._check_open()
         ns = _ns(t)
         self._tick(ns)
-        pts = _xy(xy, "/plan/subgoals")
-        msg = SceneUpdate()
-        e = msg.entities.add(timestamp=_stamp(ns), frame_id=WORLD_FRAME, id="subgoals")
-        for x, y in pts.tolist():
-            s = e.spheres.add()
-            s.pose.position.x, s.pose.position.y, s.pose.position.z = x, y, _LINE_Z
-            s.pose.orientation.w = 1.0
-            s.size.x = s.size.y = s.size.z = 0.15
-            s.color.CopyFrom(_color((1.0, 0.55, 0.0, 1.0)))
-        self._proto("/plan/subgoals", ns, msg)
+        self._proto("/plan/subgoals", ns, subgoals_update(ns, _xy(xy, "/plan/subgoals"), current))
+
+    def goal(self, t: float, xy: Any, tolerance: float) -> None:
+        """The goal ``(x, y)`` [m] and its tolerance circle [m] on ``/plan/goal``."""
+        self._check_open()
+        ns = _ns(t)
+        self._tick(ns)
+        self._proto("/plan/goal", ns, goal_update(ns, xy, tolerance))
+
+    def footprint(self, t: float, radius: float, height: float = 0.1) -> None:
+        """The robot's footprint (radius, height [m]) on ``/robot/footprint``, in ``base_link``."""
+        self._check_open()
+        ns = _ns(t)
+        self._tick(ns)
+        self._proto("/robot/footprint", ns, footprint_update(ns, radius, height))
+
+    def frame(
+        self, t: float, parent: str, child: str, xyz: Any, quat_wxyz: Any = (1.0, 0.0, 0.0, 0.0)
+    ) -> None:
+        """A fixed transform ``parent -> child`` on ``/tf`` (e.g. ``base_link -> laser``) [m]."""
+        self._check_open()
+        ns = _ns(t)
+        self._tick(ns)
+        self._proto("/tf", ns, static_transform(ns, parent, child, xyz, quat_wxyz))
+
+    def points(self, t: float, topic: str, frame: str, xyz: Any) -> None:
+        """Points ``(N, 2)`` or ``(N, 3)`` [m] in ``frame`` as a foxglove.PointCloud on ``topic``."""
+        self._check_open()
+        ns = _ns(t)
+        self._tick(ns)
+        a = np.asarray(xyz, dtype=float).reshape(len(xyz), -1) if len(xyz) else np.zeros((0, 3))
+        if a.shape[1] == 2:
+            a = np.column_stack([a, np.zeros(len(a))])
+        self._proto(topic, ns, point_cloud(ns, frame, a))
+
+    def movers(self, t: float, points: Any, velocities: Any, horizon: float) -> None:
+        """Tracked moving obstacle points (N, 2) [m], their velocities (N, 2) [m/s] and predicted paths over
+        ``horizon`` [s] on ``/dwa/movers``."""
+        self._check_open()
+        ns = _ns(t)
+        self._tick(ns)
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        vel = np.asarray(velocities, dtype=float).reshape(-1, 2)
+        self._proto("/dwa/movers", ns, movers_update(ns, pts, vel, float(horizon)))
 
     def trajectories(self, t: float, chosen: Any, candidates: Any) -> None:
         """The DWA's candidate trajectories and the chosen one, in the world frame.
