@@ -22,6 +22,7 @@ from mcap.stream_reader import StreamReader, breakup_chunk
 from iaco_dwa.errors import IacoDwaError
 from iaco_dwa.grid import GridMap
 from sim.log import TOPICS, EpisodeLog, LogError, episode_metadata, grid_from_message, read_log, recover
+from sim.log.scene import FREE_RGBA, OCCUPIED_RGBA
 
 ANGLES = np.linspace(-math.pi, math.pi, 36, endpoint=False)
 REPO = Path(__file__).resolve().parents[1]
@@ -131,10 +132,18 @@ def test_grid_rows_flipped_to_foxglove_order(tmp_path: Path) -> None:
         log.grid(0.0, grid)
     msg = read_log(p).last("/map")
     assert (msg.pose.position.x, msg.pose.position.y) == (3.0, -1.0)
-    assert (msg.cell_size.x, msg.cell_size.y, msg.column_count, msg.row_stride) == (0.25, 0.25, 4, 4)
+    assert (msg.cell_size.x, msg.cell_size.y, msg.column_count, msg.row_stride) == (0.25, 0.25, 4, 4 * 5)
+    # five bytes a cell: red, green, blue, alpha, occupancy
+    assert [(f.name, f.offset) for f in msg.fields] == [
+        ("red", 0), ("green", 1), ("blue", 2), ("alpha", 3), ("rgba", 0), ("occupancy", 4)
+    ]  # fmt: skip
+    occupancy = list(msg.data[4::5])
     # row 0 of the Grid is at the pose origin: the GridMap's bottom (south) row
-    assert list(msg.data[:4]) == [0, 0, 0, 100]
-    assert list(msg.data[8:]) == [100, 100, 0, 0]
+    assert occupancy[:4] == [0, 0, 0, 100]
+    assert occupancy[8:] == [100, 100, 0, 0]
+    rgba = np.frombuffer(msg.data, np.uint8).reshape(-1, 5)[:, :4]
+    np.testing.assert_array_equal(rgba[np.array(occupancy) == 100], [OCCUPIED_RGBA] * 3)
+    np.testing.assert_array_equal(rgba[np.array(occupancy) == 0], [FREE_RGBA] * 9)
     back = grid_from_message(msg)
     np.testing.assert_array_equal(back.occupancy, occ)
     assert (back.resolution, back.origin) == (0.25, (3.0, -1.0))
@@ -155,7 +164,7 @@ def test_scan_and_trajectories_decode_to_what_was_written(tmp_path: Path) -> Non
         log.trajectories(0.6, ragged[1], ragged)
     data = read_log(p)
     scan = data.last("/scan")
-    assert scan.frame_id == "base_link"
+    assert scan.frame_id == "laser"  # base_link raised to the ring (the /tf of an episode's log)
     assert (scan.start_angle, scan.end_angle) == (-1.0, 1.5)
     ranges_back = np.array(scan.ranges)  # REP 117: too close -inf, too far or no hit +inf, NaN stays
     np.testing.assert_array_equal(ranges_back, [-math.inf, 1.0, math.inf, math.nan, math.inf, 2.5])
