@@ -8,10 +8,10 @@ layer          drawn as
 ``trail``      the driven path so far, an orange line on the floor
 ``path``       the global path (blue line) and its key nodes (blue spheres); redrawn after a re-plan
 ``goal``       the current sub-goal (magenta sphere) and the goal (green sphere) with its tolerance circle
-``scan``       the scan's hits, small red spheres
+``scan``       the scan's hits, small red cubes
 ``rays``       the scan's rays, thin red lines from the robot to each hit (off by default: busy)
-``candidates`` the DWA's admissible candidate trajectories (faint cyan; only kept while a video or log is
-               written, at most ``agent.max_candidates_logged``)
+``candidates`` the DWA's admissible candidate trajectories (thin, pale cyan, 8 segments each; only kept
+               while a video or log is written, at most ``agent.max_candidates_logged``)
 ``chosen``     the chosen trajectory (bright green, thick)
 ``movers``     the tracked moving obstacles: a yellow sphere at each tracked hit and its predicted straight path
                over the next :data:`PREDICT_S` seconds
@@ -48,8 +48,13 @@ PATH_RGBA = (0.1, 0.4, 1.0, 1.0)
 SUBGOAL_RGBA = (1.0, 0.0, 1.0, 1.0)
 GOAL_RGBA = (0.0, 0.8, 0.1, 1.0)
 SCAN_RGBA = (1.0, 0.1, 0.1, 1.0)
-RAY_RGBA = (1.0, 0.2, 0.2, 0.35)
-CANDIDATE_RGBA = (0.2, 0.85, 1.0, 0.35)
+RAY_RGBA = (1.0, 0.55, 0.55, 1.0)
+CANDIDATE_RGBA = (
+    0.55,
+    0.88,
+    1.0,
+    1.0,
+)  # pale and thin rather than transparent: MuJoCo sorts transparent geoms
 CHOSEN_RGBA = (0.0, 1.0, 0.2, 1.0)
 MOVER_RGBA = (1.0, 0.9, 0.0, 1.0)
 _OUTCOME_RGB = {"reached": (30, 150, 40)}  # the outcome banner; anything else is red
@@ -79,6 +84,14 @@ def parse_layers(text: str | None) -> frozenset[str]:
 def _circle(c: tuple[float, float], r: float, n: int = 48) -> np.ndarray:
     a = np.linspace(0.0, 2 * math.pi, n + 1)
     return np.column_stack([c[0] + r * np.cos(a), c[1] + r * np.sin(a)])
+
+
+def _thin(pts: np.ndarray, most: int = 8) -> np.ndarray:
+    """At most ``most`` + 1 points of a smooth rollout (its ends kept): a few lines draw it as well as 30."""
+    pts = np.asarray(pts, dtype=float).reshape(-1, 2)
+    if len(pts) <= most + 1:
+        return pts
+    return pts[np.unique(np.linspace(0, len(pts) - 1, most + 1).round().astype(int))]
 
 
 class _Painter:
@@ -120,15 +133,18 @@ class _Painter:
         if len(pts) > 1:
             self.segments(pts[:-1], pts[1:], rgba, px)
 
-    def spheres(self, pts: np.ndarray, radius: float, rgba: tuple[float, ...], z: float = _Z) -> None:
+    def spheres(self, pts: np.ndarray, radius: float, rgba: tuple[float, ...], z: float = _Z, box: bool = False
+                ) -> None:  # fmt: skip
+        """Spheres (or, with ``box``, cubes: 12 triangles instead of hundreds, for the many scan hits)."""
         mj = self.mj
         color = np.asarray(rgba, dtype=np.float32)
         size = np.array([radius, radius, radius])
+        kind = mj.mjtGeom.mjGEOM_BOX if box else mj.mjtGeom.mjGEOM_SPHERE
         for x, y in np.asarray(pts, dtype=float).reshape(-1, 2):
             g = self._next()
             if g is None:
                 return
-            mj.mjv_initGeom(g, mj.mjtGeom.mjGEOM_SPHERE, size, np.array([x, y, z]), self._mat, color)
+            mj.mjv_initGeom(g, kind, size, np.array([x, y, z]), self._mat, color)
             g.castshadow = 0
 
 
@@ -203,14 +219,14 @@ class OverlayState:
             if "rays" in on:
                 p.segments(np.repeat(xy, len(self.scan), axis=0), self.scan, RAY_RGBA, 0.5)
             if "scan" in on:
-                p.spheres(self.scan, 0.025, SCAN_RGBA, z=0.1)
+                p.spheres(self.scan, 0.022, SCAN_RGBA, z=0.1, box=True)
         return p.dropped
 
     def _draw_planner(self, p: _Painter, act: Any) -> None:
         on = self.layers
         if "candidates" in on and act.candidates is not None:
             for c in act.candidates:
-                p.polyline(c, CANDIDATE_RGBA, 0.5)
+                p.polyline(_thin(c), CANDIDATE_RGBA, 0.5)
         if "chosen" in on and act.chosen is not None:
             p.polyline(act.chosen, CHOSEN_RGBA, 2.5)
         if "movers" in on and act.movers is not None and len(act.movers[0]):

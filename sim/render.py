@@ -339,19 +339,28 @@ class VideoRecorder:
         """
         if self._closed:
             raise RenderError(f"{self.path}: the video recorder is closed already")
-        self._renderer.update_scene(data, camera=self._cam)
-        self._draw(overlay_paths)
-        if scene_hook is not None:
-            self.dropped += int(scene_hook(self._renderer.scene))
-        img = self._renderer.render()
-        if image_hook is not None:
-            img = image_hook(img)
+        img = self.render_frame(data, overlay_paths, scene_hook, image_hook)
         try:
             self._writer.send(np.ascontiguousarray(img))
         except Exception as e:
             raise RenderError(f"{self.path}: the video encoder failed ({e})") from None
         self.frames += 1
         return img
+
+    def render_frame(
+        self,
+        data: mujoco.MjData,
+        overlay_paths: Sequence[Overlay] = (),
+        scene_hook: Callable[[Any], int] | None = None,
+        image_hook: Callable[[np.ndarray], np.ndarray] | None = None,
+    ) -> np.ndarray:
+        """Render a frame as :meth:`add_frame` does, without appending it to the video (for benches)."""
+        self._renderer.update_scene(data, camera=self._cam)
+        self._draw(overlay_paths)
+        if scene_hook is not None:
+            self.dropped += int(scene_hook(self._renderer.scene))
+        img = self._renderer.render()
+        return img if image_hook is None else image_hook(img)
 
     def close(self) -> VideoInfo:
         """Finish the mp4, close the renderer (always) and rename the file into place."""

@@ -133,7 +133,9 @@ def test_compare_writes_one_video_and_one_png(tmp_path: Path) -> None:
     assert rc == 0
     assert sorted(p.name for p in out.iterdir()) == ["compare.mp4", "metrics.json", "paths.png"]
     meta, fr = frames(out / "compare.mp4")
-    assert meta["size"][0] >= 3 * 600 and len(fr) == 30 + 20  # three panels on one time axis, the outcome held
+    assert (
+        meta["size"][0] >= 3 * 600 and len(fr) == 30 + 20
+    )  # three panels on one time axis, the outcome held
     rows = json.loads((out / "metrics.json").read_text())
     assert [r["planner"] for r in rows] == ["iaco-dwa", "astar-dwa", "dwa"]
     assert (out / "paths.png").read_bytes()[:4] == b"\x89PNG"
