@@ -91,8 +91,9 @@ def open_log(
         logger.goal(0.0, goal, tolerance)
     if robot is not None:
         logger.footprint(0.0, robot.radius)
-    logger.robot_frames = robot_frames(model) if model is not None else []
-    for child, xyz, quat in logger.robot_frames:
+    frames = robot_frames(model) if model is not None else []
+    logger.robot_frames = frames  # type: ignore[attr-defined]  # written again every tick by log_tick
+    for child, xyz, quat in frames:
         logger.frame(0.0, BASE_FRAME, child, xyz, quat)
     logger.event(0.0, "start", f"{planner} on {scenario}, seed {seed}", "info")
     if plan is not None and not plan.success:
