@@ -126,7 +126,7 @@ def test_short_episode_video_has_one_frame_per_20th_second(tmp_path) -> None:
     meta = next(reader)
     frames = [np.frombuffer(f, np.uint8) for f in reader]
     assert meta["codec"] == "h264"
-    assert len(frames) == round(r.time * 20)
+    assert len(frames) == round(r.time * 20) + 20  # and the outcome is held for one second (sim/overlay.py)
     assert all(f.std() > 5 for f in frames)  # not blank
 
 

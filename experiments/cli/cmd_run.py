@@ -73,13 +73,13 @@ def check_video_args(video: Path | None, camera: str, overlay: str | None) -> No
 
 def run(args: argparse.Namespace) -> int:
     scenario = get_scenario(args.scenario)
+    for out in (args.log, args.video, args.plot, args.summary):
+        if out is not None:
+            check_writable(out, force=args.force)
     check_video_args(args.video, args.camera, args.overlay)
     if args.video is not None and gl_problem():
         print(f"iaco-dwa: notice: no video ({gl_problem()}); running without it", file=sys.stderr)
         args.video = None
-    for out in (args.log, args.video, args.plot, args.summary):
-        if out is not None:
-            check_writable(out, force=args.force)
     result = run_and_report(
         scenario, args.planner, args.seed, args.log, args.video, args.camera, args.quiet, args.overlay
     )
