@@ -383,7 +383,9 @@ def test_non_regular_outputs_refused_even_with_force(work: Path, capsys) -> None
 
 def test_video_that_is_not_mp4_refused_before_the_episode(work: Path, capsys) -> None:  # type: ignore[no-untyped-def]
     _one_line_exit_2(
-        ["run", "u_trap", "--quiet", "--video", "v.txt"], "give a file name ending in .mp4", capsys
+        ["run", "u_trap", "--quiet", "--video", "v.txt"],
+        "a video must be written as .mp4, .mov, .mkv",
+        capsys,
     )
     assert not (work / "v.txt").exists()
 
