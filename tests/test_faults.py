@@ -18,12 +18,14 @@ from sim.sensors import RangeRingParams, Scan
 CLEAN = set(OUTCOMES) - {"no_path"}
 
 
-def _run(params: dict[str, object], tmp_path: Path, limit: float = 40.0):  # type: ignore[no-untyped-def]
+def _run(params: dict[str, object], tmp_path: Path, outcome: str, limit: float = 40.0):  # type: ignore[no-untyped-def]
+    """One carton-room episode with faults; its outcome must be exactly ``outcome`` (seed 0)."""
     s = get_scenario("carton_room")
     s = s.with_(params=params, time_limit=limit)
     log = tmp_path / "f.mcap"
     r = run_episode(s, log=log)
     assert r.outcome in CLEAN and r.time <= limit + 1e-6
+    assert r.outcome == outcome
     return r, read_log(log).events
 
 
@@ -67,43 +69,40 @@ def test_dead_sector_blanks_exactly_its_rays() -> None:
 
 def test_range_noise_and_dropout_episode(tmp_path: Path) -> None:
     # light noise: still reached
-    r, _ = _run({"fault.range_noise": 0.02, "fault.range_dropout": 0.1}, tmp_path)
-    assert r.outcome == "reached"
-    # heavy noise (5 cm, 30 % of the beams lost): a clean end within the limit (checked in _run), and the
-    # logged scans show the dropout
+    _run({"fault.range_noise": 0.02, "fault.range_dropout": 0.1}, tmp_path, "reached")
+    # heavy noise (5 cm, 30 % of the beams lost): still reached, and the logged scans show the dropout
     (tmp_path / "heavy").mkdir()
-    r, _ = _run({"fault.range_noise": 0.05, "fault.range_dropout": 0.3}, tmp_path / "heavy")
+    _run({"fault.range_noise": 0.05, "fault.range_dropout": 0.3}, tmp_path / "heavy", "reached")
     scans = [np.asarray(m.ranges) for _, m in read_log(tmp_path / "heavy" / "f.mcap").messages("/scan")]
     lost = np.mean([np.mean(~np.isfinite(s)) for s in scans])
     assert lost > 0.25
 
 
 def test_dead_sector_episode(tmp_path: Path) -> None:
-    _, events = _run({"fault.dead_width": 1.5, "fault.dead_from": 2.0}, tmp_path)
+    _, events = _run({"fault.dead_width": 1.5, "fault.dead_from": 2.0}, tmp_path, "reached")
     (ev,) = [e for e in events if e.name == "fault_dead_sector"]
     assert ev.t == pytest.approx(2.0) and "86 deg" in ev.text
 
 
 def test_wheel_slip_episode(tmp_path: Path) -> None:
-    r, events = _run({"fault.slip_patches": [[0.3, -0.5, 1.2, 1.5]], "fault.slip_friction": 0.05}, tmp_path)
+    # skidding on friction 0.05 it gets through (seed 0; another seed may hit a carton: a clean collision)
+    _, events = _run({"fault.slip_patches": [[0.3, -0.5, 1.2, 1.5]], "fault.slip_friction": 0.05}, tmp_path,
+                     "reached")  # fmt: skip
     slips = [e for e in events if e.name == "fault_slip"]
     assert slips and slips[0].text.startswith("wheel slip on")  # the log says when it drove onto the patch
-    if r.outcome == "reached":  # and, if it got through, when it left it
-        assert len(slips) >= 2 and not slips[1].text.startswith("wheel slip on")
-    # skidding on friction 0.05 the robot may hit a carton: that ends the episode as a clean collision
-    assert r.outcome in ("reached", "collision")
+    assert len(slips) >= 2 and not slips[1].text.startswith("wheel slip on")  # and when it left it
 
 
 def test_torque_cut_episode(tmp_path: Path) -> None:
-    _, events = _run({"fault.torque_cut_at": 3.0, "fault.torque_cut_factor": 0.2}, tmp_path)
+    _, events = _run({"fault.torque_cut_at": 3.0, "fault.torque_cut_factor": 0.2}, tmp_path, "reached")
     (ev,) = [e for e in events if e.name == "fault_torque_cut"]
     assert ev.t == pytest.approx(3.0) and "0.070 N m" in ev.text  # 20 % of 0.35 N m
 
 
 def test_push_episode(tmp_path: Path) -> None:
-    quiet, _ = _run({}, tmp_path)
+    quiet, _ = _run({}, tmp_path, "reached")
     r, events = _run({"fault.push_at": 5.0, "fault.push_force": 30.0, "fault.push_direction": -math.pi / 2},
-                     tmp_path)  # fmt: skip
+                     tmp_path, "reached")  # fmt: skip
     start = [e.t for e in events if e.name == "fault_push"]
     end = [e.t for e in events if e.name == "fault_push_end"]
     assert start == [pytest.approx(5.0)] and end == [pytest.approx(5.3)]
@@ -113,10 +112,11 @@ def test_push_episode(tmp_path: Path) -> None:
 
 
 def test_stalled_wheel_episode(tmp_path: Path) -> None:
-    r, events = _run({"fault.stall_wheel": "left", "fault.stall_at": 2.0}, tmp_path, limit=40.0)
+    r, events = _run({"fault.stall_wheel": "left", "fault.stall_at": 2.0}, tmp_path, "stuck", limit=40.0)
     # pivoting about the stalled wheel the robot never stands still, but never leaves a 0.3 m disc either: the
-    # second stuck rule ends it 30 s after the stall (plus the time its last free motion took), before the limit
-    assert r.outcome == "stuck" and r.trajectory[-1, 0] < 36.0
+    # second stuck rule ends it 30 s after it last left a 0.3 m disc (it had barely moved before the stall)
+    # (the first rule would have ended it at about 17 s)
+    assert r.outcome == "stuck" and 30.0 < r.time == r.trajectory[-1, 0] < 36.0
     assert (
         np.abs(r.trajectory[-50:, 5]).mean() > 0.1
     )  # still turning in its last 5 s (columns t, x, y, yaw, v, w)

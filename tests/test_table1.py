@@ -27,7 +27,14 @@ def test_table1_writes_files_and_refuses_to_overwrite(tmp_path: Path, capsys) ->
     assert rows[4]["len_best"].startswith("37.8994949")
     assert all(r["runs"] == "2" for r in rows[:3])
     md = (out / "table1.md").read_text()
-    assert "28.1854" in md and "not this one" in md  # the paper's values beside ours, with the caveat
+    assert "not this one" in md  # the paper's values beside ours come with the caveat
+    # our results: the markdown shows the CSV's values, no path beats the any-angle optimum, and no grid path
+    # (ACO, Simulation 1: not optimised) beats A*'s 8-connected optimum
+    for r in rows:
+        assert f"| {r['algorithm']} | {r['runs']} | {float(r['len_best']):.4f} |" in md
+    by = {r["algorithm"]: float(r["len_best"]) for r in rows}
+    assert all(v >= by["any-angle optimum"] - 1e-9 for v in by.values())
+    assert by["ACO"] >= by["A*"] - 1e-9 and by["Simulation 1"] >= by["A*"] - 1e-9
     before = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
     assert main(["experiment", "table1", "--runs", "2", "--out", str(out)]) == 2
     assert "exists already" in capsys.readouterr().err

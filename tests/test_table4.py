@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 from pathlib import Path
 
 import numpy as np
@@ -42,6 +43,12 @@ def test_cli_writes_results_and_refuses_overwrite(tmp_path: Path) -> None:
     for f in ("table4.md", "table4.csv", "fig11_paths.png", "fig12_weights.png", "fig13_velocities.png"):
         assert (out / f).stat().st_size > 0
     text = (out / "table4.md").read_text()
-    assert "IDWA1" in text and "11.6330" in text
+    # our results, not the paper's: each row of the CSV is the run of that controller, shown in the markdown
+    rows = {r["method"]: r for r in csv.DictReader((out / "table4.csv").open())}
+    assert sorted(rows) == sorted(controllers())
+    for name in ("IDWA", "IDWA1"):
+        tr = _run(name)
+        assert float(rows[name]["path_m"]) == tr.path_length and rows[name]["outcome"] == "reached"
+        assert f"| {name} | {tr.path_length:.3f} | yes | no |" in text
     assert cli.main(["experiment", "table4", "--out", str(out)]) == 2
     assert cli.main(["experiment", "table4", "--out", str(out), "--force"]) == 0

@@ -1,0 +1,95 @@
+"""Every cell of every fuzzy rule table, against the tables printed in ``docs/fuzzy_rules.md``.
+
+At a membership peak of each input exactly one term is 1 and the others 0, so exactly one rule of each table
+fires with strength 1 and each output is the centroid of that rule's output term alone (1/6, 1/2 or 5/6).
+Evaluating all 27 peak combinations therefore reads every cell of all five tables back out of the code, and
+compares it with the document a user reads (not with the code's own tables).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import re
+from pathlib import Path
+
+import pytest
+
+from iaco_dwa.fuzzy import FuzzyWeights
+
+DOC = Path(__file__).resolve().parents[1] / "docs" / "fuzzy_rules.md"
+#: Output of a single fully-fired rule, by its output term: the centroids of the three output triangles.
+CENTROID = {"S": 1 / 6, "M": 1 / 2, "L": 5 / 6}
+#: A peak of each input term: Gd [m], Hd [deg], Od [m] (checked below to be one-hot).
+PEAKS = {
+    "gd": {"S": 0.5, "M": 3.0, "L": 8.0},
+    "hd": {"S": 5.0, "M": 45.0, "L": 135.0},
+    "od": {"S": 0.1, "M": 0.75, "L": 2.5},
+}
+#: Output name -> (its controller's section and table heading in the document, row variable, column variable).
+TABLES = {
+    "alpha1": ("### F1", "`alpha1` (heading weight):", "gd", "hd"),
+    "gamma1": ("### F1", "`gamma1` (speed weight):", "gd", "hd"),
+    "beta2": ("### F2", "`beta2` (clearance weight):", "gd", "od"),
+    "gamma2": ("### F2", "`gamma2` (speed weight):", "gd", "od"),
+    "c": ("### F3", "`c` (share of the direction controller):", "hd", "od"),
+}
+OUTPUTS = ("alpha1", "gamma1", "beta2", "gamma2", "c")  # the order of FuzzyWeights.raw_outputs
+
+
+def doc_tables() -> dict[str, dict[tuple[str, str], str]]:
+    """Each output's table from the document: (row term, column term) -> output term."""
+    text = DOC.read_text()
+    out: dict[str, dict[tuple[str, str], str]] = {}
+    for name, (controller, heading, _, _) in TABLES.items():
+        # the first table after the heading within its controller's section (F1 and F2 both have a speed weight)
+        section = text[text.index(controller) :]
+        block = section[section.index(heading) :].split("\n\n")[1]
+        cells: dict[tuple[str, str], str] = {}
+        for line in block.splitlines():
+            m = re.fullmatch(r"\| \*\*([SML])\*\* \| ([SML]) \| ([SML]) \| ([SML]) \|", line.strip())
+            if m:
+                for col, term in zip("SML", m.groups()[1:], strict=True):
+                    cells[(m.group(1), col)] = term
+        assert len(cells) == 9, f"{name}: expected a 3x3 table in {DOC.name}, found {len(cells)} cells"
+        out[name] = cells
+    return out
+
+
+def test_peaks_are_one_hot() -> None:
+    fw = FuzzyWeights()
+    for var, peaks in PEAKS.items():
+        for term, x in peaks.items():
+            mu = fw._mu(var, x)
+            assert mu == tuple(1.0 if t == term else 0.0 for t in "SML"), (var, term, mu)
+
+
+def test_doc_tables_parse_and_differ() -> None:
+    tables = doc_tables()
+    # the parser reads distinct tables (not one table five times): the two speed weights differ
+    assert tables["gamma1"] != tables["gamma2"] and tables["alpha1"] != tables["beta2"]
+    assert tables["alpha1"][("M", "M")] == "M" and tables["c"][("L", "S")] == "S"
+
+
+@pytest.mark.parametrize(("g", "h", "o"), list(itertools.product("SML", repeat=3)))
+def test_every_rule_cell_matches_the_document(g: str, h: str, o: str) -> None:
+    tables = doc_tables()
+    terms = {"gd": g, "hd": h, "od": o}
+    fw = FuzzyWeights()
+    raw = fw.raw_outputs(PEAKS["gd"][g], math.radians(PEAKS["hd"][h]), PEAKS["od"][o])
+    for name, value in zip(OUTPUTS, raw, strict=True):
+        _, _, row, col = TABLES[name]
+        want = tables[name][(terms[row], terms[col])]
+        assert value == pytest.approx(CENTROID[want], abs=1e-9), (
+            f"{name} at {row}={terms[row]}, {col}={terms[col]}"
+        )
+
+
+def test_the_combination_at_one_cell() -> None:
+    # 3 m from the goal, facing it, obstacles far: F1 (Gd M, Hd S) alpha1 = L, gamma1 = L; F2 (Gd M, Od L)
+    # beta2 = S, gamma2 = L; F3 (Hd S, Od L) c = L. alpha = c alpha1, beta = (1 - c) beta2, gamma = mix.
+    out = FuzzyWeights().evaluate(3.0, 0.0, 2.5)
+    c = 5 / 6
+    assert out.alpha == pytest.approx(c * 5 / 6, abs=1e-9)
+    assert out.beta == pytest.approx((1 - c) * 1 / 6, abs=1e-9)
+    assert out.gamma == pytest.approx(c * 5 / 6 + (1 - c) * 5 / 6, abs=1e-9)

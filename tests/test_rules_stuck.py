@@ -1,0 +1,70 @@
+"""Both stuck rules with the exact outcome and time: 0.1 m in 15 s (standing still), 0.3 m in 30 s (confined).
+
+The rule is fed positions once a control tick (t = 0.1, 0.2, ... s, as ``after_step`` does), so a robot that
+never moves is ``stuck`` at the first tick at which 15 s of samples lie behind the first one: t = 15.1 s.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+
+from sim.episode import EpisodeOptions, NavigationTask, run_episode
+from sim.robot import RobotParams
+from sim.scenarios import get_scenario
+from sim.sensors import RangeRingParams
+
+DT = 0.1
+
+
+def _end(path: Callable[[float], tuple[float, float]], until: float = 60.0, **opts: float) -> float | None:
+    """Feed ``path(t)`` once a tick until the task says ``stuck``; the time it did, or None."""
+    task = NavigationTask(get_scenario("carton_room"), RobotParams(), RangeRingParams(), EpisodeOptions(**opts),
+                          np.random.default_rng(0))  # fmt: skip
+    for k in range(1, round(until / DT) + 1):
+        t = k * DT
+        task._check_stuck(t, *path(t))
+        if task.outcome is not None:
+            assert task.outcome == "stuck"
+            return t
+    return None
+
+
+def test_standing_still_is_stuck_after_exactly_the_first_window() -> None:
+    assert _end(lambda t: (1.0, 2.0)) == pytest.approx(15.1, abs=1e-9)
+    assert _end(lambda t: (1.0, 2.0), stuck_window=20.0) == pytest.approx(20.1, abs=1e-9)
+    assert _end(lambda t: (1.0, 2.0), stuck_window=20.0, confined_window=18.0) == pytest.approx(
+        18.1, abs=1e-9
+    )
+
+
+def test_creeping_inside_the_first_disc_is_caught_by_the_second_rule() -> None:
+    # 0.1 m every 14 s: it leaves each 0.1 m disc within 15 s, but covers only 0.214 m in 30 s
+    assert _end(lambda t: (t * 0.1 / 14.0, 0.0)) == pytest.approx(30.1, abs=1e-9)
+    # 0.1 m every 16 s: it stays 15 s within 0.1 m, so the first rule ends it (at 15.1 s)
+    assert _end(lambda t: (t * 0.1 / 16.0, 0.0)) == pytest.approx(15.1, abs=1e-9)
+
+
+def test_moving_on_is_never_stuck() -> None:
+    assert _end(lambda t: (t * 0.3 / 28.0, 0.0), until=90.0) is None  # 0.3 m every 28 s
+    assert _end(lambda t: (t * 0.1 / 14.0, 0.0), until=90.0, confined_window=0.0) is None  # second rule off
+
+
+def test_reaching_the_disc_edge_counts_as_leaving_it() -> None:
+    # hopping between x = 0 and x = 0.1 m: every 15 s window has a sample exactly 0.1 m from its first one, so
+    # the first rule never fires; all within 0.3 m, the second one does
+    assert _end(lambda t: (0.1 * (round(t / DT) % 2), 0.0)) == pytest.approx(30.1, abs=1e-9)
+    # and exactly 0.3 m apart, neither does
+    assert _end(lambda t: (0.3 * (round(t / DT) % 2), 0.0), until=90.0) is None
+
+
+def test_a_robot_that_cannot_drive_ends_stuck_at_15_1_s() -> None:
+    # every motor cut to zero torque from the start: the first rule, at its exact time
+    s = get_scenario("carton_room").with_(params={"fault.torque_cut_at": 0.0, "fault.torque_cut_factor": 0.0},
+                                          time_limit=40.0)  # fmt: skip
+    r = run_episode(s)
+    assert r.outcome == "stuck" and r.time == pytest.approx(15.1, abs=1e-6)
+    r = run_episode(s.with_(params={**dict(s.params), "episode.stuck_window": 12.0}))
+    assert r.outcome == "stuck" and r.time == pytest.approx(12.1, abs=1e-6)
