@@ -1,12 +1,13 @@
 # make demo : set up and run the main job     make test : set up and pass the tests
 # make bench: the long measurements (not part of make test)
+# make mutate: mutation testing of the modules that hold the rules (report: docs/mutation.md)
 PYTHON ?= python3.11
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 export MUJOCO_GL ?= egl
 
-.PHONY: all setup sysdeps demo test lint typecheck pytest bench clean
+.PHONY: all setup sysdeps demo test lint typecheck pytest bench mutate clean
 
 all: test
 
@@ -50,6 +51,16 @@ test: setup lint typecheck pytest
 
 bench: setup
 	$(BIN)/python -m experiments.bench
+	$(BIN)/pytest -n 2 -q --hypothesis-profile=thorough
+
+MUTATE_STAMP := $(VENV)/.mutate-installed
+$(MUTATE_STAMP): pyproject.toml | $(STAMP)
+	$(BIN)/pip install -q -e '.[test,ray,mutate]'
+	touch $(MUTATE_STAMP)
+
+# MUTATE_ARGS: e.g. "fuzzy barn" (groups), "--workers 1", "--named-only"
+mutate: setup $(MUTATE_STAMP)
+	$(BIN)/python -m experiments.mutation $(MUTATE_ARGS)
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis

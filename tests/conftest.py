@@ -11,10 +11,13 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, settings
 
-settings.register_profile(
-    "default", deadline=None, max_examples=60, suppress_health_check=[HealthCheck.too_slow], derandomize=True
-)
-settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
+# ci (the default, `make test`): derandomized, so every run tries the same examples and a failure reproduces,
+# with 200 examples a property (tests that are slow per example set their own, lower, max_examples).
+# thorough (`make bench`: pytest --hypothesis-profile=thorough): random examples, 5x as many, a new draw each run.
+_COMMON = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("ci", max_examples=200, derandomize=True, **_COMMON)  # type: ignore[arg-type]
+settings.register_profile("thorough", max_examples=1000, derandomize=False, **_COMMON)  # type: ignore[arg-type]
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 
 @pytest.fixture(scope="session")

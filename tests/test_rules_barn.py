@@ -7,6 +7,7 @@ each near-miss of the success rule (one collision, just over the limit) is seen 
 from __future__ import annotations
 
 import math
+import warnings
 from types import SimpleNamespace
 from typing import Any
 
@@ -17,16 +18,18 @@ import sim.episode
 from experiments.bench import barn
 from experiments.bench.barn import BarnRun, barn_score, reference_length, summarise
 from iaco_dwa.benchmarks import load_barn
+from sim.scenarios import barn_scenario
 
 LIMIT = 100.0
 
 
-def _fake_episode(outcome: str, collisions: int, t: float) -> Any:
-    def run_episode(scenario: Any, seed: int = 0, **_: Any) -> SimpleNamespace:
-        assert scenario.time_limit == LIMIT
-        traj = np.zeros((3, 6))
+def _fake_episode(outcome: str, collisions: int, t: float, seen: list[Any] | None = None) -> Any:
+    def run_episode(scenario: Any, seed: int = -1, **_: Any) -> SimpleNamespace:
+        if seen is not None:
+            seen.append((scenario, seed))
+        traj = np.arange(18.0).reshape(3, 6)  # columns t, x, y, yaw, v, w: all different
         return SimpleNamespace(outcome=outcome, collisions=collisions, time=t, path_length=4.0,
-                               min_clearance=0.2, wall_time=0.5, trajectory=traj, plan=np.zeros((0, 2)))  # fmt: skip
+                               min_clearance=0.2, wall_time=0.5, trajectory=traj, plan=np.ones((2, 2)))  # fmt: skip
 
     return run_episode
 
@@ -34,13 +37,33 @@ def _fake_episode(outcome: str, collisions: int, t: float) -> Any:
 @pytest.fixture
 def world(benchmarks, monkeypatch):  # type: ignore[no-untyped-def]
     w = load_barn(benchmarks / "barn")[0]
-    monkeypatch.setattr(barn, "_world", lambda folder, wid: w)
+
+    def one_world(folder: str, wid: int) -> Any:
+        assert (folder, wid) == ("barn", 0)
+        return w
+
+    monkeypatch.setattr(barn, "_world", one_world)
     return w
 
 
 def _job(monkeypatch, outcome: str, collisions: int, t: float) -> BarnRun:  # type: ignore[no-untyped-def]
     monkeypatch.setattr(sim.episode, "run_episode", _fake_episode(outcome, collisions, t))
     return barn._job(("barn", 0, "dwa-fixed", 0, 0.7, LIMIT, ()))
+
+
+def test_barn_job_runs_its_world_with_its_planner_seed_limit_and_params(world, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    seen: list[Any] = []
+    monkeypatch.setattr(sim.episode, "run_episode", _fake_episode("reached", 0, 30.0, seen))
+    run = barn._job(("barn", 0, "astar-dwa", 7, 0.7, 60.0, (("dwa.v_max", 0.4),)))
+    ((sc, seed),) = seen
+    assert (sc.planner, sc.time_limit, seed) == ("astar-dwa", 60.0, 7)
+    assert dict(sc.params)["dwa.v_max"] == 0.4 and dict(sc.params)["scan.count"] == 360  # added to BARN's own
+    assert (run.world, run.planner, run.path_length_m, run.min_clearance_m, run.wall_s) == (0, "astar-dwa", 4.0,
+                                                                                          0.2, 0.5)  # fmt: skip
+    assert run.trajectory.tolist() == [[1.0, 2.0], [7.0, 8.0], [13.0, 14.0]]  # x, y of each tick
+    assert run.plan.tolist() == [[1.0, 1.0], [1.0, 1.0]]
+    barn._job(("barn", 0, "astar-dwa", 7, 0.7, 60.0, ()))
+    assert dict(seen[1][0].params) == dict(barn_scenario(world).params)  # no overrides: BARN's parameters
 
 
 @pytest.mark.parametrize(
@@ -94,7 +117,9 @@ def test_summary_rates_count_each_outcome_once() -> None:
         _run("a", "no_path", False, 0.0, 0.0),
         _run("b", "stuck", False, 20.0, 0.0),
     ]
-    a, b = summarise(runs)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no mean over an empty list of successes (b has none)
+        a, b = summarise(runs)
     assert (a["planner"], a["runs"], b["planner"], b["runs"]) == ("a", 6, "b", 1)
     assert a["success"] == pytest.approx(2 / 6) and a["collision"] == pytest.approx(1 / 6)
     assert a["timeout"] == pytest.approx(1 / 6) and a["stuck"] == pytest.approx(2 / 6)  # stuck + no_path

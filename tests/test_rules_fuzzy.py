@@ -13,9 +13,11 @@ import math
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
-from iaco_dwa.fuzzy import FuzzyWeights
+from iaco_dwa.errors import ParameterError
+from iaco_dwa.fuzzy import FuzzyWeights, MembershipSet
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "fuzzy_rules.md"
 #: Output of a single fully-fired rule, by its output term: the centroids of the three output triangles.
@@ -93,3 +95,73 @@ def test_the_combination_at_one_cell() -> None:
     assert out.alpha == pytest.approx(c * 5 / 6, abs=1e-9)
     assert out.beta == pytest.approx((1 - c) * 1 / 6, abs=1e-9)
     assert out.gamma == pytest.approx(c * 5 / 6 + (1 - c) * 5 / 6, abs=1e-9)
+
+
+_OK_OD = ((0, 0, 0.25, 0.75), (0.25, 0.75, 1.5), (0.75, 1.5, 3, 3))
+
+
+@pytest.mark.parametrize(
+    ("kw", "message"),
+    [
+        (dict(gd_max=0.0), "gd_max must be positive"),
+        (dict(hd_max=math.inf), "hd_max must be positive"),
+        (dict(od_max=math.nan), "od_max must be positive"),
+        (dict(gd_step=0.0), "gd_step must lie in"),
+        (dict(hd_step=180.0), "hd_step must lie in"),  # a step as wide as the universe
+        (dict(od_step=math.nan), "od_step must lie in"),
+        (dict(out_step=1.0), r"out_step must lie in \(0, 1.0\)"),
+        (dict(od_terms=_OK_OD[:2]), "od_terms needs 3 terms"),
+        (dict(od_terms=(*_OK_OD, (1, 2, 3))), "od_terms needs 3 terms"),
+        (dict(od_terms=((0, 0, 0.25, 0.5, 0.75), *_OK_OD[1:])), "not a sorted trimf/trapmf"),
+        (dict(od_terms=((0, 0), *_OK_OD[1:])), "not a sorted trimf/trapmf"),
+        (dict(od_terms=((0, 0.25, 0.1), *_OK_OD[1:])), "not a sorted trimf/trapmf"),
+        (dict(od_terms=((-0.01, 0, 0.25, 0.75), *_OK_OD[1:])), "not a sorted trimf/trapmf"),
+        (dict(od_terms=(*_OK_OD[:2], (0.75, 1.5, 3, 3.01))), r"inside \[0, 3.0\]"),
+        (dict(out_terms=((0, 0, 0.5), (0, 0.5, 1), (0.5, 1, 1.01))), r"inside \[0, 1.0\]"),
+        (
+            dict(hd_terms=((0, 0, 15, 45.5), (15, 45, 90), (45, 90, 180, 180))),
+            "breakpoint 45.5 is not on the 1.0 grid",
+        ),
+    ],
+)
+def test_every_membership_check_rejects_its_case(kw: dict[str, object], message: str) -> None:
+    with pytest.raises(ParameterError, match=message):
+        MembershipSet(**kw)  # type: ignore[arg-type]
+
+
+def test_membership_checks_accept_the_edges() -> None:
+    # the universe's ends themselves, a trimf beside trapmfs, a step just under the universe
+    MembershipSet(od_terms=((0, 0, 0.25, 0.75), (0.25, 0.75, 3), (0.75, 1.5, 3, 3)))
+    MembershipSet(gd_max=12.0, gd_step=6.0, gd_terms=((0, 0, 6), (0, 6, 12), (6, 12, 12)))
+
+
+@pytest.mark.parametrize(
+    "table", [("MLL", "SML"), ("MLL", "SML", "SSM", "SSM"), ("MLL", "SMLL", "SSM"), ("MLL", "SM", "SSM"),
+              ("MLL", "SML", "SSX"), ("mll", "SML", "SSM")]
+)  # fmt: skip
+def test_every_rule_table_check_rejects_its_case(table: tuple[str, ...]) -> None:
+    with pytest.raises(ParameterError, match="a rule table needs 3 rows of 3 terms"):
+        FuzzyWeights(f2_gamma2=table)
+
+
+def test_universes_and_curves_are_sampled_on_their_grid() -> None:
+    ms = MembershipSet()
+    for name, top, n in (("gd", 12.0, 241), ("hd", 180.0, 181), ("od", 3.0, 301), ("out", 1.0, 101)):
+        u = ms.universe(name)
+        assert (u.size, u[0], u[-1]) == (n, 0.0, top)
+        assert ms.curves(name).shape == (3, n)
+    gd = ms.curves("gd")
+    u = ms.universe("gd")
+    # S is a trapezoid (1 up to 1 m), M a triangle peaking at 3 m, L a trapezoid flat from 5 m to the end
+    assert gd[0][u <= 1.0].min() == 1.0 and gd[0][u >= 3.0].max() == 0.0
+    assert gd[1][np.isclose(u, 3.0)] == 1.0 and gd[1][np.isclose(u, 2.0)] == pytest.approx(0.5)
+    assert gd[2][u >= 5.0].min() == 1.0 and gd[2][np.isclose(u, 4.0)] == pytest.approx(0.5)
+
+
+def test_inputs_between_samples_are_interpolated_and_clamped() -> None:
+    fw = FuzzyWeights()
+    assert fw._mu("gd", 2.0) == pytest.approx((0.5, 0.5, 0.0))
+    assert fw._mu("gd", 2.025) == pytest.approx((0.4875, 0.5125, 0.0))  # between two 0.05 m samples
+    assert fw._mu("od", -1.0) == fw._mu("od", 0.0) == (1.0, 0.0, 0.0)
+    assert fw._mu("od", 99.0) == fw._mu("od", 3.0) == (0.0, 0.0, 1.0)
+    assert fw._mu("hd", 179.6) == pytest.approx((0.0, 0.0, 1.0))  # the last interval of the universe

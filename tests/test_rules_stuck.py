@@ -11,6 +11,7 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
+from iaco_dwa.errors import ParameterError
 from sim.episode import EpisodeOptions, NavigationTask, run_episode
 from sim.robot import RobotParams
 from sim.scenarios import get_scenario
@@ -68,3 +69,27 @@ def test_a_robot_that_cannot_drive_ends_stuck_at_15_1_s() -> None:
     assert r.outcome == "stuck" and r.time == pytest.approx(15.1, abs=1e-6)
     r = run_episode(s.with_(params={**dict(s.params), "episode.stuck_window": 12.0}))
     assert r.outcome == "stuck" and r.time == pytest.approx(12.1, abs=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("kw", "message"),
+    [
+        (dict(physics_dt=0.0), "physics_dt must be positive"),
+        (dict(control_dt=-0.1), "control_dt must be positive"),
+        (dict(video_fps=float("nan")), "video_fps must be positive"),
+        (dict(stuck_distance=0.0), "stuck_distance must be positive"),
+        (dict(confined_distance=float("inf")), "confined_distance must be positive"),
+        (dict(stuck_window=-1.0), "stuck_window must be >= 0"),
+        (dict(confined_window=float("inf")), "confined_window must be >= 0"),
+        (dict(control_dt=0.105), "control_dt must be a whole multiple of physics_dt"),
+    ],
+)
+def test_episode_options_reject_each_bad_value(kw: dict[str, float], message: str) -> None:
+    with pytest.raises(ParameterError, match=f"EpisodeOptions.{message}"):
+        EpisodeOptions(**kw)
+
+
+def test_episode_options_accept_the_edges() -> None:
+    EpisodeOptions(stuck_window=0.0, confined_window=0.0)  # 0 disables the rules
+    EpisodeOptions(control_dt=0.05, physics_dt=0.002)  # 25 steps a tick
+    EpisodeOptions(control_dt=0.1, physics_dt=0.1)
