@@ -64,7 +64,11 @@ GROUPS: tuple[Group, ...] = (
     Group("ledger", ("experiments/ledger.py",), ("tests/test_rules_sweep.py", "tests/test_sweep.py",
                                                  "-k", "not ray and not killed and not pool")),
     Group("fuzzy", ("iaco_dwa/fuzzy.py",), ("tests/test_fuzzy.py", "tests/test_rules_fuzzy.py",
-                                            "-k", "not skfuzzy_control")),
+                                            "-k", "not skfuzzy_control"),
+          skip=("iaco_dwa.fuzzy.x_build_skfuzzy_controllers*",),
+          note="build_skfuzzy_controllers is left out: it builds scikit-fuzzy's own controllers, the reference "
+               "that test_numpy_path_equals_skfuzzy_control checks the rules against (that test takes ~20 s "
+               "a run, too long to run once per mutant)"),
     Group("episode", ("sim/episode.py",), ("tests/test_rules_stuck.py", "tests/test_episode.py",
                                            "-k", "timeout or blind or shorter_than or options"),
           only=("sim.episode.xǁNavigationTaskǁ_check_stuck*", "sim.episode.xǁNavigationTaskǁafter_step*",
@@ -122,8 +126,69 @@ def _exit_codes(folder: Path, g: Group) -> dict[str, int | None]:
     return out
 
 
+def _diffs(folder: Path, g: Group, names: list[str]) -> dict[str, str]:
+    """The changed lines of each mutant: its function against ``__mutmut_orig`` in mutmut's mutated files
+    (what ``mutmut show`` prints, without starting mutmut once per mutant)."""
+    import ast
+    import difflib
+
+    funcs: dict[str, str] = {}
+    for f in g.files:
+        path = folder / "mutants" / f
+        if not path.exists():
+            continue
+        text = path.read_text()
+        src = text.splitlines()
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, ast.FunctionDef) and "__mutmut_" in node.name:
+                funcs[node.name] = "\n".join(src[node.lineno - 1 : node.end_lineno])
+    out = {}
+    for k in names:
+        local = k.rsplit(".", 1)[-1] if "ǁ" not in k else k[k.index("xǁ") :]
+        orig = funcs.get(local.rsplit("__mutmut_", 1)[0] + "__mutmut_orig", "")
+        new = funcs.get(local, "")
+        if not orig or not new:
+            out[k] = ""
+            continue
+        a_lines = orig.splitlines()[1:]  # the def line differs by name only
+        b_lines = new.splitlines()[1:]
+        out[k] = "\n".join(ln for ln in difflib.unified_diff(a_lines, b_lines, lineterm="", n=0)
+                           if ln[:1] in "+-" and not ln.startswith(("+++", "---")))  # fmt: skip
+    return out
+
+
+def _merge_results(r: dict[str, object]) -> None:
+    """Keep the latest result of each group in ``runs/mutation/results.json`` (groups may be run apart)."""
+    f = WORK / "results.json"
+    old = json.loads(f.read_text()) if f.exists() else []
+    merged = {str(x["group"]): x for x in old}
+    merged[str(r["group"])] = r
+    order = [g.name for g in GROUPS]
+    f.write_text(json.dumps(sorted(merged.values(), key=lambda x: order.index(str(x["group"]))), indent=1))
+
+
+def collect_group(g: Group, wall: float, returncode: int) -> dict[str, object]:
+    """Counts, survivors (with diffs) and wall time of a finished group run."""
+    folder = WORK / g.name
+    codes = _exit_codes(folder, g)
+    survivors = sorted(k for k, v in codes.items() if v in _SURVIVED or v not in _KILLED | _TIMEOUT)
+    no_tests = sorted(k for k, v in codes.items() if v in (5, 33))
+    return {
+        "group": g.name,
+        "returncode": returncode,
+        "mutants": len(codes),
+        "killed": sum(v in _KILLED for v in codes.values()),
+        "timeout": sum(v in _TIMEOUT for v in codes.values()),
+        "no_tests": len(no_tests),
+        "no_tests_names": no_tests,
+        "survivors": survivors,
+        "diffs": _diffs(folder, g, [k for k in survivors if k not in no_tests]),
+        "wall_s": wall,
+    }
+
+
 def run_group(g: Group, workers: int) -> dict[str, object]:
-    """Run mutmut for one group; its counts, survivors (with diffs) and wall time."""
+    """Run mutmut for one group (afresh) and collect its result."""
     folder = WORK / g.name
     if (folder / "mutants").exists():
         shutil.rmtree(folder / "mutants")  # a fresh run: never reuse verdicts of older code
@@ -137,23 +202,8 @@ def run_group(g: Group, workers: int) -> dict[str, object]:
         proc = subprocess.run([mutmut, "run", "--max-children", str(workers), *g.only], cwd=folder, env=env,
                               stdout=log, stderr=subprocess.STDOUT)  # fmt: skip
     wall = time.perf_counter() - t0
-    codes = _exit_codes(folder, g)
-    survivors = sorted(k for k, v in codes.items() if v in _SURVIVED or v not in _KILLED | _TIMEOUT)
-    diffs = {}
-    for k in survivors:
-        r = subprocess.run([mutmut, "show", k], cwd=folder, env=env, capture_output=True, text=True)
-        diffs[k] = r.stdout.strip()
-    return {
-        "group": g.name,
-        "returncode": proc.returncode,
-        "mutants": len(codes),
-        "killed": sum(v in _KILLED for v in codes.values()),
-        "timeout": sum(v in _TIMEOUT for v in codes.values()),
-        "no_tests": sum(v in (5, 33) for v in codes.values()),
-        "survivors": survivors,
-        "diffs": diffs,
-        "wall_s": wall,
-    }
+    (folder / "wall_s.txt").write_text(f"{wall:.1f}\n")
+    return collect_group(g, wall, proc.returncode)
 
 
 # -- the named mutants of issue 18, applied by hand --------------------------------------------------------
@@ -224,7 +274,8 @@ def write_report(results: list[dict[str, object]], named: list[dict[str, object]
         "(`experiments/mutation.py`: `GROUPS`). Score = (killed + timeout) / (mutants - equivalent); a mutant",
         "no selected test reaches counts as surviving. Equivalent mutants and why: `docs/mutation_equivalent.toml`.",
         "",
-        "| group | files | mutants | killed | timeout | equivalent | surviving | score | run time [s] |",
+        "| group | files | mutants | killed | timeout | equivalent | surviving (of which no test reaches) | score "
+        "| run time [s] |",
         "|---|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     by = {str(g.name): g for g in GROUPS}
@@ -236,7 +287,7 @@ def write_report(results: list[dict[str, object]], named: list[dict[str, object]
         score = (int(r["killed"]) + int(r["timeout"])) / denom if denom else float("nan")  # type: ignore[call-overload]
         files = ", ".join(f"`{f}`" for f in by[str(r["group"])].files)
         lines.append(f"| {r['group']} | {files} | {r['mutants']} | {r['killed']} | {r['timeout']} | {n_eq} | "
-                     f"{real} | {100 * score:.1f} % | {float(r['wall_s']):.0f} |")  # type: ignore[arg-type]  # fmt: skip
+                     f"{real} ({r.get('no_tests', 0)}) | {100 * score:.1f} % | {float(r['wall_s']):.0f} |")  # type: ignore[arg-type]  # fmt: skip
     lines.append("")
     for g in GROUPS:
         if g.note and any(r["group"] == g.name for r in results):
@@ -248,7 +299,17 @@ def write_report(results: list[dict[str, object]], named: list[dict[str, object]
             continue
         lines.append(f"### {r['group']}")
         lines.append("")
+        unreached = set(r.get("no_tests_names", []))  # type: ignore[call-overload]
+        if unreached:
+            by_fn: dict[str, int] = {}
+            for s in sorted(unreached):
+                fn = s.rsplit("__mutmut_", 1)[0]
+                by_fn[fn] = by_fn.get(fn, 0) + 1
+            for fn, n in by_fn.items():
+                lines.append(f"- `{fn}`: {n} mutants that no selected test reaches")
         for s in surv:
+            if s in unreached:
+                continue
             why = eq.get(s)
             lines.append(f"- `{s}`: " + (f"equivalent: {why}" if why else "**not killed, not explained**"))
             diff = str(r["diffs"].get(s, "")).strip()  # type: ignore[attr-defined]
@@ -279,6 +340,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=2, help="mutants tested at once (default 2)")
     ap.add_argument("--named-only", action="store_true", help="only the hand-applied named mutants")
     ap.add_argument("--no-named", action="store_true", help="skip the hand-applied named mutants")
+    ap.add_argument("--collect-only", action="store_true",
+                    help="collect the groups' finished runs from runs/mutation/<group> without running them")  # fmt: skip
     ap.add_argument("--report-only", action="store_true",
                     help="write the report from the last run's runs/mutation/results.json")  # fmt: skip
     ap.add_argument(
@@ -303,11 +366,15 @@ def main(argv: list[str] | None = None) -> int:
     if not a.named_only:
         for g in chosen:
             print(f"=== mutation {g.name}", flush=True)
-            r = run_group(g, a.workers)
+            if a.collect_only:
+                wall_file = WORK / g.name / "wall_s.txt"
+                r = collect_group(g, float(wall_file.read_text()) if wall_file.exists() else float("nan"), 0)
+            else:
+                r = run_group(g, a.workers)
             results.append(r)
+            _merge_results(r)
             print(f"    {r['mutants']} mutants, {r['killed']} killed, {r['timeout']} timeout, "
                   f"{len(r['survivors'])} surviving, {float(r['wall_s']):.0f} s", flush=True)  # type: ignore[arg-type]  # fmt: skip
-            (WORK / "results.json").write_text(json.dumps(results, indent=1))
     named = [] if a.no_named else named_mutants()
     if named:
         (WORK / "named.json").write_text(json.dumps(named, indent=1))

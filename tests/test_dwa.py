@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from iaco_dwa.dwa import (
@@ -260,6 +260,7 @@ def test_obstacles_from_points_and_grid() -> None:
     assert ge.nearest_distance(0.5, 2.5) == pytest.approx(1.0 - 1 / math.sqrt(2))  # the west wall ring
 
 
+@settings(max_examples=60)  # ~0.3 s an example: the count it had before the ci profile's 200
 @given(seed=st.integers(0, 10_000), v_min=st.sampled_from([0.0, -0.2]), corr=st.booleans())
 def test_arc_distance_equals_finely_sampled_path(seed: int, v_min: float, corr: bool) -> None:
     rng = np.random.default_rng(seed)

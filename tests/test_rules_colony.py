@@ -71,3 +71,27 @@ def test_first_iteration_weights_follow_eq2(monkeypatch: pytest.MonkeyPatch, kw:
     got = _weights(monkeypatch, graph, start, goal, p)
     np.testing.assert_allclose(got, _eq2(graph, goal, p, tau0), rtol=1e-12, atol=0)
     assert (got[graph.nbr < 0] == 0).all() and (got[graph.nbr >= 0] > 0).all()
+
+
+def test_each_iteration_evaporates_at_eq8s_rate(monkeypatch: pytest.MonkeyPatch) -> None:
+    # Eq (8): rho = rho_min + (rho_max - rho_min) (NC / NC_max) (L_sg / L_gb), with L_gb the best-so-far length;
+    # the colony must pass each argument in its place (a swap gives another rate from the 2nd iteration on)
+    seen: list[tuple[float, float]] = []
+    real = colony_run._update
+
+    def update(tau: np.ndarray, p: ACOParams, rho: float, *args: Any) -> None:
+        seen.append((rho, args[-3]))  # best_len
+        real(tau, p, rho, *args)
+
+    monkeypatch.setattr(colony_run, "_update", update)
+    occ = np.zeros((6, 8), dtype=bool)
+    occ[1:5, 3] = True
+    graph = GridGraph.build(GridMap(occ, resolution=0.5))
+    start, goal = graph.node((5, 0)), graph.node((0, 7))
+    p = ACOParams(n_ants=6, n_iterations=5, rho_min=0.1, rho_max=0.6, backend="numpy")
+    colony_run.run_colony(graph, start, goal, p, np.random.default_rng(3))
+    l_sg = math.hypot(5, 7) * 0.5
+    assert len(seen) == 5
+    for it, (rho, l_gb) in enumerate(seen, start=1):
+        assert rho == pytest.approx(0.1 + 0.5 * (it / 5) * min(l_sg / l_gb, 1.0), rel=1e-12), it
+    assert len({round(r, 12) for r, _ in seen}) == 5  # a new rate every iteration
