@@ -69,8 +69,10 @@ GROUPS: tuple[Group, ...] = (
           note="build_skfuzzy_controllers is left out: it builds scikit-fuzzy's own controllers, the reference "
                "that test_numpy_path_equals_skfuzzy_control checks the rules against (that test takes ~20 s "
                "a run, too long to run once per mutant)"),
-    Group("episode", ("sim/episode.py",), ("tests/test_rules_stuck.py", "tests/test_episode.py",
-                                           "-k", "timeout or blind or shorter_than or options"),
+    Group("episode", ("sim/episode.py",), ("tests/test_rules_stuck.py",
+                                           "tests/test_episode.py::test_blind_robot_collides_and_stops_at_once",
+                                           "tests/test_episode.py::test_timeout_ends_the_episode_at_the_limit",
+                                           "tests/test_episode.py::test_a_contact_shorter_than_a_control_tick_is_a_collision"),
           only=("sim.episode.xǁNavigationTaskǁ_check_stuck*", "sim.episode.xǁNavigationTaskǁafter_step*",
                 "sim.episode.xǁEpisodeOptionsǁ__post_init__*"),
           note="the outcome rules only: NavigationTask.after_step and _check_stuck, EpisodeOptions' checks"),

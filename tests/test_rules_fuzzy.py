@@ -11,6 +11,7 @@ from __future__ import annotations
 import itertools
 import math
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -165,3 +166,33 @@ def test_inputs_between_samples_are_interpolated_and_clamped() -> None:
     assert fw._mu("od", -1.0) == fw._mu("od", 0.0) == (1.0, 0.0, 0.0)
     assert fw._mu("od", 99.0) == fw._mu("od", 3.0) == (0.0, 0.0, 1.0)
     assert fw._mu("hd", 179.6) == pytest.approx((0.0, 0.0, 1.0))  # the last interval of the universe
+
+
+def test_a_term_that_rises_to_the_universe_end_is_read_at_the_end() -> None:
+    # L peaks at the top of Od (not flat there): an input at or beyond 3 m is exactly L, not one sample short
+    ms = MembershipSet(od_terms=((0, 0, 0.25, 0.75), (0.25, 0.75, 1.5), (0.75, 3, 3)))
+    fw = FuzzyWeights(ms)
+    assert fw._mu("od", 3.0) == (0.0, 0.0, 1.0) and fw._mu("od", 7.0) == (0.0, 0.0, 1.0)
+    # a kink one sample below the end: the last interval is interpolated, not extrapolated from the one before
+    ms = MembershipSet(od_terms=((0, 0, 0.25, 0.75), (0.25, 0.75, 2.99), (0.75, 2.99, 3, 3)))
+    assert FuzzyWeights(ms)._mu("od", 2.995) == pytest.approx((0.0, 0.0, 1.0), abs=1e-12)
+
+
+def test_an_output_term_no_rule_concludes_stays_off() -> None:
+    # F3 concluding L everywhere: S and M never fire, so c is L's centroid alone
+    fw = FuzzyWeights(f3_c=("LLL", "LLL", "LLL"))
+    for hd, od in ((0.0, 0.0), (math.radians(45), 0.75), (math.pi, 3.0)):  # at peaks: one rule fires fully
+        assert fw.evaluate(4.0, hd, od).c == pytest.approx(5 / 6, abs=1e-9)
+
+
+def test_evaluation_raises_no_warning() -> None:
+    fw = FuzzyWeights()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fw.evaluate(3.0, 0.4, 0.6)
+
+
+def test_membership_tolerances_accept_rounding() -> None:
+    # a breakpoint within 1e-12 of the universe's top, and one exactly 1e-9 off the grid, are still accepted
+    MembershipSet(od_terms=((0, 0, 0.25, 0.75), (0.25, 0.75, 1.5), (0.75, 1.5, 3, 3 + 1e-12)))
+    MembershipSet(hd_terms=((0, 1e-9, 15, 45), (15, 45, 90), (45, 90, 180, 180)))

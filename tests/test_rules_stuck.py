@@ -7,6 +7,7 @@ never moves is ``stuck`` at the first tick at which 15 s of samples lie behind t
 from __future__ import annotations
 
 from collections.abc import Callable
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -85,7 +86,7 @@ def test_a_robot_that_cannot_drive_ends_stuck_at_15_1_s() -> None:
     ],
 )
 def test_episode_options_reject_each_bad_value(kw: dict[str, float], message: str) -> None:
-    with pytest.raises(ParameterError, match=f"EpisodeOptions.{message}"):
+    with pytest.raises(ParameterError, match=f"^EpisodeOptions\\.{message}"):
         EpisodeOptions(**kw)
 
 
@@ -93,3 +94,65 @@ def test_episode_options_accept_the_edges() -> None:
     EpisodeOptions(stuck_window=0.0, confined_window=0.0)  # 0 disables the rules
     EpisodeOptions(control_dt=0.05, physics_dt=0.002)  # 25 steps a tick
     EpisodeOptions(control_dt=0.1, physics_dt=0.1)
+
+
+class _Bot:
+    """A stand-in for the QBot: a pose set by the test, a contact flag."""
+
+    def __init__(self) -> None:
+        self.xy = (0.0, 0.0)
+        self.touching = False
+
+    def pose(self) -> tuple[float, float, float]:
+        return (*self.xy, 0.0)
+
+    def touching_obstacle(self) -> bool:
+        return self.touching
+
+
+def _task(**opts: float) -> tuple[NavigationTask, _Bot]:
+    sc = get_scenario("carton_room").with_(goal=(3.0, 1.0), goal_tolerance=0.5)
+    task = NavigationTask(
+        sc, RobotParams(), RangeRingParams(), EpisodeOptions(**opts), np.random.default_rng(0)
+    )
+    bot = _Bot()
+    task.qbot = bot  # type: ignore[assignment]
+    task.scanner = SimpleNamespace(scan=lambda: "scan")  # type: ignore[assignment]
+    return task, bot
+
+
+def _tick(task: NavigationTask, t: float) -> str | None:
+    task.after_step(SimpleNamespace(data=SimpleNamespace(time=t)))  # type: ignore[arg-type]
+    return task.outcome
+
+
+def test_reached_is_within_the_goal_tolerance_in_both_axes() -> None:
+    task, bot = _task()  # goal (3, 1), tolerance 0.5 m
+    for xy in ((3.0, 1.6), (2.4, 1.0), (3.4, 1.4)):  # 0.6 m off in y, in x; 0.57 m off diagonally
+        bot.xy = xy
+        assert _tick(task, 0.1) is None, xy
+    for xy in ((3.5, 1.0), (3.0, 1.5)):  # exactly on the tolerance circle, in x and in y
+        task, bot = _task()
+        bot.xy = xy
+        assert _tick(task, 0.1) == "reached" and task.last_scan == "scan"
+
+
+def test_contact_is_a_collision_and_counts_each_tick() -> None:
+    task, bot = _task()
+    bot.xy, bot.touching = (3.0, 1.0), True  # touching beats being at the goal
+    assert _tick(task, 0.1) == "collision" and task.collision_ticks == 1
+    assert _tick(task, 0.2) == "collision" and task.collision_ticks == 2
+
+
+def test_the_stuck_rules_run_from_after_step_unless_disabled() -> None:
+    task, bot = _task(stuck_window=0.5, confined_window=0.0)  # a window under a second still counts
+    bot.xy = (1.0, 1.0)
+    outcomes = [_tick(task, k * DT) for k in range(1, 8)]
+    assert outcomes == [None] * 5 + ["stuck", "stuck"]  # 0.5 s after the first sample at 0.1 s
+    task, bot = _task(stuck_window=0.0)  # 0 disables both rules, the confined one too
+    bot.xy = (1.0, 1.0)
+    assert all(_tick(task, k * DT) is None for k in range(1, 400))
+    task, bot = _task(stuck_window=0.5, confined_window=0.0)
+    for k in range(1, 8):  # moving 0.1 m a tick in x, or in y: never stuck
+        bot.xy = (0.1 * k, 1.0) if k % 2 else (1.0, 0.1 * k)
+        assert _tick(task, k * DT) is None
