@@ -8,6 +8,7 @@ A sweep file::
     planners = ["iaco-dwa", "astar-dwa"]
     seeds = [0, 1, 2]                   # or a count: seeds = 3 -> 0, 1, 2
     time_limit = 30.0                   # optional: replaces every scenario's limit [s]
+    profile = "paper"                   # optional: the robot profile of every episode (sim/profiles.py)
     log = false                         # write an MCAP log per episode (beside the ledger)
     video = false                       # write an mp4 per episode (needs EGL or OSMesa)
 
@@ -69,6 +70,7 @@ class EpisodeSpec:
         seed: Episode seed.
         params: Overrides ``(("group.field", value), ...)``, sorted by key.
         time_limit: Replaces the scenario's time limit [s] (None: keep it).
+        profile: The robot profile (None: the scenario's); part of the hash only when given.
     """
 
     sweep: str
@@ -77,6 +79,7 @@ class EpisodeSpec:
     seed: int
     params: tuple[tuple[str, Any], ...] = ()
     time_limit: float | None = None
+    profile: str | None = None
 
     def params_json(self) -> str:
         return json.dumps(dict(self.params), sort_keys=True, separators=(",", ":"))
@@ -86,6 +89,8 @@ class EpisodeSpec:
         """16 hex digits of SHA-256 over the canonical JSON of every field."""
         doc = {"sweep": self.sweep, "scenario": self.scenario, "planner": self.planner, "seed": self.seed,
                "params": dict(self.params), "time_limit": self.time_limit}  # fmt: skip
+        if self.profile is not None:  # earlier ledgers' keys stay valid
+            doc["profile"] = self.profile
         blob = json.dumps(doc, sort_keys=True, separators=(",", ":")).encode()
         return hashlib.sha256(blob).hexdigest()[:16]
 
@@ -109,7 +114,9 @@ class SweepConfig:
     source: str = ""
 
 
-_KEYS = frozenset({"name", "scenarios", "planners", "seeds", "time_limit", "log", "video", "params", "grid"})
+_KEYS = frozenset(
+    {"name", "scenarios", "planners", "seeds", "time_limit", "log", "video", "params", "grid", "profile"}
+)
 
 
 def _str_list(doc: Mapping[str, Any], key: str, where: str) -> list[str]:
@@ -167,6 +174,18 @@ def load_sweep(path: str | Path) -> SweepConfig:
     tl = doc.get("time_limit")
     if tl is not None and (isinstance(tl, bool) or not isinstance(tl, int | float) or not tl > 0):
         raise ScenarioError(f"{where}: 'time_limit' must be a positive number of seconds")
+    profile = doc.get("profile")
+    if profile is not None:
+        from sim.profiles import get_profile
+
+        if not isinstance(profile, str):
+            raise ScenarioError(f"{where}: 'profile' must be a profile name or a .toml file")
+        if profile.endswith(".toml"):
+            profile = str((p.parent / profile).resolve())
+        try:
+            get_profile(profile)
+        except ScenarioError as e:
+            raise ScenarioError(f"{where}: {e}") from None
     fixed = doc.get("params", {})
     grid = doc.get("grid", {})
     for key, table in (("params", fixed), ("grid", grid)):
@@ -183,7 +202,13 @@ def load_sweep(path: str | Path) -> SweepConfig:
     points = [dict(zip(gkeys, combo, strict=True)) for combo in itertools.product(*(grid[k] for k in gkeys))]
     episodes = tuple(
         EpisodeSpec(
-            name, s, pl, int(seed), tuple(sorted({**fixed, **pt}.items())), None if tl is None else float(tl)
+            name,
+            s,
+            pl,
+            int(seed),
+            tuple(sorted({**fixed, **pt}.items())),
+            None if tl is None else float(tl),
+            profile,
         )
         for s in scenarios
         for pl in planners
@@ -229,6 +254,8 @@ def run_spec(job: tuple[EpisodeSpec, str | None, str | None]) -> dict[str, Any]:
         changes: dict[str, Any] = {"params": {**dict(sc.params), **dict(spec.params)}}
         if spec.time_limit is not None:
             changes["time_limit"] = spec.time_limit
+        if spec.profile is not None:
+            changes["profile"] = spec.profile
         sc = sc.with_(**changes)
         r = run_episode(sc, planner=spec.planner, seed=spec.seed, log=log, video=video)
         summary = r.summary()

@@ -254,9 +254,12 @@ class NavigationTask(control.Task):
 
 
 def _configs(scenario: Scenario) -> tuple[AgentConfig, RobotParams, RangeRingParams, EpisodeOptions]:
+    """The parameter sets of an episode: the robot profile's overrides, then the scenario's on top."""
+    from sim.profiles import get_profile
+
     where = f"scenario {scenario.name}"
     try:
-        groups = split_overrides(scenario.params, PARAM_GROUPS)
+        groups = split_overrides({**get_profile(scenario.profile).params, **scenario.params}, PARAM_GROUPS)
     except ParameterError as e:
         raise ParameterError(f"{where}: {e}") from None
     cfg = AgentConfig()
@@ -421,8 +424,15 @@ def run_episode(
                      plan, trace.clear, s.task.collision_ticks, trace.switches, wall, s.opts.control_dt)  # fmt: skip
     result = replace(result, log_path=None if log is None else str(log), contact=contact,
                      video_path=None if out.recorder is None else str(video), video_error=out.video_error,
-                     behaviours=dict(trace.behaviours))  # fmt: skip
+                     behaviours=dict(trace.behaviours), profile=_profile_name(s.scenario))  # fmt: skip
     return _close(result, out)
+
+
+def _profile_name(scenario: Scenario) -> str:
+    """The name of the robot profile the episode ran with."""
+    from sim.profiles import get_profile
+
+    return get_profile(scenario.profile).name
 
 
 def _reset_agent(s: _Setup, logging: bool) -> GridMap:

@@ -125,13 +125,18 @@ def log_tick(
 def metadata(
     scenario: Scenario, planner: str, seed: int, cfg: Any, robot: Any, scan: Any, opts: Any
 ) -> dict[str, str]:
-    """The log's ``episode`` metadata: the scenario, the parameter sets and the overrides."""
+    """The log's ``episode`` metadata: the scenario, the parameter sets, the robot profile (its name,
+    ``profile``, and overrides, ``parameters.profile``) and the scenario's overrides."""
     from sim.log import episode_metadata
+    from sim.profiles import get_profile
 
+    prof = get_profile(scenario.profile)
     meta = episode_metadata(scenario.name, seed, agent=cfg, robot=robot, scan=scan, episode=opts,
-                            overrides=dict(scenario.params))  # fmt: skip
+                            overrides=dict(scenario.params), profile=dict(prof.params))  # fmt: skip
     meta.update(
         planner=planner,
+        profile=prof.name,
+        profile_source=prof.source,
         scenario_source=scenario.source,
         start=",".join(f"{v:.4f}" for v in scenario.start),
         goal=f"{scenario.goal[0]:.4f},{scenario.goal[1]:.4f}",

@@ -48,6 +48,7 @@ class EpisodeResult:
             speeds, and whether the robot was closing in at all); None otherwise. The outcome stays
             ``collision`` either way: a scripted obstacle never yields, so the robot must keep clear.
         behaviours: Control ticks per behaviour that drove (:attr:`sim.agents.Action.behaviour`), by name.
+        profile: The robot profile the episode ran with (:mod:`sim.profiles`).
     """
 
     scenario: str
@@ -74,6 +75,7 @@ class EpisodeResult:
     video_error: str = ""
     contact: MovingContact | None = None
     behaviours: dict[str, int] = field(default_factory=dict)
+    profile: str = ""
 
     @property
     def reached(self) -> bool:
@@ -84,6 +86,7 @@ class EpisodeResult:
         return {
             "scenario": self.scenario,
             "planner": self.planner,
+            "profile": self.profile,
             "seed": self.seed,
             "outcome": self.outcome,
             "reached": self.reached,

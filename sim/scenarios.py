@@ -17,6 +17,7 @@ scenario can also be read from a TOML file::
     walls = true                      # a wall around the map
     ground_truth = false              # local planner sees true obstacles instead of the range scan
     mapping = false                   # the paper's mapping steps: scan, image, OpenCV, then plan
+    profile = "paper"                 # robot profile (sim/profiles.py; default: the default profile)
 
     [params]                          # overrides, "group.field" = value
     "aco.n_ants" = 30
@@ -75,6 +76,8 @@ class Scenario:
         ground_truth: The local planner sees the true obstacles (grid) instead of the range scan.
         mapping: Plan on a grid made from a range scan of the scene (the paper's steps 1-2).
         source: Where the scenario came from (``registry`` or a file path).
+        profile: The robot profile (:mod:`sim.profiles`: a name or a ``.toml`` file) applied under ``params``;
+            None: :data:`sim.profiles.DEFAULT_PROFILE`.
     """
 
     name: str
@@ -92,9 +95,14 @@ class Scenario:
     ground_truth: bool = False
     mapping: bool = False
     source: str = "registry"
+    profile: str | None = None
 
     def __post_init__(self) -> None:
         where = f"scenario {self.name!r}" if self.source == "registry" else self.source
+        if self.profile is not None:
+            from sim.profiles import get_profile
+
+            get_profile(self.profile)  # an unknown profile fails here, before anything runs
         if self.planner not in PLANNER_NAMES:
             raise ScenarioError(
                 f"{where}: unknown planner {self.planner!r} (known: {', '.join(PLANNER_NAMES)})"
@@ -140,7 +148,7 @@ def scenario_names() -> list[str]:
 
 
 def get_scenario(name_or_path: str | Path) -> Scenario:
-    """A registered scenario by name, or one read from a ``.toml`` file.
+    """A registered scenario by name, ``rooms:ID`` (:mod:`sim.rooms`), or one read from a ``.toml`` file.
 
     Raises:
         ScenarioError: for an unknown name (listing the known ones) or a bad file.
@@ -148,6 +156,10 @@ def get_scenario(name_or_path: str | Path) -> Scenario:
     s = str(name_or_path)
     if s in SCENARIOS:
         return SCENARIOS[s][1]()
+    if s.startswith("rooms:"):  # a floor plan of the rooms benchmark (sim/rooms.py)
+        from sim.rooms import rooms_by_id
+
+        return rooms_by_id(s)
     if s.endswith(".toml") or Path(s).is_file():
         return load_scenario_toml(s)
     raise ScenarioError(
@@ -160,7 +172,7 @@ _TOML_KEYS = frozenset(
     {
         "name", "description", "map", "resolution", "origin", "start", "start_cell", "start_yaw", "goal",
         "goal_cell", "goal_tolerance", "time_limit", "planner", "seed", "walls", "obstacle_height",
-        "ground_truth", "mapping", "params",
+        "ground_truth", "mapping", "params", "profile",
     }
 )  # fmt: skip
 
@@ -238,6 +250,7 @@ _TOML_FIELDS = {
     "ground_truth": (bool,),
     "mapping": (bool,),
     "description": (str,),
+    "profile": (str,),
 }
 
 
@@ -382,7 +395,12 @@ def _table4_field() -> Scenario:
 
 
 # ---------------------------------------------------------------------- BARN worlds
-#: Overrides every BARN scenario starts with (see :func:`barn_scenario`).
+#: What every BARN scenario holds about its world: a 0.15 m cylinder slips between the default ring's 72 rays
+#: (5 deg: 0.17 m apart at 2 m), so BARN's ring has 360 rays (a sensor fact of the scenario, not a behaviour).
+BARN_WORLD: dict[str, Any] = {"scan.count": 360}
+#: The robot profile BARN scenarios used before issue 14 (:data:`sim.profiles.PROFILES` ``"barn"``).
+BARN_PROFILE = "barn"
+#: The overrides a BARN episode ran with before profiles: the ``barn`` profile and :data:`BARN_WORLD`.
 BARN_PARAMS: dict[str, Any] = {
     "agent.safety_margin": 0.15,
     "agent.shortcut_slack": 0.0,
@@ -393,7 +411,9 @@ BARN_PARAMS: dict[str, Any] = {
 }
 
 
-def barn_scenario(world: Any, time_limit: float = 100.0, planner: str = "iaco-dwa") -> Scenario:
+def barn_scenario(
+    world: Any, time_limit: float = 100.0, planner: str = "iaco-dwa", profile: str | None = BARN_PROFILE
+) -> Scenario:
     """One BARN world (:class:`iaco_dwa.benchmarks.BarnWorld`) as a scenario, by the BARN challenge's rules.
 
     The robot starts at the challenge's start pose (facing north) and must come within 1 m of the goal in
@@ -404,7 +424,8 @@ def barn_scenario(world: Any, time_limit: float = 100.0, planner: str = "iaco-dw
     its cell, slightly larger than the cylinder: diagonal neighbours touch instead of leaving a 6 cm gap,
     which a 0.35 m robot cannot use anyway.
 
-    Parameters (:data:`BARN_PARAMS`, overridable): BARN's generator keeps two free cells around its
+    ``profile``: the robot profile (default ``barn``; None: :data:`sim.profiles.DEFAULT_PROFILE`); the
+    scenario's own ``params`` are :data:`BARN_WORLD`. Parameters (:data:`BARN_PARAMS`, overridable): BARN's generator keeps two free cells around its
     reference path, 0.375 m from the path's centre line to the nearest obstacle, so the global plan may keep
     ``agent.safety_margin = 0.15`` m beyond the robot radius (0.325 m in all) and the DWA a 0.025 m margin
     (``dwa.robot_radius = 0.2``); and a 0.15 m obstacle slips between the default ring's 72 rays (5 deg:
@@ -430,8 +451,9 @@ def barn_scenario(world: Any, time_limit: float = 100.0, planner: str = "iaco-dw
         time_limit=time_limit,
         planner=planner,
         walls=False,
-        params=BARN_PARAMS,
+        params=BARN_WORLD,
         source=f"barn world {world.id}",
+        profile=profile,
     )
 
 
@@ -452,6 +474,11 @@ def barn_scenario(world: Any, time_limit: float = 100.0, planner: str = "iaco-dw
 #: and pinned to the wall. Occlusion-aware tracking and speed (the phantom walker; the walker itself is an
 #: occluder too, so the robot also slows next to it), with the turn on the spot while crawling except near a
 #: walker: 0 of 120 (seeds 0-9) in bench_robust's crossing and overtaking runs. Chosen on those seeds.
+#: What the moving scenes hold about their world: the ring sees from 0.15 m (a laser ring, see above).
+MOVING_WORLD: dict[str, Any] = {"scan.min_range": 0.15}
+#: The robot profile the moving scenes use (:data:`sim.profiles.PROFILES` ``"moving"``).
+MOVING_PROFILE = "moving"
+#: The overrides a moving scene ran with before profiles: the ``moving`` profile and :data:`MOVING_WORLD`.
 MOVING_PARAMS: dict[str, Any] = {
     "agent.memory_s": 1.0,
     "agent.memory_blind": 0.2,
@@ -496,7 +523,7 @@ def _carton_moving(name: str, obstacles: list[list[float]], **kw: Any) -> Scenar
     return Scenario(
         name=name, description=SCENARIOS[name][0], grid=carton_room_grid(0.05), start=room.start_pose,
         goal=room.goal, goal_tolerance=0.15, time_limit=60.0, walls=False,
-        params={**MOVING_PARAMS, "moving.obstacles": obstacles, **kw},
+        params={**MOVING_WORLD, "moving.obstacles": obstacles, **kw}, profile=MOVING_PROFILE,
     )  # fmt: skip
 
 
@@ -506,7 +533,7 @@ def _corridor_moving(name: str, obstacles: list[list[float]], width: float = 2.0
     return Scenario(
         name=name, description=SCENARIOS[name][0], grid=corridor_grid(8.0, width), start=(0.5, width / 2, 0.0),
         goal=(7.5, width / 2), goal_tolerance=0.2, time_limit=60.0,
-        params={**MOVING_PARAMS, "moving.obstacles": obstacles, **kw},
+        params={**MOVING_WORLD, "moving.obstacles": obstacles, **kw}, profile=MOVING_PROFILE,
     )  # fmt: skip
 
 
@@ -560,6 +587,6 @@ def _corridor_blocked() -> Scenario:
     return Scenario(
         name="corridor_blocked", description=SCENARIOS["corridor_blocked"][0], grid=two_route_grid(),
         start=(0.7, 0.6, 0.0), goal=(7.3, 0.6), goal_tolerance=0.2, time_limit=90.0,
-        params={**MOVING_PARAMS, "agent.memory_s": 10.0, "agent.replan_after": 3.0,
+        profile=MOVING_PROFILE, params={**MOVING_WORLD, "agent.memory_s": 10.0, "agent.replan_after": 3.0,
                 "moving.obstacles": [[4.0, 0.6, 4.0, 0.6, 0.0, 0.55, 0.0]]},
     )  # fmt: skip

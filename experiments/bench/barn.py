@@ -40,6 +40,7 @@ from iaco_dwa.errors import ParameterError, ScenarioError
 
 __all__ = [
     "BARN_DWA_BASELINE_SUCCESS",
+    "JACKAL_TOP_SPEED",
     "QBOT_TOP_SPEED",
     "BarnRun",
     "barn_score",
@@ -50,6 +51,8 @@ __all__ = [
 
 #: The QBot 2e's top speed [m/s] (Quanser datasheet; Kobuki 0.70 m/s).
 QBOT_TOP_SPEED = 0.7
+#: The BARN challenge's top speed for T_opt [m/s] (its Jackal's), for the challenge's own score.
+JACKAL_TOP_SPEED = 2.0
 #: The BARN challenge's published DWA baseline success rate (Jackal, Gazebo): context, not like-for-like.
 BARN_DWA_BASELINE_SUCCESS = 0.88
 DEFAULT_PLANNERS: tuple[str, ...] = ("iaco-dwa", "astar-dwa", "dwa-fixed")
@@ -86,6 +89,9 @@ class BarnRun:
         wall_s: Wall-clock time of the episode [s].
         trajectory: ``(N, 2)`` driven world path [m].
         plan: ``(M, 2)`` global plan waypoints [m] (empty without one).
+        score_jackal: The challenge's score with its own ``T_opt = L_ref / 2 m/s`` (:data:`JACKAL_TOP_SPEED`)
+            [-]: a QBot at 0.7 m/s cannot reach 2 T_opt, so successes differ by their time.
+        profile: The robot profile the episode ran with.
     """
 
     world: int
@@ -100,16 +106,26 @@ class BarnRun:
     wall_s: float
     trajectory: np.ndarray
     plan: np.ndarray
+    score_jackal: float = 0.0
+    profile: str = ""
+
+    @property
+    def t_ratio(self) -> float:
+        """``T / T_opt`` (``T_opt`` at ``v_top``) [-]."""
+        return self.time_s / self.t_opt_s
 
     def as_dict(self) -> dict[str, object]:
         return {
             "world": self.world,
             "planner": self.planner,
+            "profile": self.profile,
             "outcome": self.outcome,
             "success": self.success,
             "time_s": round(self.time_s, 3),
             "t_opt_s": round(self.t_opt_s, 4),
             "score": round(self.score, 5),
+            "score_jackal": round(self.score_jackal, 5),
+            "t_ratio": round(self.t_ratio, 4),
             "path_length_m": round(self.path_length_m, 4),
             "min_clearance_m": round(self.min_clearance_m, 4),
             "wall_s": round(self.wall_s, 2),
@@ -125,21 +141,25 @@ def _world(folder: str, wid: int) -> BarnWorld:
     return _WORLDS[folder][wid]
 
 
-def _job(job: tuple[str, int, str, int, float, float, tuple[tuple[str, Any], ...]]) -> BarnRun:
+def _job(job: tuple[str, int, str, int, float, float, tuple[tuple[str, Any], ...], str | None]) -> BarnRun:
     """Run one episode (a top-level function, so a spawned worker can import it)."""
     from sim.episode import run_episode
     from sim.scenarios import barn_scenario
 
-    folder, wid, planner, seed, v_top, time_limit, params = job
+    folder, wid, planner, seed, v_top, time_limit, params, profile = job
     world = _world(folder, wid)
     sc = barn_scenario(world, time_limit=time_limit, planner=planner)
+    if profile is not None:
+        sc = sc.with_(profile=profile)
     if params:
         sc = sc.with_(params={**dict(sc.params), **dict(params)})
     r = run_episode(sc, seed=seed)
     t_opt = reference_length(world) / v_top
+    t_jackal = reference_length(world) / JACKAL_TOP_SPEED
     ok = r.outcome == "reached" and r.collisions == 0 and r.time <= time_limit
     return BarnRun(wid, planner, r.outcome, ok, r.time, t_opt, barn_score(ok, r.time, t_opt), r.path_length,
-                   r.min_clearance, r.wall_time, r.trajectory[:, 1:3].copy(), r.plan.copy())  # fmt: skip
+                   r.min_clearance, r.wall_time, r.trajectory[:, 1:3].copy(), r.plan.copy(),
+                   barn_score(ok, r.time, t_jackal), r.profile)  # fmt: skip
 
 
 def run_barn(
@@ -152,6 +172,7 @@ def run_barn(
     time_limit: float = 100.0,
     params: dict[str, Any] | None = None,
     on_result: Callable[[BarnRun], None] | None = None,
+    profile: str | None = None,
 ) -> list[BarnRun]:
     """Every (world, planner) episode, on ``workers`` spawned processes; results sorted by world, planner.
 
@@ -163,9 +184,10 @@ def run_barn(
         seed: Episode seed.
         v_top: Top speed for ``T_opt`` [m/s].
         time_limit: Simulated seconds per episode (the challenge: 100).
-        params: Scenario overrides ``{"group.field": value}`` for every episode, on top of
-            :data:`sim.scenarios.BARN_PARAMS`.
+        params: Scenario overrides ``{"group.field": value}`` for every episode, on top of the profile and
+            :data:`sim.scenarios.BARN_WORLD`.
         on_result: Called with each run as it finishes.
+        profile: Robot profile (:mod:`sim.profiles`; None: the one of :func:`sim.scenarios.barn_scenario`).
 
     Raises:
         ParameterError: for a bad ``workers``, ``limit`` or ``v_top``; ScenarioError for an unknown planner.
@@ -184,7 +206,11 @@ def run_barn(
     base = str(Path(folder) if folder is not None else benchmarks_dir() / "barn")
     worlds = load_barn(base)[:limit]
     pt = tuple(sorted((params or {}).items()))
-    jobs = [(base, w.id, p, seed, v_top, time_limit, pt) for w in worlds for p in planners]
+    if profile is not None:
+        from sim.profiles import get_profile
+
+        get_profile(profile)  # an unknown profile fails before anything runs
+    jobs = [(base, w.id, p, seed, v_top, time_limit, pt, profile) for w in worlds for p in planners]
     runs: list[BarnRun] = []
     if workers == 1:
         for j in jobs:
@@ -203,6 +229,7 @@ def run_barn(
 
 SUMMARY_COLUMNS = [
     Column("planner"),
+    Column("profile"),
     Column("runs"),
     Column("success", "success", ".3f"),
     Column("collision", "collision", ".3f"),
@@ -210,13 +237,17 @@ SUMMARY_COLUMNS = [
     Column("stuck", "stuck", ".3f"),
     Column("mean_time_s", "mean time [s] (successes)", ".1f"),
     Column("mean_score", "mean score", ".4f"),
+    Column("mean_score_jackal", "mean score (Jackal T_opt)", ".4f"),
+    Column("mean_t_ratio", "mean T / T_opt (successes)", ".3f"),
 ]
-ROW_COLUMNS = [Column(k) for k in ("world", "planner", "outcome", "success", "time_s", "t_opt_s", "score",
-                                   "path_length_m", "min_clearance_m", "wall_s")]  # fmt: skip
+ROW_COLUMNS = [Column(k) for k in ("world", "planner", "profile", "outcome", "success", "time_s", "t_opt_s",
+                                   "score", "score_jackal", "t_ratio", "path_length_m", "min_clearance_m",
+                                   "wall_s")]  # fmt: skip
 
 
 def summarise(runs: Sequence[BarnRun]) -> list[dict[str, object]]:
-    """Per planner: rates of each outcome, mean time of the successes, mean score."""
+    """Per planner: rates of each outcome, mean time of the successes, mean scores (QBot and Jackal T_opt), mean
+    ``T / T_opt`` of the successes."""
     out: list[dict[str, object]] = []
     for p in dict.fromkeys(r.planner for r in runs):
         sel = [r for r in runs if r.planner == p]
@@ -225,6 +256,7 @@ def summarise(runs: Sequence[BarnRun]) -> list[dict[str, object]]:
         out.append(
             {
                 "planner": p,
+                "profile": ",".join(dict.fromkeys(r.profile for r in sel)),
                 "runs": n,
                 "success": sum(r.success for r in sel) / n,
                 "collision": sum(r.outcome == "collision" for r in sel) / n,
@@ -232,19 +264,22 @@ def summarise(runs: Sequence[BarnRun]) -> list[dict[str, object]]:
                 "stuck": sum(r.outcome in ("stuck", "no_path") for r in sel) / n,
                 "mean_time_s": float(np.mean(ok)) if ok else math.nan,
                 "mean_score": float(np.mean([r.score for r in sel])),
+                "mean_score_jackal": float(np.mean([r.score_jackal for r in sel])),
+                "mean_t_ratio": float(np.mean([r.t_ratio for r in sel if r.success])) if ok else math.nan,
             }
         )
     return out
 
 
 def worst_worlds(runs: Sequence[BarnRun], n: int, planner: str | None = None) -> list[int]:
-    """The ``n`` worlds with the lowest score of ``planner`` (default: the first planner), ties broken by the
-    lowest total score over all planners, then by id."""
+    """The ``n`` worlds with the lowest Jackal-T_opt score (:attr:`BarnRun.score_jackal`, which tells successes
+    apart by their time) of ``planner`` (default: the first planner), ties broken by the lowest total score
+    over all planners, then by id."""
     planners = list(dict.fromkeys(r.planner for r in runs))
     key_p = planner or (planners[0] if planners else "")
     ids = sorted({r.world for r in runs})
-    main = {r.world: r.score for r in runs if r.planner == key_p}
-    total = {w: sum(r.score for r in runs if r.world == w) for w in ids}
+    main = {r.world: r.score_jackal for r in runs if r.planner == key_p}
+    total = {w: sum(r.score_jackal for r in runs if r.world == w) for w in ids}
     return sorted(ids, key=lambda w: (main.get(w, 0.0), total[w], w))[:n]
 
 
@@ -288,11 +323,14 @@ def write_outputs(runs: Sequence[BarnRun], out: Path, folder: str | Path | None,
         "# BARN benchmark (closed loop in MuJoCo, QBot 2e)\n",
         f"{len({r.world for r in runs})} BARN worlds. Success = within 1 m of the goal, no collision, under "
         f"100 s. Score = success x T_opt / clip(T, 2 T_opt, 8 T_opt) with T_opt = reference path length / "
-        f"{v_top:g} m/s (the QBot 2e's top speed, not the Jackal's 2 m/s of the challenge).\n",
+        f"{v_top:g} m/s (the QBot 2e's top speed, not the Jackal's 2 m/s of the challenge): a success at "
+        f"T <= 2 T_opt scores the 0.5 cap, so QBot scores rarely tell successes apart. The challenge's own "
+        f"score (T_opt = reference path length / {JACKAL_TOP_SPEED:g} m/s, the Jackal's top speed) and the mean "
+        f"T / T_opt do.\n",
         to_markdown(summary, SUMMARY_COLUMNS),
         f"\nContext, not like-for-like: the BARN challenge's published DWA baseline (Jackal, Gazebo) reaches "
         f"{BARN_DWA_BASELINE_SUCCESS} success.\n",
-        f"Worst worlds (lowest score of {runs[0].planner if runs else '-'}): "
+        f"Worst worlds (lowest Jackal-T_opt score of {runs[0].planner if runs else '-'}): "
         f"{', '.join(str(w) for w in worst_worlds(runs, worst))}; see `barn_worst.png`.\n",
         "## Per world\n",
         to_markdown([r.as_dict() for r in runs], ROW_COLUMNS),
@@ -347,7 +385,7 @@ def run_barn_command(args: argparse.Namespace, planners: list[str]) -> int:
 
     try:
         runs = run_barn(args.maps, planners, limit=args.limit, workers=args.workers, seed=args.seed,
-                        v_top=v_top, params=parse_sets(args.set), on_result=done)  # fmt: skip
+                        v_top=v_top, params=parse_sets(args.set), on_result=done, profile=args.profile)  # fmt: skip
     finally:
         bar.close()
     print(to_terminal(summarise(runs), SUMMARY_COLUMNS, title="BARN (closed loop, MuJoCo)"))

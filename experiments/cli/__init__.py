@@ -25,6 +25,7 @@ COMMAND_MODULES: list[str] = [
     "experiments.cli.cmd_experiment",
     "experiments.cli.cmd_demo",
     "experiments.cli.cmd_scenarios",
+    "experiments.cli.cmd_profiles",
     "experiments.cli.cmd_plan",
     "experiments.cli.cmd_inspect",
     "experiments.cli.cmd_run",

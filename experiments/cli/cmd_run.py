@@ -38,6 +38,8 @@ def register(sub: Any) -> None:
     p.add_argument("scenario", help="a registered scenario (iaco-dwa scenarios) or a .toml file")
     p.add_argument("--planner", choices=sorted(AGENTS), default=None, help="default: the scenario's")
     p.add_argument("--seed", type=int, default=None, help="default: the scenario's")
+    p.add_argument("--profile", default=None,
+                   help="robot profile: a name (iaco-dwa profiles) or a .toml file (default: the scenario's)")  # fmt: skip
     p.add_argument("--log", type=Path, default=None, help="write an MCAP log (open it in Foxglove)")
     p.add_argument("--video", type=Path, default=None, help="write an H.264 mp4 (needs EGL or OSMesa)")
     p.add_argument("--camera", default="top", help="video camera: top or chase (default top)")
@@ -50,6 +52,8 @@ def register(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     scenario = get_scenario(args.scenario)
+    if args.profile is not None:
+        scenario = scenario.with_(profile=args.profile)
     if args.video is not None and gl_problem():
         print(f"iaco-dwa: notice: no video ({gl_problem()}); running without it", file=sys.stderr)
         args.video = None
@@ -89,7 +93,8 @@ def run_and_report(
                              progress=progress)  # fmt: skip
     finally:
         bar.close()
-    print(to_terminal([result.summary()], METRIC_COLUMNS, title=f"\n{scenario.name} (seed {result.seed})"))
+    title = f"\n{scenario.name} (seed {result.seed}, profile {result.profile})"
+    print(to_terminal([result.summary()], METRIC_COLUMNS, title=title))
     if result.log_path:
         print(f"log:     {result.log_path}")
     if result.video_path:

@@ -1,0 +1,151 @@
+"""Robot profiles: named sets of ``"group.field"`` overrides for the agent and its DWA, never tied to a scenario.
+
+A scenario describes the world (map, start, goal, sensor facts such as BARN's 360-ray ring); a profile
+describes the robot's behaviour (margins, turn on the spot, obstacle memory, prediction of movers). An episode
+applies, in this order: the profile's overrides, then the scenario's ``params`` (world facts, moving obstacles,
+faults), then what the user sets (``--set``). ``iaco-dwa profiles`` lists them; ``--profile NAME`` (or a
+``.toml`` file, below) selects one on ``run``, ``bench barn``, ``bench rooms`` and in sweeps (``profile = ...``).
+
+A profile file::
+
+    name = "my_robot"                 # optional (default: the file's stem)
+    description = "slower, wider berth"
+
+    [params]                          # "group.field" = value, as in a scenario file
+    "dwa.v_max" = 0.4
+    "agent.safety_margin" = 0.15
+
+Profiles (:data:`PROFILES`):
+
+- ``paper``: the paper's IDWA as published (with the QBot's turn-rate limit of
+  :data:`sim.agents.config.QBOT_DWA`): no overrides. Tables 1-6 use it.
+- ``barn``: what ``sim.scenarios.BARN_PARAMS`` held for the robot (wider plan margin, the turn on the spot).
+- ``moving``: what ``sim.scenarios.MOVING_PARAMS`` held for the robot (short memory, movers tracked by
+  velocity, occlusion-aware speed, reversing).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+from iaco_dwa.errors import ScenarioError
+
+__all__ = ["DEFAULT_PROFILE", "PROFILES", "Profile", "get_profile", "profile_names"]
+
+
+@dataclass(frozen=True)
+class Profile:
+    """One robot profile.
+
+    Attributes:
+        name: Registry name or file stem.
+        description: One line for ``iaco-dwa profiles``.
+        params: Overrides ``{"group.field": value}`` (groups ``agent``, ``dwa``, ``aco``, ``subgoal``,
+            ``follower``, ``robot``, ``scan``).
+        source: ``registry`` or the file it came from.
+    """
+
+    name: str
+    description: str
+    params: Mapping[str, Any] = field(default_factory=dict)
+    source: str = "registry"
+
+    def __post_init__(self) -> None:
+        for key in self.params:
+            group, dot, name = str(key).partition(".")
+            if not dot or not name or group not in _ROBOT_GROUPS:
+                raise ScenarioError(
+                    f"profile {self.name!r}: {key!r} is not a robot parameter "
+                    f"(groups: {', '.join(sorted(_ROBOT_GROUPS))})"
+                )
+        object.__setattr__(self, "params", MappingProxyType(dict(self.params)))
+
+
+#: The parameter groups a profile may set: the robot and its planners, never the world (faults, movers).
+_ROBOT_GROUPS = frozenset({"agent", "dwa", "aco", "subgoal", "follower", "robot", "scan"})
+
+_PAPER = Profile("paper", "the paper's IDWA as published (QBot turn-rate limit): Tables 1-6 use it", {})
+
+_BARN = Profile(
+    "barn",
+    "BARN_PARAMS' robot part: plan margin 0.15 m, DWA margin 0.025 m, turn on the spot beyond 60 deg",
+    {
+        "agent.safety_margin": 0.15,
+        "agent.shortcut_slack": 0.0,
+        "dwa.robot_radius": 0.2,
+        "agent.sharp_turn": math.radians(60.0),
+        "agent.crawl_speed": 0.1,
+    },
+)
+
+_MOVING = Profile(
+    "moving",
+    "MOVING_PARAMS' robot part: 1 s memory, movers tracked by velocity, occlusion-aware speed, reversing",
+    {
+        "agent.memory_s": 1.0,
+        "agent.memory_blind": 0.2,
+        "agent.predict_s": 2.0,
+        "dwa.robot_radius": 0.175,
+        "agent.predict_mode": "velocity",
+        "dwa.v_min": -0.2,
+        "dwa.velocity_score": "forward",
+        "agent.predict_occlusion": True,
+        "agent.occlusion_reaction": 0.3,
+        "agent.sharp_turn": math.radians(60.0),
+        "agent.crawl_speed": 0.1,
+        "agent.sharp_turn_moving_gap": 1.0,
+        "dwa.moving_rest": 2.0,
+        "agent.standing_berth": 0.9,
+    },
+)
+
+#: Every registered profile, by name.
+PROFILES: dict[str, Profile] = {p.name: p for p in (_PAPER, _BARN, _MOVING)}
+
+#: The profile of a scenario that names none (and of ``--profile`` left out).
+DEFAULT_PROFILE = "paper"
+
+
+def profile_names() -> list[str]:
+    """Registered names, default first, then sorted."""
+    return [DEFAULT_PROFILE, *sorted(n for n in PROFILES if n != DEFAULT_PROFILE)]
+
+
+def get_profile(name_or_path: str | Path | None) -> Profile:
+    """A registered profile by name (None: :data:`DEFAULT_PROFILE`), or one read from a ``.toml`` file.
+
+    Raises:
+        ScenarioError: for an unknown name (listing the known ones) or a bad file.
+    """
+    s = DEFAULT_PROFILE if name_or_path is None else str(name_or_path)
+    if s in PROFILES:
+        return PROFILES[s]
+    if s.endswith(".toml"):
+        return _load_profile_toml(Path(s))
+    raise ScenarioError(f"unknown profile {s!r} (known: {', '.join(profile_names())}; or give a .toml file)")
+
+
+def _load_profile_toml(p: Path) -> Profile:
+    """Read a profile file (format in the module docstring)."""
+    try:
+        doc = tomllib.loads(p.read_bytes().decode("utf-8"))
+    except FileNotFoundError:
+        raise ScenarioError(f"{p}: no such profile file") from None
+    except OSError as e:
+        raise ScenarioError(f"{p}: cannot read the profile file ({e.strerror or e})") from None
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as e:
+        raise ScenarioError(f"{p}: not a valid TOML file ({e})") from None
+    unknown = sorted(set(doc) - {"name", "description", "params"})
+    if unknown:
+        raise ScenarioError(f"{p}: unknown key(s) {', '.join(repr(k) for k in unknown)}")
+    params = doc.get("params", {})
+    name, desc = doc.get("name", p.stem), doc.get("description", f"from {p.name}")
+    if not isinstance(params, dict) or not isinstance(name, str) or not isinstance(desc, str):
+        raise ScenarioError(f'{p}: name and description are texts, [params] a table of "group.field" = value')
+    return Profile(name, desc, params, source=str(p))
