@@ -1,4 +1,5 @@
-"""``iaco-dwa bench barn|movingai``: the public benchmarks (BARN closed loop in MuJoCo, MovingAI global plans)."""
+"""``iaco-dwa bench barn|rooms|movingai``: the public benchmarks (BARN and rooms closed loop in MuJoCo, MovingAI
+global plans)."""
 
 from __future__ import annotations
 
@@ -19,7 +20,9 @@ def _names(text: str) -> list[str]:
 
 
 def register(sub: Any) -> None:
-    p = sub.add_parser("bench", help="public benchmarks: BARN (closed loop) and MovingAI (global planners)")
+    p = sub.add_parser(
+        "bench", help="public benchmarks: BARN and rooms (closed loop) and MovingAI (global planners)"
+    )
     bs = p.add_subparsers(dest="bench", metavar="BENCHMARK")
 
     m = bs.add_parser("movingai", help="global planners on the MovingAI Dragon Age scenarios")
@@ -43,13 +46,33 @@ def register(sub: Any) -> None:
     b.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
     b.add_argument("--v-top", type=float, default=None,
                    help="top speed for T_opt [m/s] (default: the QBot 2e's 0.7)")  # fmt: skip
+    b.add_argument("--profile", default=None,
+                   help="robot profile: a name (iaco-dwa profiles) or a .toml file (default: barn's)")  # fmt: skip
     b.add_argument("--set", action="append", default=[], metavar="GROUP.FIELD=VALUE",
-                   help="scenario override for every episode, on top of BARN_PARAMS (repeatable)")  # fmt: skip
+                   help="override for every episode, on top of the profile and BARN_WORLD (repeatable)")  # fmt: skip
     b.add_argument("--worst", type=int, default=6, help="worst maps drawn in the PNG grid (default 6)")
     b.add_argument("--out", type=Path, default=Path("runs/barn"), help="output folder")
     b.add_argument("--force", action="store_true", help="overwrite earlier results")
     b.add_argument("--quiet", action="store_true", help="no progress bar")
     b.set_defaults(func=_barn)
+
+    r = bs.add_parser("rooms", help="closed-loop indoor floor plans with doors in MuJoCo (rooms benchmark)")
+    r.add_argument(
+        "--maps", type=Path, default=None, help="rooms folder (default: <shared/benchmarks>/rooms)"
+    )
+    r.add_argument("--planners", default="iaco-dwa,astar-dwa", help="comma-separated agent names")
+    r.add_argument("--profile", default=None,
+                   help="robot profile: a name (iaco-dwa profiles) or a .toml file (default: the default)")  # fmt: skip
+    r.add_argument("--limit", type=int, default=None, help="only the first N worlds")
+    r.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+    r.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
+    r.add_argument("--set", action="append", default=[], metavar="GROUP.FIELD=VALUE",
+                   help="override for every episode, on top of the profile (repeatable)")  # fmt: skip
+    r.add_argument("--worst", type=int, default=6, help="worst maps drawn in the PNG grid (default 6)")
+    r.add_argument("--out", type=Path, default=Path("runs/rooms"), help="output folder")
+    r.add_argument("--force", action="store_true", help="overwrite earlier results")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.set_defaults(func=_rooms)
     p.set_defaults(func=lambda a: (p.print_help(), 2)[1])
 
 
@@ -73,3 +96,9 @@ def _barn(args: argparse.Namespace) -> int:
     from experiments.bench.barn import run_barn_command
 
     return run_barn_command(args, _names(args.planners))
+
+
+def _rooms(args: argparse.Namespace) -> int:
+    from experiments.bench.rooms import run_rooms_command
+
+    return run_rooms_command(args, _names(args.planners))
