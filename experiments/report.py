@@ -63,7 +63,7 @@ def _pct(a: float, b: float) -> str:
 def _table1_notes(rows: list[dict[str, str]]) -> list[str]:
     by = {r["algorithm"]: r for r in rows}
     aco, sim1, iaco = by["ACO"], by["Simulation 1"], by["IACO"]
-    line = by.get("IACO (mu: line)")
+    printed = by.get("IACO (mu: x-axis)")
     astar, opt = _f(by["A*"]["len_best"]), _f(by["any-angle optimum"]["len_best"])
     notes = [
         f"- IACO's mean length is {_f(iaco['len_mean']):.4f} m against ACO's {_f(aco['len_mean']):.4f} m "
@@ -83,11 +83,14 @@ def _table1_notes(rows: list[dict[str, str]]) -> list[str]:
         f"{_f(iaco['len_best']):.4f} m, {100 * (_f(iaco['len_best']) / opt - 1):.2f}% above it, its worst "
         f"{100 * (_f(iaco['len_worst']) / opt - 1):.2f}% above.",
     ]
-    if line is not None:
+    if printed is not None:
         notes.append(
-            f"- Reading Eq (1)'s mu as the alignment with the start-goal line (Figure 2) instead of the angle to "
-            f"the x-axis gives {_f(line['len_mean']):.4f} m on average (worst {_f(line['len_worst']):.4f} m, "
-            f"{100 * (_f(line['len_worst']) / opt - 1):.2f}% above the optimum) with {_f(line['turns_mean']):.2f} turns."
+            f"- Simulation 1 and IACO read Eq (1)'s mu as the alignment with the start-goal line (Figure 2). Read as "
+            f"printed, as the angle to the x-axis, IACO gives {_f(printed['len_mean']):.4f} m on average (best "
+            f"{_f(printed['len_best']):.4f} m, worst {_f(printed['len_worst']):.4f} m, "
+            f"{100 * (_f(printed['len_worst']) / opt - 1):.2f}% above the optimum) with "
+            f"{_f(printed['turns_mean']):.2f} turns: its runs differ, where the paper's IACO gives one result in "
+            "every run."
         )
     notes.append(
         "- The paper's lengths are below this map's 8-connected optimum (37.8995 m without corner cutting): its "

@@ -32,11 +32,18 @@ COLONIES: tuple[tuple[str, str], ...] = (
     ("aco", "ACO"),
     ("sim1", "Simulation 1"),
     ("iaco", "IACO"),
-    ("iaco", "IACO (mu: line)"),
+    ("iaco", "IACO (mu: x-axis)"),
 )
-#: Parameters of a row other than its planner's defaults. "IACO (mu: line)" reads Eq (1)'s angle factor as the
-#: alignment of j -> T with S -> T (Figure 2's ideal line L_ST) instead of the angle to the x-axis as printed.
-ROW_PARAMS: dict[str, ACOParams] = {"IACO (mu: line)": ACOParams.iaco(mu_mode="line")}
+#: Parameters of a row other than its planner's defaults. Simulation 1 and IACO read Eq (1)'s angle factor as
+#: the alignment of j -> T with S -> T (Figure 2's ideal line L_ST, ``mu_mode="line"``): the reading that
+#: reproduces the paper's claim of identical results in every run (issue 14: all 20 IACO runs give one path,
+#: 0.96 % above the any-angle optimum; as printed, with the angle to the x-axis, they spread from 37.32 to
+#: 38.25 m). "IACO (mu: x-axis)" keeps Eq (1) as printed.
+ROW_PARAMS: dict[str, ACOParams] = {
+    "Simulation 1": ACOParams.simulation1(mu_mode="line"),
+    "IACO": ACOParams.iaco(mu_mode="line"),
+    "IACO (mu: x-axis)": ACOParams.iaco(mu_mode="x_axis"),
+}
 
 #: The paper's Table 1 (its own 20x20 map, not this one): best, worst, mean of length [m], turns, iterations.
 PAPER_TABLE1: dict[str, tuple[float, ...]] = {
@@ -154,10 +161,11 @@ def _markdown(t: Table1, runs: int, seed: int) -> str:
             "Turns: heading changes along it. Iterations: first iteration at which the best-so-far length "
             "reached its final value. `grid = A*`: runs whose grid path is as short as A*'s. Time: per run, "
             "after one untimed warm-up run (numba compilation). Readings of the paper where it is silent "
-            "(eta = 1/distance to the goal, mu of Eq (1) as written, pheromone bounds, dead ends) are listed "
-            "in `iaco_dwa/aco.py`; Simulation 1 and IACO share their colony runs (same seeds), so their "
-            "iterations agree. The row `IACO (mu: line)` reads Eq (1)'s mu as the alignment of the move with "
-            "the ideal line S-T of Figure 2 rather than the angle to the x-axis as printed (`ACOParams.mu_mode`).",
+            "(eta = 1/distance to the goal, pheromone bounds, dead ends) are listed in `iaco_dwa/aco.py`; "
+            "Simulation 1 and IACO share their colony runs (same seeds), so their iterations agree. Simulation 1 "
+            "and IACO read Eq (1)'s mu as the alignment of the move with the ideal line S-T of Figure 2 "
+            '(`ACOParams.mu_mode = "line"`), the reading that reproduces the paper\'s identical results in '
+            "every run; the row `IACO (mu: x-axis)` reads it as printed, as the angle to the x-axis.",
             "",
             "## Ours",
             "",

@@ -20,7 +20,7 @@ def test_table1_writes_files_and_refuses_to_overwrite(tmp_path: Path, capsys) ->
         "ACO",
         "Simulation 1",
         "IACO",
-        "IACO (mu: line)",
+        "IACO (mu: x-axis)",
         "A*",
         "any-angle optimum",
     ]
