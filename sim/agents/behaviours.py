@@ -88,6 +88,12 @@ class Tick:
         heading_err = math.atan2(self.subgoal[1] - s.y, self.subgoal[0] - s.x) - s.yaw
         return (heading_err + math.pi) % (2 * math.pi) - math.pi
 
+    @property
+    def aim_error(self) -> float:
+        """Bearing of the aim point off the heading [rad], in [-pi, pi)."""
+        s = self.state
+        return float(wrap_angle(math.atan2(self.aim[1] - s.y, self.aim[0] - s.x) - s.yaw))
+
 
 class Behaviour(Protocol):
     """A behaviour that may take the command over: it sees the tick and the command so far."""
@@ -276,7 +282,7 @@ class StandstillRecovery:
         still = abs(tick.state.v) < 0.02 and abs(cmd.v) < 0.02
         self.still_since = (self.still_since if self.still_since is not None else tick.t) if still else None
         recovering = self.still_since is not None and tick.t - self.still_since >= self.config.after
-        err = tick.subgoal_error
+        err = tick.subgoal_error if self.config.target == "subgoal" else tick.aim_error
         if recovering and abs(err) > self.config.heading:
             return Command(0.0, _turn_rate(err, self.w_max), self.name)
         return None

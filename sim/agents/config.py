@@ -182,10 +182,15 @@ class RecoveryConfig:
         after: Standing still this long [s] starts the recovery (``agent.recovery_after``).
         heading: It turns until the sub-goal lies within this angle [rad] of the heading
             (``agent.recovery_heading``).
+        target: What it turns towards: ``"subgoal"`` or ``"aim"``, the point the DWA and the turn on the spot
+            aim at (``agent.recovery_target``). Towards the sub-goal it can undo the turn on the spot: right
+            at a key node the sub-goal's bearing and the aim's differ by up to 90 deg, and the two turned the
+            robot to and fro in a door for 15 s (rooms world 6).
     """
 
     after: float = 1.5  # [s]
     heading: float = math.radians(15.0)  # [rad]
+    target: str = "subgoal"
 
     def __post_init__(self) -> None:
         if not self.after >= 0.0:  # inf: never
@@ -193,6 +198,10 @@ class RecoveryConfig:
         if not (math.isfinite(self.heading) and 0.0 <= self.heading <= math.pi):
             raise ParameterError(
                 f"AgentConfig.recovery_heading must lie in [0, pi] rad, got {self.heading!r}"
+            )
+        if self.target not in ("subgoal", "aim"):
+            raise ParameterError(
+                f"AgentConfig.recovery_target must be 'subgoal' or 'aim', got {self.target!r}"
             )
 
 
@@ -212,6 +221,13 @@ class AgentConfig:
         safety_margin: Extra inflation [m] on top of the radius for the global path.
         shortcut_slack: Share of ``safety_margin`` that key-node shortcuts may give up [-]: the grid path keeps
             the full margin, shortcuts ``radius + (1 - slack) * margin``.
+        door_margin: A smaller margin [m] tried when no path keeps ``safety_margin`` before the bare radius (0:
+            none, only the radius). A 0.6 m door is closed on the grid for any clearance above 0.25 m (its cells'
+            centres lie 0.05-0.25 m from a jamb), so with ``safety_margin`` 0.1 m every plan through a door
+            fell back to the bare radius and its key-node shortcuts grazed the jambs.
+        global_fallback: A planner (``astar``, ...) that plans on the same inflated grid when the agent's own
+            finds no path there (""): the colony can lose every ant in the dead ends of large maps where A*
+            finds a path.
 
     Obstacle memory (:class:`sim.agents.memory.ObstacleMemory`):
         memory_s: How long scan hits are remembered [s]; 10 s: long enough to cover the 0.5 m blind zone
@@ -323,10 +339,13 @@ class AgentConfig:
     safety_margin: float = 0.10  # [m]
     max_candidates_logged: int = 40
     shortcut_slack: float = 0.5  # [-]
+    door_margin: float = 0.0  # [m]
+    global_fallback: str = ""
     memory_s: float = 10.0  # [s]
     memory_blind: float = 0.6  # [m]
     recovery_after: float = 1.5  # [s]
     recovery_heading: float = math.radians(15.0)  # [rad]
+    recovery_target: str = "subgoal"
     replan_after: float = 0.0  # [s]
     replan_progress: float = 0.3  # [m]
     replan_near: float = 0.1  # [m]
@@ -359,6 +378,11 @@ class AgentConfig:
             raise ParameterError(f"robot_radius must be positive, got {self.robot_radius!r}")
         if not (math.isfinite(self.safety_margin) and self.safety_margin >= 0):
             raise ParameterError(f"safety_margin must be >= 0, got {self.safety_margin!r}")
+        _check_nonneg(self.door_margin, "door_margin")
+        if self.global_fallback not in ("", "astar", "iaco-bt", "iaco-ls", "anyangle"):
+            raise ParameterError(
+                f"AgentConfig.global_fallback must be '', astar, iaco-bt, iaco-ls or anyangle, got {self.global_fallback!r}"
+            )
 
     def groups(self) -> tuple[object, ...]:
         """Every behaviour's config group, built (and so validated) from the flat fields."""
@@ -400,4 +424,4 @@ class AgentConfig:
     @property
     def recovery_config(self) -> RecoveryConfig:
         """The standstill recovery's group (``recovery_after``, ``recovery_heading``)."""
-        return RecoveryConfig(self.recovery_after, self.recovery_heading)
+        return RecoveryConfig(self.recovery_after, self.recovery_heading, self.recovery_target)

@@ -28,11 +28,12 @@ def plan_global(
     The grid search needs free *cells* (the inflated map); the key-node optimisation then checks every
     shortcut against the true map with the exact clearance ``radius + margin`` (section 3.1.3 with the robot's
     size), of which shortcuts may give up ``cfg.shortcut_slack`` of the margin. With no path at the full
-    margin, the radius alone is tried.
+    margin, ``cfg.door_margin`` (when set and smaller) and then the radius alone are tried. When the planner
+    finds no path on an inflated grid, ``cfg.global_fallback`` (when set) plans on the same grid.
     """
     planner = get_planner(algo)
     result: PlanResult | None = None
-    for margin in (cfg.safety_margin, 0.0):
+    for margin in _margins(cfg):
         clearance = cfg.robot_radius + margin
         inflated = grid.inflate(clearance)
         sc = tuple(int(v) for v in inflated.world_to_cell(start))
@@ -48,6 +49,8 @@ def plan_global(
             base = {"iaco": ACOParams.iaco, "aco": ACOParams.classic, "sim1": ACOParams.simulation1}[algo]()
             params = replace_checked(base, {**cfg.aco, "optimise_path": False}, where="aco")
         result = planner(inflated, (sc[0], sc[1]), (gc[0], gc[1]), params, rng)
+        if not result.success and cfg.global_fallback:
+            result = get_planner(cfg.global_fallback)(inflated, (sc[0], sc[1]), (gc[0], gc[1]), None, rng)
         if result.success:
             optimise = algo in ("iaco", "astar") and (algo != "iaco" or cfg.aco.get("optimise_path", True))
             wp = (
@@ -63,6 +66,13 @@ def plan_global(
     if result is None:
         raise ScenarioError("the start or the goal lies outside the map: no room to plan")
     return result
+
+
+def _margins(cfg: AgentConfig) -> tuple[float, ...]:
+    """The plan margins [m] tried in turn: ``safety_margin``, ``door_margin`` (if set and smaller), 0."""
+    if 0.0 < cfg.door_margin < cfg.safety_margin:
+        return (cfg.safety_margin, cfg.door_margin, 0.0)
+    return (cfg.safety_margin, 0.0)
 
 
 def route_waypoints(
