@@ -40,3 +40,17 @@ def test_longest_standstill_counts_admissible_zero_commands_away_from_goal() -> 
     assert math.isclose(longest_standstill(tr, (10.0, 0.0), 1.0), 0.5)
     not_adm = _trace([(0.0, 0.0)] * 4, [0.0] * 4, [False] * 4)
     assert longest_standstill(not_adm, (10.0, 0.0), 1.0) == 0.0
+
+
+def test_deadlock_escape_reaches_the_demo_goal_with_the_demos_limits() -> None:
+    from iaco_dwa.dwa import IDWA
+    from iaco_dwa.pythonrobotics import run_field
+
+    paper = run_field(IDWA(pythonrobotics_params(0.0)))
+    assert (
+        paper.outcome == "timeout" and longest_standstill(paper, PR_GOAL, 1.0) > 2.0
+    )  # the deadlock
+    ctl = IDWA(pythonrobotics_params(deadlock_s=1.0, velocity_score="forward"))
+    tr = run_field(ctl)
+    assert tr.reached
+    assert longest_standstill(tr, PR_GOAL, 1.0) <= 2.0

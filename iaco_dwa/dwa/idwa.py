@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from iaco_dwa.dwa.deadlock import DeadlockEscape
 from iaco_dwa.dwa.obstacles import MovingPoints, Obstacles
 from iaco_dwa.dwa.params import DWAParams, DWAWeights, RobotState, wrap_angle
 from iaco_dwa.dwa.parts import DWADecision
@@ -62,6 +63,7 @@ class IDWA:
         self.fuzzy = fuzzy or FuzzyWeights()
         self.fixed_weights = fixed_weights
         self.angular_correction = angular_correction
+        self.deadlock = DeadlockEscape(self.params) if self.params.deadlock_s > 0 else None
 
     @classmethod
     def dwa(cls, weights: DWAWeights, params: DWAParams | None = None) -> IDWA:
@@ -120,4 +122,6 @@ class IDWA:
             moving=moving,
             v_cap=v_cap,
         )
+        if self.deadlock is not None:  # not part of the paper (DWAParams.deadlock_s)
+            decision = self.deadlock.apply(state, (gx, gy), gd, decision)
         return IDWAStep(decision, weights, fz, gd, hd, od)

@@ -48,6 +48,10 @@ class DWAParams:
     berth_speed: float = (
         0.1  # [m/s] MovingPoints.berth is kept only while a candidate that keeps it is this fast
     )
+    # [s] deadlock escape (not part of the paper; 0: off, the paper's IDWA): after choosing the admissible
+    # command (0, 0) this long away from the goal, drive the best admissible forward candidate, or turn in place
+    # towards the goal, until the goal is 0.3 m nearer (iaco_dwa.dwa.deadlock.DeadlockEscape)
+    deadlock_s: float = 0.0
 
     def __post_init__(self) -> None:
         positive = ("v_max", "accel_v", "w_max", "accel_w", "v_resolution", "w_resolution", "dt", "horizon")
@@ -55,7 +59,7 @@ class DWAParams:
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
                 raise ParameterError(f"DWAParams.{name} must be a positive finite number, got {v!r}")
-        for name in ("robot_radius", "clearance_cap", "moving_rest", "berth_speed"):
+        for name in ("robot_radius", "clearance_cap", "moving_rest", "berth_speed", "deadlock_s"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
                 raise ParameterError(f"DWAParams.{name} must be a finite number >= 0, got {v!r}")
