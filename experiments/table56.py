@@ -111,7 +111,7 @@ def _run(name: str, scenario_name: str, title: str, args: argparse.Namespace) ->
     paths = [out / f.format(name=name) for f in FILES]
     for p in paths:
         check_writable(p, force=args.force)
-    scenario = get_scenario(scenario_name)
+    scenario = get_scenario(scenario_name).with_(profile="paper")  # the paper's IDWA as published
     results = run_comparison(scenario, seed=args.seed)
     rows = [r.summary() for r in results]
     print(

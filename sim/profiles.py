@@ -17,6 +17,8 @@ A profile file::
 
 Profiles (:data:`PROFILES`):
 
+- ``qbot`` (the default): one robot for every static map (rooms, BARN, the registered scenarios from any
+  start heading, the faults of ``bench robust``); see the comments of its overrides and the README.
 - ``paper``: the paper's IDWA as published (with the QBot's turn-rate limit of
   :data:`sim.agents.config.QBOT_DWA`): no overrides. Tables 1-6 use it.
 - ``barn``: what ``sim.scenarios.BARN_PARAMS`` held for the robot (wider plan margin, the turn on the spot).
@@ -105,11 +107,35 @@ _MOVING = Profile(
     },
 )
 
+_QBOT = Profile(
+    "qbot",
+    "one profile for every static map: turn on the spot, door margin, deadlock escape, A* fallback",
+    {
+        # plan: keep 0.15 m beyond the radius where the map allows (BARN's generator keeps 0.375 m), else
+        # 0.05 m (a 0.6 m door is closed on the grid above 0.25 m clearance), else the radius alone; key-node
+        # shortcuts keep the full margin; where the colony finds no path, A* on the same grid
+        "agent.safety_margin": 0.15,
+        "agent.door_margin": 0.05,
+        "agent.shortcut_slack": 0.0,
+        "agent.global_fallback": "astar",
+        # the DWA keeps 2.5 cm beyond the body (BARN_PARAMS' 0.2 m; the built-in 0.195 m is 2 cm)
+        "dwa.robot_radius": 0.2,
+        # turn on the spot when the aim point lies > 60 deg off (> 20 deg while crawling below 0.1 m/s), and
+        # let the standstill recovery turn towards the same aim point
+        "agent.sharp_turn": math.radians(60.0),
+        "agent.crawl_speed": 0.1,
+        "agent.recovery_target": "aim",
+        # never choose an admissible (0, 0) for more than 1 s away from the goal; reversing earns no score
+        "dwa.deadlock_s": 1.0,
+        "dwa.velocity_score": "forward",
+    },
+)
+
 #: Every registered profile, by name.
-PROFILES: dict[str, Profile] = {p.name: p for p in (_PAPER, _BARN, _MOVING)}
+PROFILES: dict[str, Profile] = {p.name: p for p in (_QBOT, _PAPER, _BARN, _MOVING)}
 
 #: The profile of a scenario that names none (and of ``--profile`` left out).
-DEFAULT_PROFILE = "paper"
+DEFAULT_PROFILE = "qbot"
 
 
 def profile_names() -> list[str]:

@@ -398,7 +398,8 @@ def _table4_field() -> Scenario:
 #: What every BARN scenario holds about its world: a 0.15 m cylinder slips between the default ring's 72 rays
 #: (5 deg: 0.17 m apart at 2 m), so BARN's ring has 360 rays (a sensor fact of the scenario, not a behaviour).
 BARN_WORLD: dict[str, Any] = {"scan.count": 360}
-#: The robot profile BARN scenarios used before issue 14 (:data:`sim.profiles.PROFILES` ``"barn"``).
+#: The robot profile BARN scenarios used before issue 14 (:data:`sim.profiles.PROFILES` ``"barn"``); now they
+#: use the default profile.
 BARN_PROFILE = "barn"
 #: The overrides a BARN episode ran with before profiles: the ``barn`` profile and :data:`BARN_WORLD`.
 BARN_PARAMS: dict[str, Any] = {
@@ -412,7 +413,7 @@ BARN_PARAMS: dict[str, Any] = {
 
 
 def barn_scenario(
-    world: Any, time_limit: float = 100.0, planner: str = "iaco-dwa", profile: str | None = BARN_PROFILE
+    world: Any, time_limit: float = 100.0, planner: str = "iaco-dwa", profile: str | None = None
 ) -> Scenario:
     """One BARN world (:class:`iaco_dwa.benchmarks.BarnWorld`) as a scenario, by the BARN challenge's rules.
 
@@ -424,8 +425,9 @@ def barn_scenario(
     its cell, slightly larger than the cylinder: diagonal neighbours touch instead of leaving a 6 cm gap,
     which a 0.35 m robot cannot use anyway.
 
-    ``profile``: the robot profile (default ``barn``; None: :data:`sim.profiles.DEFAULT_PROFILE`); the
-    scenario's own ``params`` are :data:`BARN_WORLD`. Parameters (:data:`BARN_PARAMS`, overridable): BARN's generator keeps two free cells around its
+    ``profile``: the robot profile (None: :data:`sim.profiles.DEFAULT_PROFILE`, which holds what
+    ``BARN_PARAMS`` held for the robot; ``"barn"`` gives the BARN runs before issue 14); the scenario's own
+    ``params`` are :data:`BARN_WORLD`. Parameters (:data:`BARN_PARAMS`, overridable): BARN's generator keeps two free cells around its
     reference path, 0.375 m from the path's centre line to the nearest obstacle, so the global plan may keep
     ``agent.safety_margin = 0.15`` m beyond the robot radius (0.325 m in all) and the DWA a 0.025 m margin
     (``dwa.robot_radius = 0.2``); and a 0.15 m obstacle slips between the default ring's 72 rays (5 deg:
