@@ -56,4 +56,5 @@ def test_one_barn_episode_end_to_end(benchmarks, tmp_path) -> None:
     assert (row["success"], row["collision"], row["runs"]) == (1.0, 0.0, 1)
     paths = write_outputs([run], tmp_path, benchmarks / "barn", worst=1, v_top=0.7)
     assert paths["png"].stat().st_size > 5000
-    assert "| astar-dwa | 1 | 1.000 |" in paths["md"].read_text()
+    assert "| astar-dwa | qbot | 1 | 1.000 |" in paths["md"].read_text()
+    assert 0 < run.score_jackal < run.score  # the Jackal T_opt is shorter: a QBot success scores below 0.5

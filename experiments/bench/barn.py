@@ -187,7 +187,7 @@ def run_barn(
         params: Scenario overrides ``{"group.field": value}`` for every episode, on top of the profile and
             :data:`sim.scenarios.BARN_WORLD`.
         on_result: Called with each run as it finishes.
-        profile: Robot profile (:mod:`sim.profiles`; None: the one of :func:`sim.scenarios.barn_scenario`).
+        profile: Robot profile (:mod:`sim.profiles`; None: :data:`sim.profiles.DEFAULT_PROFILE`).
 
     Raises:
         ParameterError: for a bad ``workers``, ``limit`` or ``v_top``; ScenarioError for an unknown planner.

@@ -47,7 +47,7 @@ def register(sub: Any) -> None:
     b.add_argument("--v-top", type=float, default=None,
                    help="top speed for T_opt [m/s] (default: the QBot 2e's 0.7)")  # fmt: skip
     b.add_argument("--profile", default=None,
-                   help="robot profile: a name (iaco-dwa profiles) or a .toml file (default: barn's)")  # fmt: skip
+                   help="robot profile: a name (iaco-dwa profiles) or a .toml file (default: the default profile)")  # fmt: skip
     b.add_argument("--set", action="append", default=[], metavar="GROUP.FIELD=VALUE",
                    help="override for every episode, on top of the profile and BARN_WORLD (repeatable)")  # fmt: skip
     b.add_argument("--worst", type=int, default=6, help="worst maps drawn in the PNG grid (default 6)")
