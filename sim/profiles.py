@@ -18,7 +18,22 @@ A profile file::
 Profiles (:data:`PROFILES`):
 
 - ``qbot`` (the default): one robot for every static map (rooms, BARN, the registered scenarios from any
-  start heading, the faults of ``bench robust``); see the comments of its overrides and the README.
+  start heading, the faults of ``bench robust``); see the comments of its overrides and the README. Where
+  its values were chosen, and what the other benchmarks showed (issue 14, seed 0 unless said):
+
+  * ``safety_margin`` 0.15, ``shortcut_slack`` 0, ``dwa.robot_radius`` 0.2, ``sharp_turn`` 60 deg,
+    ``crawl_speed`` 0.1: chosen on BARN (``barn`` profile, see :func:`sim.scenarios.barn_scenario`); alone
+    (the ``barn`` profile) they reached 12 of the 20 rooms worlds (8 stuck in doors).
+  * ``door_margin`` 0.05: from the geometry of a 0.6 m door on a 0.1 m grid (rooms); ``recovery_target``
+    ``"aim"``: chosen on rooms world 6 (the standstill recovery and the turn on the spot turned the robot to
+    and fro in a door). With both: rooms 20/20, BARN 50/50 (iaco-dwa and astar-dwa), the start-heading
+    sweep 40/40 with driven / plan <= 1.0, the faults noise + dropout, slip, dead sector, torque cut and
+    push 20/20 each, no collision.
+  * ``dwa.deadlock_s`` 1 s, ``dwa.velocity_score`` ``"forward"``: chosen on PythonRobotics' DWA field
+    (reached in 74.8 s with its own limits, longest admissible standstill 0.1 s); the QBot never reverses
+    (``v_min = 0``), so ``"forward"`` changes nothing there; with the escape the 8 rooms worlds compared
+    ran exactly as without it.
+  * ``global_fallback`` ``"astar"``: not tuned (a guarantee: a path wherever A* finds one).
 - ``paper``: the paper's IDWA as published (with the QBot's turn-rate limit of
   :data:`sim.agents.config.QBOT_DWA`): no overrides. Tables 1-6 use it.
 - ``barn``: what ``sim.scenarios.BARN_PARAMS`` held for the robot (wider plan margin, the turn on the spot).
