@@ -27,7 +27,7 @@ Profiles (:data:`PROFILES`):
   * ``door_margin`` 0.05: from the geometry of a 0.6 m door on a 0.1 m grid (rooms); ``recovery_target``
     ``"aim"``: chosen on rooms world 6 (the standstill recovery and the turn on the spot turned the robot to
     and fro in a door). With both: rooms 20/20, BARN 50/50 (iaco-dwa and astar-dwa), the start-heading
-    sweep 40/40 with driven / plan <= 1.0, the faults noise + dropout, slip, dead sector, torque cut and
+    sweep 40/40 with driven / plan <= 1.5 (24/24 re-run with the escape: <= 1.0), the faults noise + dropout, slip, dead sector, torque cut and
     push 20/20 each, no collision.
   * ``dwa.deadlock_s`` 1 s, ``dwa.velocity_score`` ``"forward"``: chosen on PythonRobotics' DWA field
     (reached in 74.8 s with its own limits, longest admissible standstill 0.1 s); the QBot never reverses
