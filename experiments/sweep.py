@@ -9,6 +9,7 @@ A sweep file::
                                         # "file.py:Name" path is relative to this file
     seeds = [0, 1, 2]                   # or a count: seeds = 3 -> 0, 1, 2
     time_limit = 30.0                   # optional: replaces every scenario's limit [s]
+    profile = "paper"                   # optional: the robot profile of every episode (sim/profiles.py)
     log = false                         # write an MCAP log per episode (beside the ledger)
     video = false                       # write an mp4 per episode (needs EGL or OSMesa)
 
@@ -76,6 +77,7 @@ class EpisodeSpec:
         seed: Episode seed.
         params: Overrides ``(("group.field", value), ...)``, sorted by key.
         time_limit: Replaces the scenario's time limit [s] (None: keep it).
+        profile: The robot profile (None: the scenario's); part of the hash only when given.
     """
 
     sweep: str
@@ -84,6 +86,7 @@ class EpisodeSpec:
     seed: int
     params: tuple[tuple[str, Any], ...] = ()
     time_limit: float | None = None
+    profile: str | None = None
     scenario_digest: str = ""
 
     def params_json(self) -> str:
@@ -91,9 +94,9 @@ class EpisodeSpec:
 
     def settings_json(self) -> str:
         """What else makes the episode besides scenario, planner, seed and overrides (the ledger's
-        ``settings``): the digest of the scenario's content and the time limit."""
-        return json.dumps({"scenario_digest": self.scenario_digest, "time_limit": self.time_limit},
-                          sort_keys=True, separators=(",", ":"))  # fmt: skip
+        ``settings``): the digest of the scenario's content, the time limit and the robot profile."""
+        return json.dumps({"scenario_digest": self.scenario_digest, "time_limit": self.time_limit,
+                           "profile": self.profile}, sort_keys=True, separators=(",", ":"))  # fmt: skip
 
     @property
     def hash(self) -> str:
@@ -106,6 +109,8 @@ class EpisodeSpec:
                "params": dict(self.params), "time_limit": self.time_limit}  # fmt: skip
         if self.scenario_digest:
             doc["scenario_digest"] = self.scenario_digest
+        if self.profile is not None:  # earlier ledgers' keys stay valid
+            doc["profile"] = self.profile
         blob = json.dumps(doc, sort_keys=True, separators=(",", ":")).encode()
         return hashlib.sha256(blob).hexdigest()[:16]
 
@@ -129,7 +134,9 @@ class SweepConfig:
     source: str = ""
 
 
-_KEYS = frozenset({"name", "scenarios", "planners", "seeds", "time_limit", "log", "video", "params", "grid"})
+_KEYS = frozenset(
+    {"name", "scenarios", "planners", "seeds", "time_limit", "log", "video", "params", "grid", "profile"}
+)
 
 
 def _str_list(doc: Mapping[str, Any], key: str, where: str) -> list[str]:
@@ -184,6 +191,18 @@ def load_sweep(path: str | Path) -> SweepConfig:
     tl = doc.get("time_limit")
     if tl is not None and (isinstance(tl, bool) or not isinstance(tl, int | float) or not tl > 0):
         raise ScenarioError(f"{where}: 'time_limit' must be a positive number of seconds")
+    profile = doc.get("profile")
+    if profile is not None:
+        from sim.profiles import get_profile
+
+        if not isinstance(profile, str):
+            raise ScenarioError(f"{where}: 'profile' must be a profile name or a .toml file")
+        if profile.endswith(".toml"):
+            profile = str((p.parent / profile).resolve())
+        try:
+            get_profile(profile)
+        except ScenarioError as e:
+            raise ScenarioError(f"{where}: {e}") from None
     fixed = doc.get("params", {})
     grid = doc.get("grid", {})
     for key, table in (("params", fixed), ("grid", grid)):
@@ -206,6 +225,7 @@ def load_sweep(path: str | Path) -> SweepConfig:
             int(seed),
             tuple(sorted({**fixed, **pt}.items())),
             None if tl is None else float(tl),
+            profile,
             digests[s],
         )
         for s in scenarios
@@ -279,6 +299,8 @@ def _with_spec(sc: Any, spec: EpisodeSpec) -> Any:
     changes: dict[str, Any] = {"params": {**dict(sc.params), **dict(spec.params)}}
     if spec.time_limit is not None:
         changes["time_limit"] = spec.time_limit
+    if spec.profile is not None:
+        changes["profile"] = spec.profile
     return sc.with_(**changes)
 
 

@@ -62,9 +62,12 @@ __all__ = [
 
 
 def _configs(scenario: Scenario) -> tuple[AgentConfig, RobotParams, RangeRingParams, EpisodeOptions]:
+    """The parameter sets of an episode: the robot profile's overrides, then the scenario's on top."""
+    from sim.profiles import get_profile
+
     where = f"scenario {scenario.name}"
     try:
-        groups = split_overrides(scenario.params, PARAM_GROUPS)
+        groups = split_overrides({**get_profile(scenario.profile).params, **scenario.params}, PARAM_GROUPS)
     except ParameterError as e:
         raise ParameterError(f"{where}: {e}") from None
     replace_checked(ACOParams(), groups["aco"], where)  # the planner applies them later: check them now
@@ -299,7 +302,7 @@ def run_episode(
                      plan, trace.clear, s.task.collision_ticks, trace.switches, wall, s.opts.control_dt)  # fmt: skip
     result = replace(result, log_path=None if log is None else str(log), contact=contact,
                      video_path=None if out.recorder is None else str(video), video_error=out.video_error,
-                     behaviours=dict(trace.behaviours))  # fmt: skip
+                     behaviours=dict(trace.behaviours), profile=_profile_name(s.scenario))  # fmt: skip
     return _close(result, out)
 
 
@@ -321,6 +324,13 @@ def _overlay_state(s: _Setup, layers: frozenset[str], plan: Any, planner: str) -
     ov = OverlayState(layers, sc.goal, sc.goal_tolerance, key, planner)
     ov.add_trail(sc.start[0], sc.start[1])
     return ov
+
+
+def _profile_name(scenario: Scenario) -> str:
+    """The name of the robot profile the episode ran with."""
+    from sim.profiles import get_profile
+
+    return get_profile(scenario.profile).name
 
 
 def _reset_agent(s: _Setup, logging: bool) -> GridMap:

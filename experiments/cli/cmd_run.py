@@ -50,6 +50,8 @@ def register(sub: Any) -> None:
     p.add_argument(
         "--seed", type=seed_arg, default=None, help="default: the scenario's (a whole number >= 0)"
     )
+    p.add_argument("--profile", default=None,
+                   help="robot profile: a name (iaco-dwa profiles) or a .toml file (default: the scenario's)")  # fmt: skip
     p.add_argument("--log", type=Path, default=None, help="write an MCAP log (open it in Foxglove)")
     p.add_argument("--video", type=Path, default=None, help="write an H.264 mp4 (needs EGL or OSMesa)")
     p.add_argument(
@@ -84,6 +86,8 @@ def check_video_args(video: Path | None, camera: str, overlay: str | None) -> No
 
 def run(args: argparse.Namespace) -> int:
     scenario = get_scenario(args.scenario)
+    if args.profile is not None:
+        scenario = scenario.with_(profile=args.profile)
     sets = parse_sets(args.set)
     if sets:
         scenario = scenario.with_(params={**dict(scenario.params), **sets})
@@ -130,7 +134,8 @@ def run_and_report(
                              progress=progress, overlay=overlay)  # fmt: skip
     finally:
         bar.close()
-    print(to_terminal([result.summary()], METRIC_COLUMNS, title=f"\n{scenario.name} (seed {result.seed})"))
+    title = f"\n{scenario.name} (seed {result.seed}, profile {result.profile})"
+    print(to_terminal([result.summary()], METRIC_COLUMNS, title=title))
     if result.log_path:
         print(f"log:     {result.log_path}")
     if result.video_path:
