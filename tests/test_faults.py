@@ -18,10 +18,14 @@ from sim.sensors import RangeRingParams, Scan
 CLEAN = set(OUTCOMES) - {"no_path"}
 
 
-def _run(params: dict[str, object], tmp_path: Path, outcome: str, limit: float = 40.0):  # type: ignore[no-untyped-def]
+def _run(
+    params: dict[str, object], tmp_path: Path, outcome: str, limit: float = 40.0, profile: str | None = None
+):  # type: ignore[no-untyped-def]
     """One carton-room episode with faults; its outcome must be exactly ``outcome`` (seed 0)."""
     s = get_scenario("carton_room")
     s = s.with_(params=params, time_limit=limit)
+    if profile is not None:
+        s = s.with_(profile=profile)
     log = tmp_path / "f.mcap"
     r = run_episode(s, log=log)
     assert r.outcome in CLEAN and r.time <= limit + 1e-6
@@ -112,13 +116,18 @@ def test_push_episode(tmp_path: Path) -> None:
 
 
 def test_stalled_wheel_episode(tmp_path: Path) -> None:
-    r, events = _run({"fault.stall_wheel": "left", "fault.stall_at": 2.0}, tmp_path, "stuck", limit=40.0)
-    # pivoting about the stalled wheel the robot never stands still, but never leaves a 0.3 m disc either: the
-    # second stuck rule ends it 30 s after it last left a 0.3 m disc (it had barely moved before the stall)
-    # (the first rule would have ended it at about 17 s)
+    stall = {"fault.stall_wheel": "left", "fault.stall_at": 2.0}
+    r, events = _run(stall, tmp_path, "stuck", limit=40.0, profile="paper")
+    # the paper's IDWA, pivoting about the stalled wheel, never stands still, but never leaves a 0.3 m disc
+    # either: the second stuck rule ends it 30 s after it last left a 0.3 m disc (it had barely moved before the
+    # stall) (the first rule would have ended it at about 17 s)
     assert r.outcome == "stuck" and 30.0 < r.time == r.trajectory[-1, 0] < 36.0
     assert (
         np.abs(r.trajectory[-50:, 5]).mean() > 0.1
     )  # still turning in its last 5 s (columns t, x, y, yaw, v, w)
     assert [e.name for e in events].count("fault_stall") == 1
     assert r.outcome in [e.name for e in events]  # the end is logged
+    # the default profile turns on the spot towards its aim, which a stalled wheel turns into a pivot too tight
+    # to leave the 0.1 m disc: the first rule ends it 15 s after it last left that disc
+    d, _ = _run(stall, tmp_path, "stuck", limit=40.0)
+    assert 15.0 < d.time < 18.0 and d.behaviours.get("turn_on_spot", 0) > 0
