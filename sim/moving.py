@@ -9,6 +9,10 @@ Each obstacle stands at ``(x0, y0)`` until ``t0``, then moves towards ``(x1, y1)
 there, or with ``pingpong`` turns back and forth for ever. A speed of 0 parks it at ``(x0, y0)``: an obstacle
 the planning grid does not know (a blocked corridor).
 
+Keyframed movers (``moving.keyframed``, :mod:`sim.keyframes`) follow time-stamped waypoints (Catmull-Rom
+spline or linear, looping), as DynaBARN's obstacles do; they come after the scripted ones in every index
+(bodies ``moving_k``, :func:`positions_at`, :attr:`MovingContact.obstacle`).
+
 The cylinders are ordinary collision geoms of mocap bodies (group :data:`sim.scene.OBSTACLE_GROUP`), so the
 robot touching one is a collision (:meth:`sim.robot.QBot.touching_obstacle`) and the range ring sees them.
 Positions are set at control rate (10 Hz; at 0.5 m/s a step of 5 cm), before the physics steps of the tick.
@@ -25,6 +29,7 @@ import numpy as np
 
 from iaco_dwa.errors import ParameterError
 from iaco_dwa.grid import GridMap
+from sim.keyframes import KeyframedMover, keyframed_positions, parse_keyframed
 from sim.robot import element_id, raw_mujoco
 from sim.scene import OBSTACLE_GROUP
 from sim.sensors import RangeRingParams, Scan
@@ -53,11 +58,14 @@ class MovingParams:
             cylinder radius [m], start time [s].
         pingpong: Move back and forth between the ends instead of stopping at ``(x1, y1)``.
         height: Cylinder height [m].
+        keyframed: Movers on time-stamped waypoints (:class:`sim.keyframes.KeyframedMover`, or tables
+            ``{waypoints = [[t s, x m, y m], ...], radius, loop, interpolation}``), after ``obstacles``.
     """
 
     obstacles: tuple[tuple[float, ...], ...] = ()  # [m, m, m, m, m/s, m, s]
     pingpong: bool = False
     height: float = 1.0  # [m]
+    keyframed: tuple[KeyframedMover, ...] = ()
 
     def __post_init__(self) -> None:
         obs = tuple(tuple(float(v) for v in o) for o in self.obstacles)
@@ -73,10 +81,30 @@ class MovingParams:
         if not (math.isfinite(self.height) and self.height > 0):
             raise ParameterError(f"MovingParams.height must be positive, got {self.height!r}")
         object.__setattr__(self, "obstacles", obs)
+        object.__setattr__(self, "keyframed", parse_keyframed(self.keyframed))
+
+    @property
+    def radii(self) -> np.ndarray:
+        """``(K,)`` cylinder radii [m], scripted obstacles first, then the keyframed ones."""
+        return np.array([o[5] for o in self.obstacles] + [k.radius for k in self.keyframed])
+
+    @property
+    def moving_indices(self) -> list[int]:
+        """Indices of the obstacles that move (speed > 0, or keyframes that are not all one point)."""
+        n = len(self.obstacles)
+        scripted = [k for k, o in enumerate(self.obstacles) if o[4] > 0]
+        return scripted + [n + j for j, m in enumerate(self.keyframed) if m.moves]
 
 
 def positions_at(params: MovingParams, t: float) -> np.ndarray:
-    """``(K, 2)`` world positions [m] of the obstacles at time ``t`` [s]."""
+    """``(K, 2)`` world positions [m] of the obstacles at time ``t`` [s] (scripted, then keyframed)."""
+    if params.keyframed:
+        return np.concatenate([_scripted_at(params, t), keyframed_positions(params.keyframed, t)])
+    return _scripted_at(params, t)
+
+
+def _scripted_at(params: MovingParams, t: float) -> np.ndarray:
+    """``(K, 2)`` world positions [m] of the scripted (straight-line) obstacles at time ``t`` [s]."""
     out = np.zeros((len(params.obstacles), 2))
     for k, (x0, y0, x1, y1, v, _, t0) in enumerate(params.obstacles):
         length = math.hypot(x1 - x0, y1 - y0)
@@ -112,13 +140,20 @@ class MovingObstacles:
                 name=f"obstacle_moving_{k}", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[r, h / 2, 0.0],
                 group=OBSTACLE_GROUP, rgba=_RGBA,
             )  # fmt: skip
+        n = len(self.params.obstacles)
+        for j, mv in enumerate(self.params.keyframed):
+            x0, y0 = mv.position(0.0)
+            body = spec.worldbody.add_body(name=f"moving_{n + j}", mocap=True, pos=[x0, y0, h / 2 + 0.002])
+            body.add_geom(
+                name=f"obstacle_moving_{n + j}", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[mv.radius, h / 2, 0.0],
+                group=OBSTACLE_GROUP, rgba=_RGBA,
+            )  # fmt: skip
 
     def attach(self, physics: Any, task: Any) -> None:
         m = raw_mujoco(physics.model)
         self._d = raw_mujoco(physics.data)
-        ids = [
-            element_id(m, mujoco.mjtObj.mjOBJ_BODY, f"moving_{k}") for k in range(len(self.params.obstacles))
-        ]
+        count = len(self.params.obstacles) + len(self.params.keyframed)
+        ids = [element_id(m, mujoco.mjtObj.mjOBJ_BODY, f"moving_{k}") for k in range(count)]
         self._mocap = np.array([m.body_mocapid[b] for b in ids], dtype=np.int64)
         self._moving = np.zeros(len(ids), dtype=bool)
         self.events.clear()
@@ -135,6 +170,17 @@ class MovingObstacles:
                 self._moving[k] = True
                 self.events.append((t, "moving_start", f"obstacle {k} moves from ({x0:.2f}, {y0:.2f}) "
                                     f"towards ({x1:.2f}, {y1:.2f}) m at {v:g} m/s"))  # fmt: skip
+        self._keyframed_events(t)
+
+    def _keyframed_events(self, t: float) -> None:
+        """One ``moving_start`` event per keyframed mover, at its first tick."""
+        n = len(self.params.obstacles)
+        for j, mv in enumerate(self.params.keyframed):
+            if mv.moves and not self._moving[n + j]:
+                self._moving[n + j] = True
+                self.events.append((t, "moving_start", f"obstacle {n + j} follows {len(mv.waypoints)} keyframes "
+                                    f"({mv.interpolation}, {'looping every ' if mv.loop else 'once, '}"
+                                    f"{mv.period:g} s)"))  # fmt: skip
 
     def filter_scan(self, scan: Scan) -> Scan:
         return scan
@@ -356,11 +402,11 @@ def moving_contact(
     impact itself pushes the robot).
     """
     tr = np.asarray(trajectory, dtype=float)
-    moving = [k for k, o in enumerate(params.obstacles) if o[4] > 0]
+    moving = params.moving_indices
     if len(tr) < 2 or not moving:
         return None
     t_end = float(tr[-1, 0])
-    radii = np.array([o[5] for o in params.obstacles])
+    radii = params.radii
     end = positions_at(params, t_end)
     gaps = np.hypot(end[:, 0] - tr[-1, 1], end[:, 1] - tr[-1, 2]) - radii - robot_radius
     k = min(moving, key=lambda j: gaps[j])
