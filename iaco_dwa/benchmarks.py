@@ -1,4 +1,5 @@
-"""Benchmark maps: the classic 20x20 ACO grid (built in), BARN worlds and MovingAI scenarios (read from disk).
+"""Benchmark maps: the classic 20x20 ACO grid (built in), BARN and DynaBARN worlds and MovingAI scenarios (read
+from disk).
 
 The BARN and MovingAI sets are never copied into the project. They are read from a folder given by the user,
 else from ``$IACO_DWA_BENCHMARKS``, else from ``shared/benchmarks`` found beside the project (``../shared``
@@ -21,10 +22,13 @@ from iaco_dwa.grid import Cell, GridMap, load_map
 __all__ = [
     "CLASSIC_20X20_ROWS",
     "BarnWorld",
+    "DynaBarnObstacle",
+    "DynaBarnWorld",
     "MovingAIProblem",
     "benchmarks_dir",
     "classic_20x20",
     "load_barn",
+    "load_dynabarn",
     "load_movingai",
     "load_scen",
 ]
@@ -164,6 +168,114 @@ def load_barn(folder: str | Path | None = None) -> list[BarnWorld]:
         grid.check_cell(sc, "BARN start")
         grid.check_cell(gc, "BARN goal")
         worlds.append(world)
+    if not worlds:
+        raise ScenarioError(f"{index}: no worlds listed")
+    return worlds
+
+
+# ---------------------------------------------------------------------- DynaBARN
+@dataclass(frozen=True)
+class DynaBarnObstacle:
+    """One moving cylinder of a DynaBARN world (``shared/benchmarks/README.md``, section DynaBARN).
+
+    Attributes:
+        name: Its name in the world file.
+        radius: Cylinder radius [m] (0.5).
+        height: Cylinder height [m] (1.0).
+        loop: Repeats with the period of the last waypoint's time.
+        interpolation: ``"spline"`` (Catmull-Rom) or ``"linear"``.
+        waypoints: ``((t s, x m, y m), ...)``, t from 0, strictly increasing.
+    """
+
+    name: str
+    radius: float  # [m]
+    height: float  # [m]
+    loop: bool
+    interpolation: str
+    waypoints: tuple[tuple[float, float, float], ...]
+
+
+@dataclass(frozen=True, eq=False)
+class DynaBarnWorld:
+    """One DynaBARN world: three walls, moving cylinders, the trial's start, goal and time limit.
+
+    Attributes:
+        id: World index N (``world_N``).
+        walls: ``((cx, cy, sx, sy), ...)``: box centres and sizes [m] (x = -10, y = +10, y = -10; open at x = +10).
+        obstacles: The moving cylinders.
+        start: ``(x [m], y [m], yaw [rad])``, 1 m outside the open side, facing in (west).
+        goal: ``(x, y)`` [m], 19 m across.
+        timeout_s: Trial time limit [s] (100).
+    """
+
+    id: int
+    walls: tuple[tuple[float, float, float, float], ...]
+    obstacles: tuple[DynaBarnObstacle, ...]
+    start: tuple[float, float, float]
+    goal: tuple[float, float]
+    timeout_s: float
+
+    def grid(self, resolution: float = 0.25, behind_start: float = 1.25) -> GridMap:
+        """The walls as an occupancy grid over the arena and its walls, stretched east past the start by
+        ``behind_start`` [m]. At 0.25 m (or any divisor of it) the cells are exactly the 0.5 m walls."""
+        x0 = min(cx - sx / 2 for cx, cy, sx, sy in self.walls)
+        y0 = min(cy - sy / 2 for cx, cy, sx, sy in self.walls)
+        y1 = max(cy + sy / 2 for cx, cy, sx, sy in self.walls)
+        x1 = max(self.start[0] + behind_start, max(cx + sx / 2 for cx, cy, sx, sy in self.walls))
+        w, h = math.ceil((x1 - x0) / resolution - 1e-9), math.ceil((y1 - y0) / resolution - 1e-9)
+        occ = np.zeros((h, w), dtype=bool)
+        for cx, cy, sx, sy in self.walls:
+            c0 = math.floor((cx - sx / 2 - x0) / resolution + 1e-9)
+            c1 = math.ceil((cx + sx / 2 - x0) / resolution - 1e-9)
+            r_top = math.floor((y1 - (cy + sy / 2)) / resolution + 1e-9)
+            r_bot = math.ceil((y1 - (cy - sy / 2)) / resolution - 1e-9)
+            occ[max(r_top, 0) : r_bot, max(c0, 0) : c1] = True
+        return GridMap(
+            occ, resolution=resolution, origin=(x0, y0), name=f"dynabarn_{self.id}@{resolution:g}m"
+        )
+
+
+def _dynabarn_obstacle(rec: dict[str, object]) -> DynaBarnObstacle:
+    wps = rec["waypoints"]
+    assert isinstance(wps, list)
+    return DynaBarnObstacle(
+        name=str(rec["name"]),
+        radius=float(rec["radius"]),  # type: ignore[arg-type]
+        height=float(rec["height"]),  # type: ignore[arg-type]
+        loop=bool(rec["loop"]),
+        interpolation=str(rec["interpolation"]),
+        waypoints=tuple((float(t), float(x), float(y)) for t, x, y in wps),
+    )
+
+
+def load_dynabarn(folder: str | Path | None = None) -> list[DynaBarnWorld]:
+    """Read every world of ``dynabarn.jsonl`` in a DynaBARN folder (default: ``<benchmarks>/dynabarn``).
+
+    Raises:
+        ScenarioError: naming the file and line at fault.
+    """
+    base = Path(folder) if folder is not None else benchmarks_dir() / "dynabarn"
+    index = base / "dynabarn.jsonl"
+    if not index.is_file():
+        raise ScenarioError(f"{index}: no dynabarn.jsonl in the DynaBARN folder")
+    worlds: list[DynaBarnWorld] = []
+    for n, line in enumerate(index.read_text(encoding="utf-8").splitlines(), start=1):
+        if not line.strip():
+            continue
+        try:
+            rec = json.loads(line)
+            walls = tuple(
+                (float(w["center"][0]), float(w["center"][1]), float(w["size"][0]), float(w["size"][1]))
+                for w in rec["walls"]
+            )
+            start = (float(rec["start"][0]), float(rec["start"][1]), float(rec["start"][2]))
+            worlds.append(DynaBarnWorld(
+                id=int(rec["id"]), walls=walls, obstacles=tuple(_dynabarn_obstacle(o) for o in rec["obstacles"]),
+                start=start, goal=(float(rec["goal"][0]), float(rec["goal"][1])),
+                timeout_s=float(rec["timeout_s"]),
+            ))  # fmt: skip
+        except (KeyError, TypeError, ValueError, IndexError, AssertionError) as e:
+            raise ScenarioError(f"{index}: line {n}: malformed record ({type(e).__name__}: {e})") from None
     if not worlds:
         raise ScenarioError(f"{index}: no worlds listed")
     return worlds

@@ -140,7 +140,8 @@ def scenario_names() -> list[str]:
 
 
 def get_scenario(name_or_path: str | Path) -> Scenario:
-    """A registered scenario by name, or one read from a ``.toml`` file.
+    """A registered scenario by name, a DynaBARN world (``dynabarn:ID[@SCALE]``, :mod:`sim.dynabarn`), or one
+    read from a ``.toml`` file.
 
     Raises:
         ScenarioError: for an unknown name (listing the known ones) or a bad file.
@@ -148,10 +149,14 @@ def get_scenario(name_or_path: str | Path) -> Scenario:
     s = str(name_or_path)
     if s in SCENARIOS:
         return SCENARIOS[s][1]()
+    if s.startswith("dynabarn:"):
+        from sim.dynabarn import dynabarn_by_name
+
+        return dynabarn_by_name(s)
     if s.endswith(".toml") or Path(s).is_file():
         return load_scenario_toml(s)
     raise ScenarioError(
-        f"unknown scenario {s!r} (known: {', '.join(scenario_names())}; or give a .toml file)"
+        f"unknown scenario {s!r} (known: {', '.join(scenario_names())}, dynabarn:ID; or give a .toml file)"
     )
 
 

@@ -97,6 +97,8 @@ class PredictionConfig:
         map_margin: Hits this close [m] to the map's obstacles are never tracked (``agent.predict_map_margin``).
         occlusion: Track a partly hidden cluster by its free end (``agent.predict_occlusion``).
         standing_berth: Extra berth [m] from people standing off the map (0: off; ``agent.standing_berth``).
+        extent: Widest cluster of hits [m] that is tracked as possibly moving
+            (:attr:`sim.moving.MotionPredictor.max_extent`; ``agent.predict_extent``).
     """
 
     horizon: float = 0.0  # [s]
@@ -105,6 +107,7 @@ class PredictionConfig:
     map_margin: float = 0.1  # [m]
     occlusion: bool = False
     standing_berth: float = 0.0  # [m]
+    extent: float = 0.8  # [m]
 
     def __post_init__(self) -> None:
         if self.mode not in ("strip", "velocity"):
@@ -113,6 +116,7 @@ class PredictionConfig:
         _check_nonneg(self.map_margin, "predict_map_margin")
         _check_nonneg(self.standing_berth, "standing_berth")
         _check_nonneg(self.horizon, "predict_s", unit="")
+        _check_nonneg(self.extent, "predict_extent")
 
     @property
     def velocity(self) -> bool:
@@ -274,6 +278,8 @@ class AgentConfig:
             :meth:`iaco_dwa.dwa.DWAPlanner.plan`).
         predict_margin: Radius [m] of every moving hit in ``"velocity"`` mode (a margin for the error of the
             velocity estimate).
+        predict_extent: Widest cluster of scan hits [m] that may be a moving thing (wider ones are walls);
+            0.8 m fits people, DynaBARN's 1 m cylinders need more.
         predict_map_margin: In ``"velocity"`` mode, hits within this distance [m] of an obstacle of the map
             (or of its edge, or off it) are still obstacles and never tracked: as the robot moves, the visible
             part of a carton shifts and its cluster seems to move.
@@ -338,6 +344,7 @@ class AgentConfig:
     sharp_turn_moving_gap: float = 0.0  # [m]
     predict_mode: str = "strip"
     predict_margin: float = 0.05  # [m]
+    predict_extent: float = 0.8  # [m]
     predict_map_margin: float = 0.1  # [m]
     predict_occlusion: bool = False
     occlusion_reaction: float = 0.0  # [s]
@@ -381,7 +388,7 @@ class AgentConfig:
         """The moving obstacles' group (``predict_*``, ``standing_berth``)."""
         return PredictionConfig(
             self.predict_s, self.predict_mode, self.predict_margin, self.predict_map_margin,
-            self.predict_occlusion, self.standing_berth,
+            self.predict_occlusion, self.standing_berth, self.predict_extent,
         )  # fmt: skip
 
     @property

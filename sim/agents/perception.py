@@ -55,7 +55,7 @@ class Perception:
         if self.config.horizon > 0:
             from sim.moving import MotionPredictor
 
-            self._predictor = MotionPredictor(horizon=self.config.horizon)
+            self._predictor = MotionPredictor(horizon=self.config.horizon, max_extent=self.config.extent)
             self._mapped = grid.inflate(self.config.map_margin).occupancy
         self._memory = ObstacleMemory(keep_s=cfg.memory_s, blind=cfg.memory_blind)
 

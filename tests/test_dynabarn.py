@@ -1,0 +1,64 @@
+"""DynaBARN (iaco_dwa.benchmarks.load_dynabarn, sim.dynabarn): worlds, grid, scenarios, the bench's rules."""
+
+from __future__ import annotations
+
+import pytest
+
+from iaco_dwa.benchmarks import load_dynabarn
+from iaco_dwa.errors import ScenarioError
+from sim.dynabarn import DYNABARN_PARAMS, dynabarn_scenario
+from sim.episode import scenario_hooks
+from sim.scenarios import MOVING_PARAMS, get_scenario
+
+
+@pytest.fixture(scope="module")
+def worlds():  # type: ignore[no-untyped-def]
+    return load_dynabarn()
+
+
+def test_twenty_worlds_with_the_readme_layout(worlds) -> None:  # type: ignore[no-untyped-def]
+    assert [w.id for w in worlds] == list(range(0, 60, 3))
+    w = worlds[0]
+    assert w.start == (11.0, 0.0, 3.14159) and w.goal == (-9.0, 0.0) and w.timeout_s == 100.0
+    assert sorted(len(x.obstacles) for x in worlds)[0] >= 5 and max(len(x.obstacles) for x in worlds) <= 18
+    assert all(
+        o.radius == 0.5 and o.loop and o.interpolation == "spline" for x in worlds for o in x.obstacles
+    )
+
+
+def test_grid_holds_the_three_walls_exactly_and_the_start(worlds) -> None:  # type: ignore[no-untyped-def]
+    g = worlds[0].grid(0.25)
+    assert g.origin == (-10.25, -10.25)
+    assert g.occupancy.shape == (82, 90)  # y -10.25..10.25, x -10.25..12.25 (1.25 m past the start)
+    row0 = g.world_to_cell((0.0, 0.0))[0]
+    assert g.occupancy[row0, :2].all() and not g.occupancy[row0, 2:].any()  # back wall only, open east
+    col0 = g.world_to_cell((0.0, 0.0))[1]
+    assert g.occupancy[:2, col0].all() and g.occupancy[-2:, col0].all() and not g.occupancy[2:-2, col0].any()
+    for xy in ((11.0, 0.0), (-9.0, 0.0), (10.5, 9.0)):
+        assert not g.occupancy[tuple(g.world_to_cell(xy))]
+    assert (
+        g.occupancy[tuple(g.world_to_cell((9.9, 10.0)))]
+        and not g.occupancy[tuple(g.world_to_cell((10.1, 10.0)))]
+    )
+
+
+def test_scenario_and_time_scale(worlds) -> None:  # type: ignore[no-untyped-def]
+    w = worlds[1]
+    s = dynabarn_scenario(w)
+    assert s.start == w.start and s.goal == w.goal and s.goal_tolerance == 1.0 and not s.walls
+    for k, v in {**MOVING_PARAMS, **DYNABARN_PARAMS}.items():
+        assert s.params[k] == v
+    (hook,) = scenario_hooks(s)
+    assert len(hook.params.keyframed) == len(w.obstacles)
+    slow = dynabarn_scenario(w, time_scale=0.7)
+    (slow_hook,) = scenario_hooks(slow)
+    fast_mv, slow_mv = hook.params.keyframed[0], slow_hook.params.keyframed[0]
+    assert slow_mv.period == pytest.approx(fast_mv.period / 0.7)
+    for t in (0.0, 1.3, 7.7):
+        assert slow_mv.position(t / 0.7) == pytest.approx(fast_mv.position(t))
+    assert get_scenario("dynabarn:3").name == "dynabarn_03"
+    assert get_scenario("dynabarn:3@0.7").name == "dynabarn_03_x0.7"
+    with pytest.raises(ScenarioError, match="no DynaBARN world 4"):
+        get_scenario("dynabarn:4")
+    with pytest.raises(ScenarioError, match="dynabarn:ID"):
+        get_scenario("dynabarn:x")
