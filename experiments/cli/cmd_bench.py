@@ -1,4 +1,5 @@
-"""``iaco-dwa bench barn|movingai``: the public benchmarks (BARN closed loop in MuJoCo, MovingAI global plans)."""
+"""``iaco-dwa bench barn|dynabarn|movingai``: the public benchmarks (BARN and DynaBARN closed loop in MuJoCo,
+MovingAI global plans)."""
 
 from __future__ import annotations
 
@@ -19,7 +20,9 @@ def _names(text: str) -> list[str]:
 
 
 def register(sub: Any) -> None:
-    p = sub.add_parser("bench", help="public benchmarks: BARN (closed loop) and MovingAI (global planners)")
+    p = sub.add_parser(
+        "bench", help="public benchmarks: BARN and DynaBARN (closed loop) and MovingAI (global planners)"
+    )
     bs = p.add_subparsers(dest="bench", metavar="BENCHMARK")
 
     m = bs.add_parser("movingai", help="global planners on the MovingAI Dragon Age scenarios")
@@ -50,6 +53,25 @@ def register(sub: Any) -> None:
     b.add_argument("--force", action="store_true", help="overwrite earlier results")
     b.add_argument("--quiet", action="store_true", help="no progress bar")
     b.set_defaults(func=_barn)
+
+    d = bs.add_parser("dynabarn", help="closed-loop DynaBARN worlds (moving cylinders) beside Nav2's results")
+    d.add_argument("--maps", type=Path, default=None,
+                   help="DynaBARN folder with dynabarn.jsonl (default: <shared/benchmarks>/dynabarn)")  # fmt: skip
+    d.add_argument("--planners", default="iaco-dwa,astar-dwa", help="comma-separated agent names")
+    d.add_argument("--limit", type=int, default=None, help="only the first N worlds")
+    d.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+    d.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
+    d.add_argument("--time-scale", type=float, default=1.0,
+                   help="obstacle speed factor (default 1: as published; 0.7: the QBot's 0.7 m/s against "
+                        "the Jackal's 1.0 m/s)")  # fmt: skip
+    d.add_argument("--set", action="append", default=[], metavar="GROUP.FIELD=VALUE",
+                   help="scenario override for every episode, on top of MOVING_PARAMS and DYNABARN_PARAMS "
+                        "(repeatable)")  # fmt: skip
+    d.add_argument("--worst", type=int, default=6, help="worst worlds drawn in the PNG grid (default 6)")
+    d.add_argument("--out", type=Path, default=Path("runs/dynabarn"), help="output folder")
+    d.add_argument("--force", action="store_true", help="overwrite earlier results")
+    d.add_argument("--quiet", action="store_true", help="no progress bar")
+    d.set_defaults(func=_dynabarn)
     p.set_defaults(func=lambda a: (p.print_help(), 2)[1])
 
 
@@ -73,3 +95,9 @@ def _barn(args: argparse.Namespace) -> int:
     from experiments.bench.barn import run_barn_command
 
     return run_barn_command(args, _names(args.planners))
+
+
+def _dynabarn(args: argparse.Namespace) -> int:
+    from experiments.bench.dynabarn import run_dynabarn_command
+
+    return run_dynabarn_command(args, _names(args.planners))
