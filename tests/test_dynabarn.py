@@ -62,3 +62,39 @@ def test_scenario_and_time_scale(worlds) -> None:  # type: ignore[no-untyped-def
         get_scenario("dynabarn:4")
     with pytest.raises(ScenarioError, match="dynabarn:ID"):
         get_scenario("dynabarn:x")
+
+
+def test_trial_rules_clock_status_and_score() -> None:
+    import numpy as np
+
+    from experiments.bench.dynabarn import dynabarn_score, trial_status
+
+    t = np.arange(0.0, 40.0, 0.1)
+    x = 11.0 - np.clip(t - 2.0, 0.0, None) * 0.5  # still for 2 s, then 0.5 m/s west
+    tr = np.column_stack([t, x, np.zeros_like(t), np.full_like(t, np.pi), np.zeros_like(t), np.zeros_like(t)])
+    status, trial = trial_status("reached", tr, 100.0)
+    assert status == "succeeded" and trial == pytest.approx(t[-1] - 2.2, abs=0.11)  # clock from 0.1 m
+    assert trial_status("collision", tr, 100.0)[0] == "collided"
+    assert trial_status("collision", tr[:15], 100.0)[0] == "hit_at_start"  # before 0.1 m of motion
+    assert trial_status("stuck", tr, 100.0)[0] == "timeout"
+    assert trial_status("reached", tr, 30.0)[0] == "timeout"  # over the limit
+    assert dynabarn_score(True, 15.0) == 0.5 and dynabarn_score(True, 40.0) == 0.25
+    assert dynabarn_score(True, 200.0) == pytest.approx(10 / 80) and dynabarn_score(False, 20.0) == 0.0
+
+
+def test_nav2_results_are_the_published_rates() -> None:
+    from experiments.bench.dynabarn import nav2_results
+
+    nav2 = nav2_results()
+    for planner, wins in (("dwb", 14), ("mppi", 15)):
+        trials = [r for (w, p), rs in nav2.items() if p == planner for r in rs]
+        assert len(trials) == 60 and sum(r["status"] == "succeeded" for r in trials) == wins
+
+
+def test_cli_refuses_a_bad_time_scale(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    import subprocess
+    import sys
+
+    p = subprocess.run([sys.executable, "-m", "experiments.cli", "bench", "dynabarn", "--time-scale", "0",
+                        "--out", str(tmp_path)], capture_output=True, text=True)  # fmt: skip
+    assert p.returncode == 2 and "time-scale" in p.stderr and "Traceback" not in p.stderr

@@ -298,7 +298,7 @@ def worst_worlds(runs: Sequence[DynaBarnRun], n: int) -> list[int]:
 
 
 def _draw_traces(ax: Any, world: DynaBarnWorld, scale: float, t_end: float) -> None:
-    """Each cylinder's trace over ``[0, t_end]`` (thin) and its disc at ``t_end``."""
+    """Each cylinder's trace over ``[0, t_end]`` (thin, purple) and its disc at ``t_end``."""
     from matplotlib.patches import Circle
 
     from sim.dynabarn import keyframed_tables
@@ -307,8 +307,10 @@ def _draw_traces(ax: Any, world: DynaBarnWorld, scale: float, t_end: float) -> N
     ts = np.arange(0.0, t_end + 1e-9, 0.1)
     for mv in parse_keyframed(keyframed_tables(world, scale)):
         xy = np.array([mv.position(float(t)) for t in ts])
-        ax.plot(xy[:, 0], xy[:, 1], "-", color="tab:red", lw=0.5, alpha=0.35, zorder=3)
-        ax.add_patch(Circle(mv.position(t_end), mv.radius, color="tab:red", alpha=0.6, zorder=4))
+        jumps = np.flatnonzero(np.hypot(*np.diff(xy, axis=0).T) > 1.0) + 1  # the loop's jump back: no line
+        xy = np.insert(xy, jumps, np.nan, axis=0)
+        ax.plot(xy[:, 0], xy[:, 1], "-", color="tab:purple", lw=0.5, alpha=0.4, zorder=3)
+        ax.add_patch(Circle(mv.position(t_end), mv.radius, color="tab:purple", alpha=0.5, zorder=4))
 
 
 def worst_figure(runs: Sequence[DynaBarnRun], folder: str | Path | None, n: int) -> Any:
