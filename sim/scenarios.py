@@ -157,7 +157,8 @@ def scenario_names() -> list[str]:
 
 def get_scenario(name_or_path: str | Path) -> Scenario:
     """A registered scenario by name, a BARN world as ``barn:ID`` (:func:`barn_world_scenario`), ``rooms:ID``
-    (:mod:`sim.rooms`), or one read from a ``.toml`` file.
+    (:mod:`sim.rooms`), a DynaBARN world (``dynabarn:ID[@SCALE]``, :mod:`sim.dynabarn`), or one read from a
+    ``.toml`` file.
 
     Raises:
         ScenarioError: for an unknown name (listing the known ones) or a bad file.
@@ -171,10 +172,14 @@ def get_scenario(name_or_path: str | Path) -> Scenario:
         from sim.rooms import rooms_by_id
 
         return rooms_by_id(s)
+    if s.startswith("dynabarn:"):
+        from sim.dynabarn import dynabarn_by_name
+
+        return dynabarn_by_name(s)
     if s.endswith(".toml") or Path(s).is_file():
         return load_scenario_toml(s)
     raise ScenarioError(
-        f"unknown scenario {s!r} (known: {', '.join(scenario_names())}; barn:ID; or give a .toml file)"
+        f"unknown scenario {s!r} (known: {', '.join(scenario_names())}; barn:ID, rooms:ID, dynabarn:ID; or give a .toml file)"
     )
 
 
