@@ -142,9 +142,10 @@ class Ledger:
             self._has_settings = _check_ledger(self._db, self.path)
             return
         ensure_dir(self.path.parent if str(self.path.parent) else Path("."))
-        if self.path.exists():
-            _check_file(self.path)
-            _check_ledger(_connect_readonly(self.path), self.path, close=True)
+        if not self.path.exists():
+            _create_ledger(self.path)  # whole, or not at all: a second sweep starting now sees a full ledger
+        _check_file(self.path)
+        _check_ledger(_connect_readonly(self.path), self.path, close=True)
         try:
             self._db = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
             self._db.execute("PRAGMA journal_mode=WAL")
@@ -262,6 +263,32 @@ def _alive(pid: int) -> bool:
     except PermissionError:
         return True
     return True
+
+
+def _create_ledger(path: Path) -> None:
+    """Create an empty ledger at ``path`` atomically: the schema is written to a temporary file beside it,
+    which is then hard-linked into place (``os.link`` fails if ``path`` exists, so of two sweeps starting at once
+    one creates it and the other opens it; neither can see a half-made file and take it for a foreign one)."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
+    try:
+        db = sqlite3.connect(tmp)
+        try:
+            db.execute(_SCHEMA)
+            db.execute(_CLAIMS)
+            db.commit()
+        finally:
+            db.close()
+        try:
+            os.link(tmp, path)
+        except FileExistsError:
+            pass  # another sweep created it first
+        except OSError:  # no hard links on this file system: create in place, as SQLite would
+            if not path.exists():
+                os.replace(tmp, path)
+    except sqlite3.DatabaseError as e:
+        raise LedgerError(f"{path}: cannot create the ledger ({e})") from None
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 def _check_file(path: Path) -> None:
