@@ -25,7 +25,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy import ndimage
 
 from iaco_dwa._kernels import HAVE_NUMBA, segment_box_min
 from iaco_dwa.errors import MapError
@@ -215,6 +214,8 @@ class GridMap:
         d = np.arange(-k, k + 1)
         gap = np.maximum(np.abs(d) * res - h, 0.0)
         kernel = np.hypot(gap[:, None], gap[None, :]) < radius
+        from scipy import ndimage  # here, not at the top: a quarter of a second a command need not pay
+
         out = ndimage.binary_dilation(occ, structure=kernel) if occ.any() else occ.copy()
         if edges:
             rows = (np.arange(self.height) + 0.5) * res
@@ -233,6 +234,8 @@ class GridMap:
         """
         if not self.occupancy.any():
             return np.full(self.shape, np.inf)
+        from scipy import ndimage
+
         return ndimage.distance_transform_edt(~self.occupancy) * self.resolution
 
     # ------------------------------------------------------------------ clearance and line of sight

@@ -22,12 +22,16 @@ that cuts detours out of every arrived ant's grid path before the pheromone upda
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from iaco_dwa import aco, search
 from iaco_dwa.errors import ScenarioError
-from iaco_dwa.grid import GridMap
 from iaco_dwa.result import PlanResult
+
+if TYPE_CHECKING:
+    from iaco_dwa.grid import GridMap
+
+# The planners' modules (numpy, scipy, numba) are imported when a planner runs, so the names in PLANNERS are
+# known cheaply (``iaco-dwa plan --help`` lists them).
 
 __all__ = ["PLANNERS", "PlanResult", "Planner", "get_planner"]
 
@@ -37,33 +41,47 @@ Planner = Callable[..., PlanResult]
 
 
 def _iaco(grid: GridMap, start: Any, goal: Any, params: Any = None, rng: Any = None) -> PlanResult:
+    from iaco_dwa import aco
+
     return aco.plan(grid, start, goal, aco.ACOParams.iaco() if params is None else params, rng, name="iaco")
 
 
 def _sim1(grid: GridMap, start: Any, goal: Any, params: Any = None, rng: Any = None) -> PlanResult:
+    from iaco_dwa import aco
+
     p = aco.ACOParams.simulation1() if params is None else params
     return aco.plan(grid, start, goal, p, rng, name="sim1")
 
 
 def _aco(grid: GridMap, start: Any, goal: Any, params: Any = None, rng: Any = None) -> PlanResult:
+    from iaco_dwa import aco
+
     return aco.plan(grid, start, goal, aco.ACOParams.classic() if params is None else params, rng, name="aco")
 
 
 def _iaco_bt(grid: GridMap, start: Any, goal: Any, params: Any = None, rng: Any = None) -> PlanResult:
+    from iaco_dwa import aco
+
     p = aco.ACOParams.iaco(dead_end="backtrack") if params is None else params
     return aco.plan(grid, start, goal, p, rng, name="iaco-bt")
 
 
 def _iaco_ls(grid: GridMap, start: Any, goal: Any, params: Any = None, rng: Any = None) -> PlanResult:
+    from iaco_dwa import aco
+
     p = aco.ACOParams.iaco(dead_end="backtrack", shortcut=True) if params is None else params
     return aco.plan(grid, start, goal, p, rng, name="iaco-ls")
 
 
 def _astar(grid: GridMap, start: Any, goal: Any, params: Any = None, rng: Any = None) -> PlanResult:
+    from iaco_dwa import search
+
     return search.astar_plan(grid, start, goal, params, rng)
 
 
 def _anyangle(grid: GridMap, start: Any, goal: Any, params: Any = None, rng: Any = None) -> PlanResult:
+    from iaco_dwa import search
+
     return search.anyangle_plan(grid, start, goal, params, rng)
 
 

@@ -35,11 +35,10 @@ from typing import Any
 import numpy as np
 
 from iaco_dwa.errors import ParameterError
+from sim.overlay_layers import DEFAULT_LAYERS, LAYERS
 
 __all__ = ["DEFAULT_LAYERS", "LAYERS", "PREDICT_S", "OverlayState", "parse_layers"]
 
-LAYERS = ("trail", "path", "goal", "scan", "rays", "candidates", "chosen", "movers", "hud")
-DEFAULT_LAYERS = frozenset(LAYERS) - {"rays"}
 PREDICT_S = 2.0  # how far ahead the movers' predicted paths are drawn [s]
 
 _Z = 0.035  # height of the floor overlays [m] (above the global-path line of sim.render at 0.03 m)

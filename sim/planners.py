@@ -118,20 +118,37 @@ def build_params(params_class: type | None, name: str, overrides: Mapping[str, A
     return params
 
 
-def _builtins() -> dict[str, PlannerEntry]:
-    from sim.agents.follower import FollowerAgent
-    from sim.agents.idwa import FixedWeightDwaAgent, IdwaAgent
+def _idwa_agent(name: str, global_planner: str | None, cfg: Any) -> Any:
+    from sim.agents.idwa import IdwaAgent
 
+    return IdwaAgent(name, global_planner, cfg)
+
+
+def _fixed_dwa_agent(name: str, global_planner: str | None, cfg: Any) -> Any:
+    from sim.agents.idwa import FixedWeightDwaAgent
+
+    return FixedWeightDwaAgent(name, global_planner, cfg)
+
+
+def _follower_agent(cfg: Any) -> Any:
+    from sim.agents.follower import FollowerAgent
+
+    return FollowerAgent(cfg=cfg)
+
+
+def _builtins() -> dict[str, PlannerEntry]:
+    """The built-in entries; their agent modules (numpy, scipy, numba) are imported when an agent is made, so
+    that the names are known cheaply (``iaco-dwa --help`` lists them)."""
     rows: list[tuple[str, str, Callable[[Any], Any]]] = [
         ("iaco-dwa", "IACO global path, IDWA through its key nodes (the paper's IACO-DWA)",
-         lambda c: IdwaAgent("iaco-dwa", "iaco", c)),
+         lambda c: _idwa_agent("iaco-dwa", "iaco", c)),
         ("astar-dwa", "A* grid path reduced to key nodes, the same IDWA (a fusion like the paper's references)",
-         lambda c: IdwaAgent("astar-dwa", "astar", c)),
+         lambda c: _idwa_agent("astar-dwa", "astar", c)),
         ("iaco-pid", "IACO global path, pure path follower with a heading PID (the paper's QBot step 3)",
-         lambda c: FollowerAgent(cfg=c)),
-        ("dwa", "IDWA alone, aimed at the final goal (no global path)", lambda c: IdwaAgent("dwa", None, c)),
+         lambda c: _follower_agent(c)),
+        ("dwa", "IDWA alone, aimed at the final goal (no global path)", lambda c: _idwa_agent("dwa", None, c)),
         ("dwa-fixed", "classic DWA, Table 2's Case3 weights, no Eq (10), aimed at the final goal (no global path)",
-         lambda c: FixedWeightDwaAgent("dwa-fixed", None, c)),
+         lambda c: _fixed_dwa_agent("dwa-fixed", None, c)),
     ]  # fmt: skip
     return {n: PlannerEntry(n, d, "built-in", f) for n, d, f in rows}
 

@@ -18,6 +18,7 @@ from collections.abc import Iterator, Sequence
 # MuJoCo reads MUJOCO_GL when it is imported: importing sim normalises it first (sim/gl_env.py: headless
 # EGL unless the user asked for another backend, any case, surrounding blanks ignored).
 import sim  # noqa: F401
+from experiments.cli.args import LazyParser
 from iaco_dwa.errors import IacoDwaError
 
 __all__ = ["COMMAND_MODULES", "build_parser", "main"]
@@ -38,7 +39,7 @@ COMMAND_MODULES: list[str] = [
 ]
 
 
-class _Parser(argparse.ArgumentParser):
+class _Parser(LazyParser):
     """argparse exits with code 2 on bad usage already; keep its one-line message short."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
@@ -99,7 +100,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         with _stop_signals_interrupt():
             from experiments.gl import load_mujoco
 
-            load_mujoco()  # a GL backend that cannot load must not stop what needs no GL (experiments/gl.py)
+            if getattr(args, "needs_mujoco", True):  # `plan` and the listings set it False: no MuJoCo import
+                load_mujoco()  # a GL backend that cannot load must not stop what needs no GL (experiments/gl.py)
             code = int(args.func(args) or 0)
             sys.stdout.flush()  # a reader that went away (| head) shows here, not in the interpreter's exit
             return code

@@ -21,17 +21,16 @@ import shutil
 import sys
 import tempfile
 from pathlib import Path
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from experiments.cli.cmd_run import METRIC_COLUMNS, check_video_args
-from experiments.figures import save_episode_figure
 from experiments.gl import gl_problem
 from experiments.io import OutputError, check_writable, ensure_dir, write_text
 from experiments.tables import to_terminal
 from sim.planners import BUILTIN, check_planner
-from sim.scenarios import get_scenario
+
+if TYPE_CHECKING:
+    import numpy as np
 
 __all__ = ["compose_side_by_side", "register", "run"]
 
@@ -69,6 +68,9 @@ def _planners(text: str) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from experiments.figures import save_episode_figure
+    from sim.scenarios import get_scenario
+
     scenario = get_scenario(args.scenario)
     planners = _planners(args.planners)
     if args.seeds < 1:
@@ -136,6 +138,7 @@ def _run_all(
 
 def _read(path: Path) -> tuple[float, list[np.ndarray]]:
     import imageio_ffmpeg
+    import numpy as np
 
     gen = imageio_ffmpeg.read_frames(str(path))
     meta = next(gen)
@@ -145,6 +148,7 @@ def _read(path: Path) -> tuple[float, list[np.ndarray]]:
 
 def _titled(frame: np.ndarray, label: str, height: int, width: int) -> np.ndarray:
     import cv2
+    import numpy as np
 
     panel = np.full((height + _BAR, width, 3), 30, dtype=np.uint8)
     panel[_BAR : _BAR + frame.shape[0], : frame.shape[1]] = frame
@@ -158,6 +162,7 @@ def compose_side_by_side(panels: list[tuple[str, Path]], path: Path) -> Path:
     A shorter video holds its last frame until the longest ends. Panels of different sizes are padded.
     """
     import imageio_ffmpeg
+    import numpy as np
 
     clips = [(label, *_read(p)) for label, p in panels]
     fps = clips[0][1]

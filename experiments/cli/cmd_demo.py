@@ -14,9 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from experiments.cli.cmd_run import run_and_report
-from experiments.figures import save_episode_figure
 from experiments.io import ensure_dir, write_text
-from sim.scenarios import get_scenario
 
 __all__ = ["register"]
 
@@ -29,6 +27,9 @@ def register(sub: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from experiments.figures import save_episode_figure
+    from sim.scenarios import get_scenario
+
     out = ensure_dir(args.out)
     scenario = get_scenario("carton_room")
     video = None if args.no_video else out / "carton_room.mp4"

@@ -7,13 +7,22 @@ from pathlib import Path
 from typing import Any
 
 from experiments import registry
-from experiments.cli.args import seed_arg
+from experiments.cli.args import LazyParser, seed_arg
 
 __all__ = ["register"]
 
 
 def register(sub: Any) -> None:
     p = sub.add_parser("experiment", help="run a named experiment (the paper's tables)")
+    p.set_defaults(func=_no_name(p))
+    if isinstance(p, LazyParser):
+        p.populate = _add_experiments  # their modules are imported only when `experiment` is parsed
+    else:
+        _add_experiments(p)
+
+
+def _add_experiments(p: argparse.ArgumentParser) -> None:
+    """One sub-parser per registered experiment (this imports every experiment's module)."""
     names = p.add_subparsers(dest="experiment", metavar="NAME", parser_class=type(p))
     for exp in registry.all_experiments().values():
         e = names.add_parser(exp.name, help=exp.summary, description=exp.summary)
@@ -23,7 +32,6 @@ def register(sub: Any) -> None:
         if exp.add_args:
             exp.add_args(e)
         e.set_defaults(func=exp.run)
-    p.set_defaults(func=_no_name(p))
 
 
 def _no_name(p: argparse.ArgumentParser) -> Any:

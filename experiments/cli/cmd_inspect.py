@@ -16,13 +16,15 @@ from __future__ import annotations
 import argparse
 import math
 from pathlib import Path
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from experiments.io import check_outputs, write_figure
 from experiments.tables import Column, to_terminal
-from sim.log import LogData, LogError, read_log, recover
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from sim.log import LogData
 
 __all__ = ["driven_metrics", "recovered_path", "register", "render_report"]
 
@@ -70,6 +72,8 @@ def driven_metrics(log: LogData) -> dict[str, object]:
         displacement [m]``, ``mean |v| [m/s]``, ``max |v| [m/s]``, ``max |w| [rad/s]``, ``total |heading change|
         [rad]`` (sum of the wrapped yaw steps).
     """
+    import numpy as np
+
     p = log.poses
     if len(p) == 0:
         return {"pose samples": 0}
@@ -139,6 +143,8 @@ def _inside(xy: np.ndarray, extent: tuple[float, float, float, float]) -> bool:
 
 def plot_log(log: LogData, out: Path, force: bool) -> Path:
     """Draw the map, the planned path, the sub-goals and the driven path into a PNG (atomic write)."""
+    import numpy as np
+
     from experiments.plots import draw_grid, draw_path, new_axes
 
     fig, axes = new_axes()
@@ -183,6 +189,8 @@ def plot_log(log: LogData, out: Path, force: bool) -> Path:
 
 
 def run(args: argparse.Namespace) -> int:
+    from sim.log import LogError, read_log, recover
+
     if args.file is None:
         if args.recover in (None, _DEFAULT):
             raise LogError(

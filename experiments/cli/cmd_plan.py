@@ -11,8 +11,6 @@ from experiments.cli.args import seed_arg
 from experiments.io import check_writable, write_figure
 from experiments.tables import Column, to_terminal
 from iaco_dwa.errors import ParameterError
-from iaco_dwa.grid import load_map
-from iaco_dwa.metrics import max_turn_angle, min_clearance
 from iaco_dwa.plan import PLANNERS, get_planner
 
 __all__ = ["parse_cell", "register", "run"]
@@ -39,10 +37,13 @@ def register(sub: Any) -> None:
     p.add_argument("--resolution", type=float, default=1.0, help="cell side [m] (default 1)")
     p.add_argument("--png", type=Path, default=None, help="also draw the map and the path into this PNG")
     p.add_argument("--force", action="store_true", help="overwrite an existing --png")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, needs_mujoco=False)
 
 
 def run(args: argparse.Namespace) -> int:
+    from iaco_dwa.grid import load_map
+    from iaco_dwa.metrics import max_turn_angle, min_clearance
+
     start = parse_cell(args.start, "start")
     goal = parse_cell(args.goal, "goal")
     if not (math.isfinite(args.resolution) and args.resolution > 0):

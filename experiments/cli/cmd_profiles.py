@@ -6,7 +6,6 @@ import argparse
 from typing import Any
 
 from experiments.tables import Column, to_terminal
-from sim.profiles import DEFAULT_PROFILE, get_profile, profile_names
 
 __all__ = ["register"]
 
@@ -18,6 +17,8 @@ def register(sub: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from sim.profiles import DEFAULT_PROFILE, get_profile, profile_names
+
     names = [args.profile] if args.profile else profile_names()
     profiles = [get_profile(n) for n in names]
     rows = [{"name": p.name + (" (default)" if p.name == DEFAULT_PROFILE else ""), "description": p.description,

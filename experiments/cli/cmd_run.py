@@ -8,17 +8,13 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from tqdm import tqdm
-
 from experiments.cli.args import seed_arg
-from experiments.figures import save_episode_figure
 from experiments.gl import gl_problem
 from experiments.io import check_outputs, write_text
 from experiments.overrides import SET_METAVAR, parse_sets
 from experiments.tables import Column, to_terminal
-from sim.overlay import LAYERS, parse_layers
+from sim.overlay_layers import LAYERS
 from sim.planners import BUILTIN, check_planner
-from sim.scenarios import get_scenario
 
 __all__ = ["METRIC_COLUMNS", "register", "run"]
 
@@ -77,6 +73,7 @@ def register(sub: Any) -> None:
 def check_video_args(video: Path | None, camera: str, overlay: str | None) -> None:
     """A bad video path, camera or overlay layer is a user error now, before any episode runs."""
     from sim.cameras import check_camera, check_video_path
+    from sim.overlay import parse_layers
 
     if video is not None:
         check_video_path(video)
@@ -85,6 +82,8 @@ def check_video_args(video: Path | None, camera: str, overlay: str | None) -> No
 
 
 def run(args: argparse.Namespace) -> int:
+    from sim.scenarios import get_scenario
+
     scenario = get_scenario(args.scenario)
     if args.profile is not None:
         scenario = scenario.with_(profile=args.profile)
@@ -103,6 +102,8 @@ def run(args: argparse.Namespace) -> int:
         scenario, args.planner, args.seed, args.log, args.video, args.camera, args.quiet, args.overlay
     )
     if args.plot is not None:
+        from experiments.figures import save_episode_figure
+
         save_episode_figure(
             args.plot, scenario.grid, [(result.planner, result.trajectory[:, 1:3])], plan=result.plan,
             start=scenario.start, goal=scenario.goal, robot_radius=0.175,
@@ -120,6 +121,8 @@ def run_and_report(
     quiet: bool = False, overlay: str | None = None,
 ) -> Any:  # fmt: skip
     """Run with a progress bar over simulated time, print the metrics table and output paths."""
+    from tqdm import tqdm
+
     from sim.episode import run_episode
 
     name = planner or scenario.planner

@@ -7,7 +7,6 @@ from typing import Any
 
 from experiments.tables import Column, to_terminal
 from sim.planners import known_planners
-from sim.scenarios import SCENARIOS, get_scenario, scenario_names
 
 __all__ = ["register"]
 
@@ -18,6 +17,8 @@ def register(sub: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from sim.scenarios import SCENARIOS, get_scenario, scenario_names
+
     rows = []
     for name in scenario_names():
         s = get_scenario(name)
