@@ -100,7 +100,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         with _stop_signals_interrupt():
             from experiments.gl import load_mujoco
 
-            if getattr(args, "needs_mujoco", True):  # `plan` and the listings set it False: no MuJoCo import
+            if getattr(args, "needs_mujoco", True):  # `plan` sets it False: it needs no MuJoCo
                 load_mujoco()  # a GL backend that cannot load must not stop what needs no GL (experiments/gl.py)
             code = int(args.func(args) or 0)
             sys.stdout.flush()  # a reader that went away (| head) shows here, not in the interpreter's exit
