@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import multiprocessing as mp
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -186,6 +185,7 @@ def run_barn(
     params: dict[str, Any] | None = None,
     on_result: Callable[[BarnRun], None] | None = None,
     profile: str | None = None,
+    ray_address: str | None = None,
 ) -> list[BarnRun]:
     """Every (world, planner) episode, on ``workers`` spawned processes; results sorted by world, planner.
 
@@ -201,6 +201,8 @@ def run_barn(
             :data:`sim.scenarios.BARN_WORLD`.
         on_result: Called with each run as it finishes.
         profile: Robot profile (:mod:`sim.profiles`; None: :data:`sim.profiles.DEFAULT_PROFILE`).
+        ray_address: Run on Ray at this address (``local``, ``auto``, ``ray://host:port``; as for ``sweep
+            --ray``, :func:`experiments.sweep.make_pool`) with ``workers`` actors; None: local processes.
 
     Raises:
         ParameterError: for a bad ``workers``, ``limit`` or ``v_top``, or a ``planner.*`` override the planner
@@ -222,17 +224,22 @@ def run_barn(
         get_profile(profile)  # an unknown profile fails before anything runs
     jobs = [(base, w.id, p, seed, v_top, time_limit, pt, profile) for w in worlds for p in planners]
     runs: list[BarnRun] = []
-    if workers == 1:
+    if workers == 1 and ray_address is None:
         for j in jobs:
             runs.append(_job(j))
             if on_result is not None:
                 on_result(runs[-1])
     else:
-        with mp.get_context("spawn").Pool(workers) as pool:
+        from experiments.sweep import make_pool
+
+        pool = make_pool(workers, ray_address)  # spawned local processes, or Ray actors
+        try:
             for r in pool.imap_unordered(_job, jobs):
                 runs.append(r)
                 if on_result is not None:
                     on_result(r)
+        finally:
+            pool.terminate()
     order = {p: k for k, p in enumerate(planners)}
     return sorted(runs, key=lambda r: (r.world, order[r.spec]))
 
@@ -388,6 +395,8 @@ def run_barn_command(args: argparse.Namespace, planners: list[str]) -> int:
     """``iaco-dwa bench barn``."""
     from tqdm import tqdm
 
+    from experiments.sweep import ray_address_from
+
     sets = parse_sets(args.set)
     check_planners(planners, sets)  # an unknown planner ends here, before any output is checked
     for f in ("barn.csv", "barn_challenge.csv", "barn_summary.csv", "barn.md", "barn_worst.png"):
@@ -406,7 +415,8 @@ def run_barn_command(args: argparse.Namespace, planners: list[str]) -> int:
 
     try:
         runs = run_barn(args.maps, planners, limit=args.limit, workers=args.workers, seed=args.seed,
-                        v_top=v_top, params=sets, on_result=done, profile=args.profile)  # fmt: skip
+                        v_top=v_top, params=sets, on_result=done, profile=args.profile,
+                        ray_address=ray_address_from(args.ray))  # fmt: skip
     finally:
         bar.close()
     print(to_terminal(summarise(runs), SUMMARY_COLUMNS, title="BARN (closed loop, MuJoCo)"))

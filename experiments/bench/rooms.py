@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import multiprocessing as mp
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -108,8 +107,10 @@ def run_rooms(
     params: dict[str, Any] | None = None,
     profile: str | None = None,
     on_result: Callable[[RoomsRun], None] | None = None,
+    ray_address: str | None = None,
 ) -> list[RoomsRun]:
-    """Every (world, planner) episode on ``workers`` spawned processes; sorted by world, planner.
+    """Every (world, planner) episode on ``workers`` spawned processes (or, with ``ray_address``, Ray actors:
+    :func:`experiments.sweep.make_pool`); sorted by world, planner.
 
     Raises:
         ParameterError: for a bad ``workers`` or ``limit``; ScenarioError for an unknown planner or profile.
@@ -130,10 +131,13 @@ def run_rooms(
     pt = tuple(sorted((params or {}).items()))
     jobs = [(base, w.id, p, seed, pt, profile) for w in worlds for p in planners]
     runs: list[RoomsRun] = []
-    if workers == 1:
+    local = workers == 1 and ray_address is None
+    if local:
         results: Any = map(_job, jobs)
     else:
-        pool = mp.get_context("spawn").Pool(workers)
+        from experiments.sweep import make_pool
+
+        pool = make_pool(workers, ray_address)
         results = pool.imap_unordered(_job, jobs)
     try:
         for r in results:
@@ -141,7 +145,7 @@ def run_rooms(
             if on_result is not None:
                 on_result(r)
     finally:
-        if workers > 1:
+        if not local:
             pool.terminate()
     order = {p: k for k, p in enumerate(planners)}
     return sorted(runs, key=lambda r: (r.world, order[r.planner]))
@@ -245,6 +249,7 @@ def run_rooms_command(args: argparse.Namespace, planners: list[str]) -> int:
     """``iaco-dwa bench rooms``."""
     from tqdm import tqdm
 
+    from experiments.sweep import ray_address_from
     from sim.rooms import load_rooms
 
     for f in FILES:
@@ -263,7 +268,8 @@ def run_rooms_command(args: argparse.Namespace, planners: list[str]) -> int:
 
     try:
         runs = run_rooms(args.maps, planners, limit=args.limit, workers=args.workers, seed=args.seed,
-                         params=params, profile=args.profile, on_result=done)  # fmt: skip
+                         params=params, profile=args.profile, on_result=done,
+                         ray_address=ray_address_from(args.ray))  # fmt: skip
     finally:
         bar.close()
     print(to_terminal(summarise(runs), SUMMARY_COLUMNS, title="rooms (closed loop, MuJoCo)"))

@@ -12,6 +12,8 @@ from iaco_dwa.errors import ParameterError
 
 __all__ = ["register"]
 
+RAY_HELP = "run on Ray at ADDRESS ('local': a local Ray; default: $RAY_ADDRESS, else local processes)"
+
 
 def _names(text: str) -> list[str]:
     names = [s.strip() for s in text.split(",") if s.strip()]
@@ -47,7 +49,8 @@ def register(sub: Any) -> None:
                    help="comma-separated closed-loop planners: names (iaco-dwa planners), package.module:Name or "
                         "path/to/file.py:Name (default iaco-dwa,astar-dwa,dwa-fixed)")  # fmt: skip
     b.add_argument("--limit", type=int, default=None, help="only the first N worlds")
-    b.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+    b.add_argument("--workers", type=int, default=1, help="processes or Ray actors (default 1)")
+    b.add_argument("--ray", default=None, metavar="ADDRESS", help=RAY_HELP)
     b.add_argument("--seed", type=seed_arg, default=0, help="episode seed (default 0)")
     b.add_argument("--v-top", type=float, default=None,
                    help="top speed for T_opt [m/s] (default: the QBot 2e's 0.7)")  # fmt: skip
@@ -70,7 +73,8 @@ def register(sub: Any) -> None:
     r.add_argument("--profile", default=None,
                    help="robot profile: a name (iaco-dwa profiles) or a .toml file (default: the default)")  # fmt: skip
     r.add_argument("--limit", type=int, default=None, help="only the first N worlds")
-    r.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+    r.add_argument("--workers", type=int, default=1, help="processes or Ray actors (default 1)")
+    r.add_argument("--ray", default=None, metavar="ADDRESS", help=RAY_HELP)
     r.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
     r.add_argument("--set", action="append", default=[], metavar="GROUP.FIELD=VALUE",
                    help="override for every episode, on top of the profile (repeatable)")  # fmt: skip
