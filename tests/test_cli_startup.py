@@ -1,0 +1,53 @@
+"""The command line answers at once (issue 17): building its parser (``iaco-dwa --help``) imports none of the
+heavy libraries; a command imports what it needs when it runs (``python -m experiments.bench rtf`` times it)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+HEAVY = (
+    "scipy",
+    "numba",
+    "matplotlib",
+    "mujoco",
+    "dm_control",
+    "tqdm",
+    "mcap",
+    "sim.episode",
+    "iaco_dwa.grid",
+)
+
+
+def _imported_after(code: str) -> list[str]:
+    probe = f"import sys\n{code}\nprint(','.join(m for m in {HEAVY!r} if m in sys.modules))"
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH")) if p),
+    }
+    out = subprocess.run(
+        [sys.executable, "-c", probe], cwd=ROOT, env=env, capture_output=True, text=True, check=True
+    )
+    return [m for m in out.stdout.strip().split(",") if m]
+
+
+def test_building_the_parser_imports_no_heavy_library() -> None:
+    assert _imported_after("from experiments.cli import build_parser\nbuild_parser()") == []
+
+
+def test_the_experiment_command_still_lists_its_experiments(capsys) -> None:
+    from experiments.cli import main
+
+    assert main(["experiment"]) == 2  # no name: its help, with every registered experiment
+    out = capsys.readouterr().out
+    assert all(name in out for name in ("table1", "table4", "table5", "table6"))
+
+
+def test_a_planner_name_resolves_without_importing_its_agent_until_made() -> None:
+    code = "from sim.planners import BUILTIN\nassert list(BUILTIN)[:2] == ['iaco-dwa', 'astar-dwa']"
+    assert _imported_after(code) == []  # names and descriptions only: no numpy/scipy/numba agent yet
+    assert _imported_after(code + "\nimport sim.agents.idwa") != []  # the probe sees an agent's imports
