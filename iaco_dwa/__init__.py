@@ -3,9 +3,12 @@
 The planning core. It knows nothing of MuJoCo, files of results or plots: see ``sim`` and ``experiments``.
 """
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from iaco_dwa.errors import IacoDwaError, MapError, ParameterError, PlanningError, ScenarioError
+
+if TYPE_CHECKING:
+    from iaco_dwa.grid import GridMap
 
 __all__ = ["GridMap", "IacoDwaError", "MapError", "ParameterError", "PlanningError", "ScenarioError"]
 __version__ = "0.1.0"
