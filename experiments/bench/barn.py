@@ -41,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from experiments.bench.progress import episode_progress
 from experiments.io import check_writable, write_figure, write_text
 from experiments.overrides import parse_sets
 from experiments.tables import Column, to_csv, to_markdown, to_terminal
@@ -393,8 +394,6 @@ def write_outputs(runs: Sequence[BarnRun], out: Path, folder: str | Path | None,
 
 def run_barn_command(args: argparse.Namespace, planners: list[str]) -> int:
     """``iaco-dwa bench barn``."""
-    from tqdm import tqdm
-
     from experiments.sweep import ray_address_from
 
     sets = parse_sets(args.set)
@@ -404,21 +403,10 @@ def run_barn_command(args: argparse.Namespace, planners: list[str]) -> int:
     v_top = QBOT_TOP_SPEED if args.v_top is None else args.v_top
     n_worlds = len(load_barn(args.maps))
     total = min(n_worlds, args.limit or n_worlds) * len(planners)
-    bar = tqdm(total=total, unit="episode", desc="BARN", disable=args.quiet)
-    fails = 0
-
-    def done(r: BarnRun) -> None:
-        nonlocal fails
-        fails += not r.success
-        bar.update(1)
-        bar.set_postfix_str(f"failed {fails}")
-
-    try:
+    with episode_progress(total, "BARN", args.quiet) as done:
         runs = run_barn(args.maps, planners, limit=args.limit, workers=args.workers, seed=args.seed,
                         v_top=v_top, params=sets, on_result=done, profile=args.profile,
                         ray_address=ray_address_from(args.ray))  # fmt: skip
-    finally:
-        bar.close()
     print(to_terminal(summarise(runs), SUMMARY_COLUMNS, title="BARN (closed loop, MuJoCo)"))
     print(
         f"context: the BARN challenge's DWA baseline (Jackal, Gazebo) has {BARN_DWA_BASELINE_SUCCESS} success"

@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from experiments.bench.progress import episode_progress
 from experiments.io import check_writable, write_figure, write_text
 from experiments.tables import Column, to_csv, to_markdown, to_terminal
 from iaco_dwa.benchmarks import DynaBarnWorld, benchmarks_dir, load_dynabarn
@@ -386,8 +387,6 @@ def write_outputs(runs: Sequence[DynaBarnRun], out: Path, folder: str | Path | N
 
 def run_dynabarn_command(args: argparse.Namespace, planners: list[str]) -> int:
     """``iaco-dwa bench dynabarn``."""
-    from tqdm import tqdm
-
     from experiments.bench.barn import parse_sets
 
     for f in FILES:
@@ -395,20 +394,9 @@ def run_dynabarn_command(args: argparse.Namespace, planners: list[str]) -> int:
     params = parse_sets(args.set)
     n_worlds = len(load_dynabarn(args.maps))
     total = min(n_worlds, args.limit or n_worlds) * len(planners)
-    bar = tqdm(total=total, unit="episode", desc=f"DynaBARN x{args.time_scale:g}", disable=args.quiet)
-    fails = 0
-
-    def done(r: DynaBarnRun) -> None:
-        nonlocal fails
-        fails += not r.success
-        bar.update(1)
-        bar.set_postfix_str(f"failed {fails}")
-
-    try:
+    with episode_progress(total, f"DynaBARN x{args.time_scale:g}", args.quiet) as done:
         runs = run_dynabarn(args.maps, planners, limit=args.limit, workers=args.workers, seed=args.seed,
                             time_scale=args.time_scale, params=params, on_result=done)  # fmt: skip
-    finally:
-        bar.close()
     title = f"DynaBARN (closed loop, MuJoCo): {variant_text(args.time_scale)}"
     print(to_terminal(summarise(runs, nav2_results(args.maps)), SUMMARY_COLUMNS, title=title))
     for path in write_outputs(runs, args.out, args.maps, args.worst, params, force=True).values():

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from experiments.bench.barn import parse_sets
+from experiments.bench.progress import episode_progress
 from experiments.io import check_writable, write_figure, write_text
 from experiments.tables import Column, to_csv, to_markdown, to_terminal
 from iaco_dwa.benchmarks import benchmarks_dir
@@ -247,8 +248,6 @@ def write_outputs(
 
 def run_rooms_command(args: argparse.Namespace, planners: list[str]) -> int:
     """``iaco-dwa bench rooms``."""
-    from tqdm import tqdm
-
     from experiments.sweep import ray_address_from
     from sim.rooms import load_rooms
 
@@ -256,22 +255,11 @@ def run_rooms_command(args: argparse.Namespace, planners: list[str]) -> int:
         check_writable(args.out / f, args.force)
     params = parse_sets(args.set)
     n_worlds = len(load_rooms(args.maps))
-    bar = tqdm(total=min(n_worlds, args.limit or n_worlds) * len(planners), unit="episode", desc="rooms",
-               disable=args.quiet)  # fmt: skip
-    fails = 0
-
-    def done(r: RoomsRun) -> None:
-        nonlocal fails
-        fails += not r.success
-        bar.update(1)
-        bar.set_postfix_str(f"failed {fails}")
-
-    try:
+    total = min(n_worlds, args.limit or n_worlds) * len(planners)
+    with episode_progress(total, "rooms", args.quiet) as done:
         runs = run_rooms(args.maps, planners, limit=args.limit, workers=args.workers, seed=args.seed,
                          params=params, profile=args.profile, on_result=done,
                          ray_address=ray_address_from(args.ray))  # fmt: skip
-    finally:
-        bar.close()
     print(to_terminal(summarise(runs), SUMMARY_COLUMNS, title="rooms (closed loop, MuJoCo)"))
     for path in write_outputs(runs, args.out, args.maps, args.worst, force=True).values():
         print(f"wrote {path}")
