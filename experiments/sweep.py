@@ -401,7 +401,9 @@ def make_pool(workers: int, ray_address: str | None = None) -> Any:
         raise IacoDwaError("--ray needs Ray: pip install 'iaco-dwa[ray]'") from None
     if not ray.is_initialized():
         if ray_address == "local":
-            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+            # address="local": always a new local cluster, never one that RAY_ADDRESS (left by an earlier
+            # connection in this process) points at
+            ray.init(address="local", num_cpus=workers, include_dashboard=False, log_to_driver=False)
         else:
             ray.init(address=ray_address, log_to_driver=False)
     return RayPool(processes=workers)

@@ -25,11 +25,12 @@ def _keys(ledger: Path) -> list[tuple[object, ...]]:
 
 
 @pytest.mark.slow  # about 20 s on 2 cores (a cluster of two Ray nodes starts), so it stays in make test
-def test_two_node_ray_cluster_gives_the_pool_rows(tmp_path) -> None:
+def test_two_node_ray_cluster_gives_the_pool_rows(tmp_path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
     pytest.importorskip("ray", reason="Ray is not installed (pip install -e '.[test,ray]')")
     import ray
     from ray.cluster_utils import Cluster
 
+    monkeypatch.delenv("RAY_ADDRESS", raising=False)  # ray.init sets it: restored after the test
     cfg = load_sweep(_config(tmp_path))
     pool = run_sweep(cfg, tmp_path / "pool.sqlite", workers=2)
     cluster = Cluster(
