@@ -47,7 +47,10 @@ class _Parser(LazyParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="iaco-dwa", description=__doc__.splitlines()[0] if __doc__ else None)
+    parser = _Parser(
+        prog="iaco-dwa",
+        description="IACO-DWA testbed: global planning, fuzzy DWA and closed-loop episodes of a QBot 2e in MuJoCo",
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for mod in COMMAND_MODULES:
         importlib.import_module(mod).register(sub)
