@@ -93,7 +93,7 @@ def test_episode_options_reject_each_bad_value(kw: dict[str, float], message: st
 def test_episode_options_accept_the_edges() -> None:
     EpisodeOptions(stuck_window=0.0, confined_window=0.0)  # 0 disables the rules
     EpisodeOptions(control_dt=0.05, physics_dt=0.002)  # 25 steps a tick
-    EpisodeOptions(control_dt=0.1, physics_dt=0.1)
+    EpisodeOptions(control_dt=0.01, physics_dt=0.01)  # one step a tick (0.01 s: the coarsest physics_dt)
 
 
 class _Bot:
