@@ -62,6 +62,44 @@ def test_reaching_the_disc_edge_counts_as_leaving_it() -> None:
     assert _end(lambda t: (0.3 * (round(t / DT) % 2), 0.0), until=90.0) is None
 
 
+def test_sideways_moves_count_like_forward_ones() -> None:
+    # the disc is round in y too: jitter of 0.05 m in y stays inside the 0.1 m disc (stuck at 15.1 s) ...
+    assert _end(lambda t: (1.0, 2.0 + 0.05 * (round(t / DT) % 2))) == pytest.approx(15.1, abs=1e-9)
+    # ... and 0.15 m in y leaves it at every tick, but stays inside the 0.3 m disc (confined at 30.1 s)
+    assert _end(lambda t: (1.0, 2.0 + 0.15 * (round(t / DT) % 2))) == pytest.approx(30.1, abs=1e-9)
+    assert _end(lambda t: (1.0, 2.0 - 0.15 * (round(t / DT) % 2))) == pytest.approx(30.1, abs=1e-9)
+
+
+def _outcomes(samples: list[tuple[float, float, float]], **opts: float) -> list[str | None]:
+    """Feed the samples ``(t, x, y)`` as given (any times); the outcome after each."""
+    task = NavigationTask(get_scenario("carton_room"), RobotParams(), RangeRingParams(), EpisodeOptions(**opts),
+                          np.random.default_rng(0))  # fmt: skip
+    out = []
+    for t, x, y in samples:
+        task._check_stuck(t, x, y)
+        out.append(task.outcome)
+    return out
+
+
+def test_the_window_starts_at_the_first_sample_inside_it() -> None:
+    # at t = 20 s the 15 s window starts at t = 5 s: a far sample 0.5 s before that is left out (stuck) ...
+    still = [(float(t), 1.0, 1.0) for t in range(5, 21)]
+    assert _outcomes([(4.5, 0.0, 0.0), *still]) == [None] * 16 + ["stuck"]
+    # ... one exactly at its start (up to the rule's 1e-9 s tolerance) is in it (it left: not stuck)
+    edge = 20.0 - 15.0 - 1e-9
+    assert _outcomes([(edge, 0.0, 0.0), *still[1:]]) == [None] * 16
+
+
+def test_a_window_is_full_at_its_length_up_to_1e_9_s() -> None:
+    w = 15.0 - 1e-9  # the age at which the rule (t - first >= window - 1e-9) first looks
+    assert _outcomes([(0.0, 1.0, 1.0), (w, 1.0, 1.0)]) == [None, "stuck"]
+    assert _outcomes([(0.0, 1.0, 1.0), (w - 1e-6, 1.0, 1.0)]) == [None, None]
+    # the second rule: it left the 0.1 m disc (to x = 1.2) but stayed within 0.3 m for 30 s - 1e-9
+    moved = [(0.0, 1.0, 1.0), (15.0, 1.2, 1.0)]
+    assert _outcomes([*moved, (30.0 - 1e-9, 1.0, 1.0)]) == [None, None, "stuck"]
+    assert _outcomes([*moved, (30.0 - 1e-9 - 1e-6, 1.0, 1.0)]) == [None, None, None]
+
+
 def test_a_robot_that_cannot_drive_ends_stuck_at_15_1_s() -> None:
     # every motor cut to zero torque from the start: the first rule, at its exact time
     s = get_scenario("carton_room").with_(params={"fault.torque_cut_at": 0.0, "fault.torque_cut_factor": 0.0},
@@ -88,6 +126,13 @@ def test_a_robot_that_cannot_drive_ends_stuck_at_15_1_s() -> None:
 def test_episode_options_reject_each_bad_value(kw: dict[str, float], message: str) -> None:
     with pytest.raises(ParameterError, match=f"^EpisodeOptions\\.{message}"):
         EpisodeOptions(**kw)
+
+
+def test_a_ratio_off_by_exactly_the_tolerance_is_whole() -> None:
+    # control_dt / physics_dt = 1e-8 / 0.01 = 1e-6 exactly, off a whole number by the 1e-6 the check allows:
+    # it passes as whole, and the range check names the real fault
+    with pytest.raises(ParameterError, match="^EpisodeOptions.control_dt must lie in"):
+        EpisodeOptions(control_dt=1e-8, physics_dt=0.01)
 
 
 def test_episode_options_accept_the_edges() -> None:
