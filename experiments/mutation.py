@@ -77,7 +77,7 @@ GROUPS: tuple[Group, ...] = (
                 "sim.task.xǁEpisodeOptionsǁ__post_init__*"),
           note="the outcome rules of sim/task.py only: NavigationTask.after_step and _check_stuck, "
                "EpisodeOptions' checks"),
-    Group("control", ("sim/control.py",), ("tests/test_control.py",)),
+    Group("control", ("sim/control.py",), ("tests/test_control.py", "tests/test_rules_control.py")),
     Group("colony", ("iaco_dwa/colony/equations.py", "iaco_dwa/colony/run.py", "iaco_dwa/colony/params.py"),
           ("tests/test_aco.py", "tests/test_rules_colony.py",
            "-k", "not numba_backends_agree and not never_beat_the_optima and not dungeon"),
@@ -89,7 +89,7 @@ GROUPS: tuple[Group, ...] = (
           ("tests/test_dwa.py", "tests/test_dwa_parts.py", "-k", "not arc_distance_equals_finely")),
 )  # fmt: skip
 
-_KILLED = {1, 3}
+_KILLED = {1, 3, -11}  # -11: the test process died of SIGSEGV on the mutant (mutmut: "segfault"): detected
 _TIMEOUT = {-24, 24, 152, 255, 36}
 _SURVIVED = {0, 5, 33}  # 5, 33: no test reaches the mutant
 
@@ -277,7 +277,8 @@ def write_report(
         "",
         "mutmut 3.8 over the modules that hold the rules, each group with only its own fast unit tests",
         "(`experiments/mutation.py`: `GROUPS`). Score = (killed + timeout) / (mutants - equivalent); a mutant",
-        "no selected test reaches counts as surviving. Equivalent mutants and why: `docs/mutation_equivalent.toml`.",
+        "no selected test reaches counts as surviving; one that crashes the test process (SIGSEGV, e.g. a None",
+        "name handed to MuJoCo) counts as killed. Equivalent mutants and why: `docs/mutation_equivalent.toml`.",
         "",
         "| group | files | mutants | killed | timeout | equivalent | surviving (of which no test reaches) | score "
         "| run time [s] |",
