@@ -52,8 +52,8 @@ class _Flaky:
         self.calls += 1
         if self.calls <= self.fail:
             raise RuntimeError(f"crash {self.calls}")
-        return SimpleNamespace(outcome="reached", summary=lambda: {"time": 3.5, "wall_time_s": 0.1}, log_path=None,
-                               video_path=None, wall_time=0.1)  # fmt: skip
+        return SimpleNamespace(outcome="reached", planner="dwa", summary=lambda: {"time": 3.5, "wall_time_s": 0.1},
+                               log_path=None, video_path=None, wall_time=0.1)  # fmt: skip
 
 
 def test_failed_episode_is_retried_until_done(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
