@@ -5,15 +5,18 @@ the refusal of files that are not ledgers, each with its exact message."""
 from __future__ import annotations
 
 import os
+import re
 import socket
 import sqlite3
 import subprocess
 import sys
+from datetime import UTC, datetime, timedelta
 from pathlib import Path
 from typing import Any
 
 import pytest
 
+import experiments.ledger
 from experiments.ledger import Ledger, LedgerError, _alive
 
 
@@ -39,7 +42,9 @@ def _dead_pid() -> int:
 def test_two_ledgers_never_claim_one_episode(tmp_path: Path) -> None:
     path = tmp_path / "l.sqlite"
     with Ledger(path) as a, Ledger(path) as b:
-        assert a.owner != b.owner and a.owner.startswith(f"{socket.gethostname()}:{os.getpid()}:")
+        assert a.owner != b.owner
+        for led in (a, b):  # host:pid:random (4 random bytes)
+            assert re.fullmatch(rf"{re.escape(socket.gethostname())}:{os.getpid()}:[0-9a-f]{{8}}", led.owner)
         a.record(_row("done1"))
         a.record(_row("fail1", "failed", error="x"))
         assert a.claim(["done1", "fail1", "e1", "e2", "e1"]) == [
@@ -52,6 +57,11 @@ def test_two_ledgers_never_claim_one_episode(tmp_path: Path) -> None:
         host = socket.gethostname()
         assert _claims(path) == [("e1", a.owner, host, os.getpid()), ("e2", a.owner, host, os.getpid()),
                                  ("e3", b.owner, host, os.getpid()), ("fail1", a.owner, host, os.getpid())]  # fmt: skip
+        db = sqlite3.connect(path)
+        (claimed,) = db.execute("SELECT claimed FROM claims WHERE hash = 'e1'").fetchone()
+        db.close()
+        when = datetime.fromisoformat(claimed)  # UTC, to the second
+        assert when.utcoffset() == timedelta(0) and abs(datetime.now(UTC) - when) < timedelta(seconds=60)
         a.record(_row("e1"))  # recording drops its own claim only
         assert [h for h, *_ in _claims(path)] == ["e2", "e3", "fail1"]
         b.record(_row("e2"))  # not b's claim: a's claim on e2 stays
@@ -83,6 +93,23 @@ def test_claims_of_a_dead_sweep_are_taken_over(tmp_path: Path) -> None:
         ]
 
 
+def test_alive_only_asks_and_never_signals() -> None:
+    # a live child that would die of any real signal (SIGHUP is reset to its default: a nohup'd parent
+    # would pass on "ignored"); _alive must see it and leave it running
+    child = subprocess.Popen([sys.executable, "-c", "import signal, sys, time; signal.signal(signal.SIGHUP, "
+                              "signal.SIG_DFL); print('ready', flush=True); time.sleep(30)"],
+                             stdout=subprocess.PIPE, text=True)  # fmt: skip
+    try:
+        assert child.stdout is not None and child.stdout.readline() == "ready\n"
+        assert _alive(child.pid)
+        with pytest.raises(subprocess.TimeoutExpired):
+            child.wait(timeout=0.3)  # still running
+    finally:
+        child.kill()
+        child.wait()
+    assert not _alive(_dead_pid())
+
+
 def test_alive_counts_a_process_of_another_user_as_alive(monkeypatch: pytest.MonkeyPatch) -> None:
     def denied(pid: int, sig: int) -> None:
         raise PermissionError
@@ -105,6 +132,9 @@ def test_read_only_ledger_reads_and_never_writes(tmp_path: Path) -> None:
                 write()
         ro.release()  # nothing to drop: a no-op, not an error
         assert ro.claimed_by_others() == 1
+        with pytest.raises(sqlite3.OperationalError, match="readonly"):  # the connection itself cannot write
+            ro._db.execute("DELETE FROM episodes")
+        assert ro._db.execute("PRAGMA busy_timeout").fetchone() == (30000,)  # waits up to 30 s for a writer
     assert path.read_bytes() == before
     with pytest.raises(LedgerError, match=r"^\S*none\.sqlite: no such ledger$"):
         Ledger.open_readonly(tmp_path / "none.sqlite")
@@ -137,11 +167,26 @@ def test_a_ledger_without_settings_is_read_and_upgraded(tmp_path: Path) -> None:
     with Ledger(path) as led:  # opened to write: the column is added, the row kept
         led.record(_row("new", settings='{"a":1}'))
         assert [(r.hash, r.settings) for r in led.rows()] == [("new", '{"a":1}'), ("old", None)]
+        assert led._db.execute("PRAGMA busy_timeout").fetchone() == (30000,)  # waits up to 30 s for the other
+    with Ledger.open_readonly(path) as ro:  # the upgraded file is a ledger of today
+        assert [(r.hash, r.settings) for r in ro.rows()] == [("new", '{"a":1}'), ("old", None)]
+
+
+def _sqlite(path: Path, create: str) -> None:
+    db = sqlite3.connect(path)
+    db.execute(create)
+    db.commit()
+    db.close()
 
 
 @pytest.mark.parametrize(
     ("make", "needle"),
     [
+        (lambda p: _sqlite(p, "CREATE TABLE things (a)"), "(a SQLite file without an 'episodes' table)"),
+        (
+            lambda p: _sqlite(p, "CREATE TABLE episodes (id INTEGER, name TEXT)"),
+            "(its 'episodes' table has other columns: id, name)",
+        ),
         (lambda p: p.mkdir(), "not a regular file"),
         (lambda p: p.write_bytes(b""), "an empty file"),
         (lambda p: p.write_bytes(b"SQLite format 2\x00" + b"\x00" * 100), "not a SQLite file"),
@@ -153,7 +198,7 @@ def test_what_is_not_a_ledger_is_refused_untouched(tmp_path: Path, make: Any, ne
     make(path)
     before = path.read_bytes() if path.is_file() else None
     for opener in (Ledger, Ledger.open_readonly):
-        with pytest.raises(LedgerError, match=r"^\S*x\.sqlite: ") as e:
+        with pytest.raises(LedgerError, match=r"^\S*x\.sqlite: not a sweep ledger ") as e:
             opener(path)
         assert needle in str(e.value)
     assert (path.read_bytes() if path.is_file() else None) == before
@@ -165,3 +210,27 @@ def test_a_ledger_in_the_working_folder(tmp_path: Path, monkeypatch: pytest.Monk
     with Ledger("bare.sqlite") as led:  # a bare file name: its folder is "."
         led.record(_row("a"))
     assert (tmp_path / "bare.sqlite").is_file()
+
+
+def test_errors_of_the_file_system_and_of_sqlite_are_one_line(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    path = tmp_path / "l.sqlite"
+    Ledger(path).close()
+
+    def unreadable(*a: Any, **k: Any) -> None:
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(experiments.ledger, "open", unreadable, raising=False)
+    with pytest.raises(LedgerError, match=r"^\S*l\.sqlite: cannot read the ledger \(Permission denied\)$"):
+        Ledger(path)
+    monkeypatch.undo()
+
+    def refuse(*a: Any, **k: Any) -> None:
+        raise sqlite3.OperationalError("disk I/O error")
+
+    monkeypatch.setattr(experiments.ledger.sqlite3, "connect", refuse)
+    with pytest.raises(LedgerError, match=r"^\S*l\.sqlite: cannot open the ledger \(disk I/O error\)$"):
+        Ledger.open_readonly(path)
+    with pytest.raises(LedgerError, match=r"^\S*new\.sqlite: not a sweep ledger \(disk I/O error\)$"):
+        Ledger(tmp_path / "new.sqlite")  # a new file: no read-only check first, the writer's own error
