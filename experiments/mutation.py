@@ -83,7 +83,7 @@ GROUPS: tuple[Group, ...] = (
            "-k", "not numba_backends_agree and not never_beat_the_optima and not dungeon"),
           note="walk.py (the ant walk) is left out: its loops are compiled by numba, which cannot compile "
                "mutmut's trampolines"),
-    Group("hybrid", ("iaco_dwa/hybrid.py",), ("tests/test_hybrid.py",)),
+    Group("hybrid", ("iaco_dwa/hybrid.py",), ("tests/test_hybrid.py", "tests/test_rules_hybrid.py")),
     Group("dwa", ("iaco_dwa/dwa/critics.py", "iaco_dwa/dwa/checks.py", "iaco_dwa/dwa/generators.py",
                   "iaco_dwa/dwa/planner.py"),
           ("tests/test_dwa.py", "tests/test_dwa_parts.py", "-k", "not arc_distance_equals_finely")),
