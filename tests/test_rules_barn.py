@@ -29,7 +29,8 @@ def _fake_episode(outcome: str, collisions: int, t: float, seen: list[Any] | Non
             seen.append((scenario, seed))
         traj = np.arange(18.0).reshape(3, 6)  # columns t, x, y, yaw, v, w: all different
         return SimpleNamespace(outcome=outcome, collisions=collisions, time=t, path_length=4.0,
-                               min_clearance=0.2, wall_time=0.5, trajectory=traj, plan=np.ones((2, 2)))  # fmt: skip
+                               min_clearance=0.2, wall_time=0.5, trajectory=traj, plan=np.ones((2, 2)),
+                               planner=scenario.planner, profile=scenario.profile)  # fmt: skip
 
     return run_episode
 
@@ -48,13 +49,13 @@ def world(benchmarks, monkeypatch):  # type: ignore[no-untyped-def]
 
 def _job(monkeypatch, outcome: str, collisions: int, t: float) -> BarnRun:  # type: ignore[no-untyped-def]
     monkeypatch.setattr(sim.episode, "run_episode", _fake_episode(outcome, collisions, t))
-    return barn._job(("barn", 0, "dwa-fixed", 0, 0.7, LIMIT, ()))
+    return barn._job(("barn", 0, "dwa-fixed", 0, 0.7, LIMIT, (), None))
 
 
 def test_barn_job_runs_its_world_with_its_planner_seed_limit_and_params(world, monkeypatch) -> None:  # type: ignore[no-untyped-def]
     seen: list[Any] = []
     monkeypatch.setattr(sim.episode, "run_episode", _fake_episode("reached", 0, 30.0, seen))
-    run = barn._job(("barn", 0, "astar-dwa", 7, 0.7, 60.0, (("dwa.v_max", 0.4),)))
+    run = barn._job(("barn", 0, "astar-dwa", 7, 0.7, 60.0, (("dwa.v_max", 0.4),), None))
     ((sc, seed),) = seen
     assert (sc.planner, sc.time_limit, seed) == ("astar-dwa", 60.0, 7)
     assert dict(sc.params)["dwa.v_max"] == 0.4 and dict(sc.params)["scan.count"] == 360  # added to BARN's own
@@ -62,8 +63,11 @@ def test_barn_job_runs_its_world_with_its_planner_seed_limit_and_params(world, m
                                                                                           0.2, 0.5)  # fmt: skip
     assert run.trajectory.tolist() == [[1.0, 2.0], [7.0, 8.0], [13.0, 14.0]]  # x, y of each tick
     assert run.plan.tolist() == [[1.0, 1.0], [1.0, 1.0]]
-    barn._job(("barn", 0, "astar-dwa", 7, 0.7, 60.0, ()))
+    barn._job(("barn", 0, "astar-dwa", 7, 0.7, 60.0, (), None))
     assert dict(seen[1][0].params) == dict(barn_scenario(world).params)  # no overrides: BARN's parameters
+    assert seen[1][0].profile == barn_scenario(world).profile  # no profile given: the scenario's own
+    run = barn._job(("barn", 0, "astar-dwa", 7, 0.7, 60.0, (), "paper"))
+    assert seen[2][0].profile == run.profile == "paper" != barn_scenario(world).profile
 
 
 @pytest.mark.parametrize(
