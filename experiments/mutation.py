@@ -86,7 +86,8 @@ GROUPS: tuple[Group, ...] = (
     Group("hybrid", ("iaco_dwa/hybrid.py",), ("tests/test_hybrid.py", "tests/test_rules_hybrid.py")),
     Group("dwa", ("iaco_dwa/dwa/critics.py", "iaco_dwa/dwa/checks.py", "iaco_dwa/dwa/generators.py",
                   "iaco_dwa/dwa/planner.py"),
-          ("tests/test_dwa.py", "tests/test_dwa_parts.py", "-k", "not arc_distance_equals_finely")),
+          ("tests/test_dwa.py", "tests/test_dwa_parts.py", "tests/test_moving_dwa.py", "tests/test_rules_dwa.py",
+           "-k", "not arc_distance_equals_finely")),
 )  # fmt: skip
 
 _KILLED = {1, 3, -11}  # -11: the test process died of SIGSEGV on the mutant (mutmut: "segfault"): detected

@@ -1,0 +1,117 @@
+"""Two DWA rules that the planner tests reach only in passing: the last resort's turn in place
+(:func:`rotate_in_place`: which way, how fast, and the minimum turn when the window still carries the opposite
+one) and the sampled clearance check for sweeps of pi or more (:func:`sampled_clearance`: which samples are
+checked, and the chord/sagitta margin between them)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from iaco_dwa.dwa import DWAParams, Obstacles, RobotState
+from iaco_dwa.dwa.checks import sampled_clearance
+from iaco_dwa.dwa.planner import rotate_in_place
+
+# window of one tick: accel_w * dt = 0.2 rad/s either way of the current w
+P = DWAParams(w_max=1.0, accel_w=2.0, dt=0.1, w_resolution=0.01)
+
+
+def _turn(state: RobotState, goal: tuple[float, float], p: DWAParams = P) -> float:
+    return rotate_in_place(state, np.array(goal), p)
+
+
+def test_turns_towards_the_goal_from_anywhere() -> None:
+    # robot at (3, -2), goal at (4, -1): bearing pi/4
+    assert (
+        _turn(RobotState(3.0, -2.0, 0.5), (4.0, -1.0)) == 0.2
+    )  # goal 0.285 rad to the left: CCW, window edge
+    assert _turn(RobotState(3.0, -2.0, 1.0), (4.0, -1.0)) == -0.2  # goal 0.215 rad to the right: CW
+    assert _turn(RobotState(0.0, 0.0, 0.0), (1.0, 0.0)) == 0.2  # straight ahead: counter-clockwise
+    assert _turn(RobotState(0.0, 0.0, 0.0), (-1.0, -1e-9)) == -0.2  # just right of straight behind: CW
+    assert _turn(RobotState(1.0, 1.0, 0.0), (2.0, 1.5)) == 0.2  # 0.46 rad left (under 1 rad)
+
+
+def test_turns_at_w_max_when_the_window_allows() -> None:
+    wide = DWAParams(w_max=2.0, accel_w=30.0, dt=0.1)  # window +/-3 rad/s around 0: clipped to w_max
+    assert _turn(RobotState(0.0, 0.0, 0.0), (0.0, 1.0), wide) == 2.0
+    assert _turn(RobotState(0.0, 0.0, 0.0), (0.0, -1.0), wide) == -2.0
+
+
+def test_an_opposite_turn_in_the_window_still_starts_the_right_one() -> None:
+    # turning right at 0.2 rad/s: the window is [-0.4, 0.0]; towards a goal on the left the best in it is 0,
+    # so it starts turning left at one tick's worth (accel_w * dt = 0.2)
+    assert _turn(RobotState(0.0, 0.0, 0.0, w=-0.2), (0.0, 1.0)) == pytest.approx(0.2, abs=1e-15)
+    assert _turn(RobotState(0.0, 0.0, 0.0, w=0.2), (0.0, -1.0)) == pytest.approx(-0.2, abs=1e-15)
+    slow = DWAParams(w_max=0.1, accel_w=2.0, dt=0.1, w_resolution=0.01)  # a tick's worth above w_max: w_max
+    assert _turn(RobotState(0.0, 0.0, 0.0, w=-0.2), (0.0, 1.0), slow) == pytest.approx(0.1, abs=1e-15)
+    # turning right fast: the window [-0.7, -0.3] holds no left turn yet; it slows the right turn all it can
+    assert _turn(RobotState(0.0, 0.0, 0.0, w=-0.5), (0.0, 1.0)) == pytest.approx(-0.3, abs=1e-15)
+
+
+# -- sampled clearance --------------------------------------------------------------------------------------
+
+R = 0.175
+# 5 steps (horizon 0.5 s, dt 0.1 s), every 2nd checked: samples 1 and 3, and the last one (4), not 0 and 2
+S = DWAParams(dt=0.1, horizon=0.5, clearance_stride=2)
+
+
+def _line(y: float) -> np.ndarray:
+    """A rollout of 5 samples along y = const at x = 0, 1, 2, 3, 4 (x, y, yaw)."""
+    return np.array([[k, y, 0.0] for k in range(5)], dtype=float)
+
+
+def _clearance(obstacle: tuple[float, float], v: float = 0.0, w: float = 0.0) -> float:
+    c, _ = sampled_clearance(
+        _line(0.0)[None], np.array([v]), np.array([w]), Obstacles.from_points([obstacle]), S
+    )
+    return float(c[0])
+
+
+def test_checks_every_stride_th_sample_and_the_last() -> None:
+    # an obstacle 0.5 m beside each sample in turn: seen at 1, 3 and 4; not at 0 and 2 (1 m from 1 or 3 instead)
+    assert _clearance((1.0, 0.5)) == pytest.approx(0.5 - R)
+    assert _clearance((3.0, 0.5)) == pytest.approx(0.5 - R)
+    assert _clearance((4.0, 0.5)) == pytest.approx(0.5 - R)
+    assert _clearance((2.0, 0.5)) == pytest.approx(math.hypot(1.0, 0.5) - R)
+    assert _clearance((0.25, 0.0)) == pytest.approx(0.75 - R)  # on sample 0's side: 0.75 m from sample 1
+    far = _clearance(
+        (0.0, 50.0)
+    )  # beyond robot radius + clearance cap: reported as inf (or at least the cap)
+    assert far >= S.clearance_cap
+
+
+def test_with_stride_3_only_samples_2_and_the_last_are_checked() -> None:
+    s3 = DWAParams(dt=0.1, horizon=0.5, clearance_stride=3)
+    for x, near in ((2.0, True), (3.0, False), (4.0, True)):
+        c, _ = sampled_clearance(
+            _line(0.0)[None], np.zeros(1), np.zeros(1), Obstacles.from_points([(x, 0.5)]), s3
+        )
+        assert c[0] == pytest.approx((0.5 if near else math.hypot(1.0, 0.5)) - R), x
+
+
+def test_clearance_is_per_candidate() -> None:
+    obs = Obstacles.from_points([(2.0, 0.5), (3.0, 10.75)])
+    traj = np.stack([_line(0.0), _line(10.0)])
+    c, _ = sampled_clearance(traj, np.zeros(2), np.zeros(2), obs, S)
+    assert c == pytest.approx([math.hypot(1.0, 0.5) - R, 0.75 - R])
+
+
+def test_margin_is_the_chord_dip_plus_the_arc_sagitta() -> None:
+    # v = 0.5 m/s, w = 2 rad/s, samples h = 0.2 s apart: chord L = 0.1 m,
+    # margin = L^2 / (8 r) + L |w| h / 8 = 0.00714 + 0.005 = 0.01214 m
+    v, w, h = 0.5, 2.0, 0.2
+    margin = (v * h) ** 2 / (8 * R) + v * h * w * h / 8
+    assert margin == pytest.approx(0.012142857)
+    for gap, hit in ((margin - 4e-4, True), (margin - 1e-5, True), (margin + 1e-5, False), (0.015, False)):
+        c, collision = sampled_clearance(_line(0.0)[None], np.array([v]), np.array([-w]),
+                                         Obstacles.from_points([(3.0, R + gap)]), S)  # fmt: skip
+        assert c[0] == pytest.approx(gap, abs=1e-12) and bool(collision[0]) is hit, gap
+    # standing still (v = 0): no chord, no margin: only a touch collides
+    c, collision = sampled_clearance(_line(0.0)[None], np.zeros(1), np.array([3.0]),
+                                     Obstacles.from_points([(3.0, R + 1e-6)]), S)  # fmt: skip
+    assert not collision[0]
+    c, collision = sampled_clearance(_line(0.0)[None], np.zeros(1), np.array([3.0]),
+                                     Obstacles.from_points([(3.0, R)]), S)  # fmt: skip
+    assert c[0] == 0.0 and collision[0]  # touching is a collision
