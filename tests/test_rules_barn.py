@@ -130,3 +130,50 @@ def test_summary_rates_count_each_outcome_once() -> None:
     assert a["mean_time_s"] == pytest.approx(40.0)  # successes only
     assert a["mean_score"] == pytest.approx((1 / 3 + 0.2) / 6)
     assert b["success"] == 0.0 and b["stuck"] == 1.0 and math.isnan(float(b["mean_time_s"]))  # type: ignore[arg-type]
+
+
+def test_summary_means_the_jackal_score_and_the_time_ratio_of_successes() -> None:
+    z = np.zeros((0, 2))
+    runs = [  # t_opt 10 s: T / T_opt of the successes 3.0 and 5.0; the failure's 9.0 is left out
+        BarnRun(
+            0,
+            "a",
+            "reached",
+            True,
+            30.0,
+            10.0,
+            1 / 3,
+            1.0,
+            0.1,
+            0.1,
+            z,
+            z,
+            score_jackal=0.125,
+            profile="qbot",
+        ),
+        BarnRun(
+            1,
+            "a",
+            "reached",
+            True,
+            50.0,
+            10.0,
+            0.2,
+            1.0,
+            0.1,
+            0.1,
+            z,
+            z,
+            score_jackal=0.0625,
+            profile="paper",
+        ),
+        BarnRun(2, "a", "timeout", False, 90.0, 10.0, 0.0, 1.0, 0.1, 0.1, z, z, profile="qbot"),
+        BarnRun(3, "b", "stuck", False, 15.1, 10.0, 0.0, 1.0, 0.1, 0.1, z, z, profile="qbot"),
+    ]
+    a, b = summarise(runs)
+    assert (
+        a["profile"] == "qbot,paper" and b["profile"] == "qbot"
+    )  # each profile once, in order of appearance
+    assert a["mean_score_jackal"] == pytest.approx((0.125 + 0.0625) / 3)
+    assert a["mean_t_ratio"] == pytest.approx(4.0)
+    assert b["mean_score_jackal"] == 0.0 and math.isnan(float(b["mean_t_ratio"]))  # type: ignore[arg-type]
