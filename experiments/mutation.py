@@ -61,6 +61,9 @@ GROUPS: tuple[Group, ...] = (
                 "experiments.bench.barn.x_summarise*", "experiments.bench.barn.x_reference_length*"),
           note="the scoring: barn_score, the success gate of _job, summarise, reference_length; not the "
                "report writers"),
+    Group("rooms", ("experiments/bench/rooms.py",), ("tests/test_rules_rooms.py",),
+          only=("experiments.bench.rooms.x__job*", "experiments.bench.rooms.x_summarise*"),
+          note="the success gate of _job and summarise; not the report writers"),
     Group("ledger", ("experiments/ledger.py",), ("tests/test_rules_sweep.py", "tests/test_rules_ledger.py",
                                                  "tests/test_sweep.py", "-k", "not ray and not killed and not pool")),
     Group("fuzzy", ("iaco_dwa/fuzzy.py",), ("tests/test_fuzzy.py", "tests/test_rules_fuzzy.py",
