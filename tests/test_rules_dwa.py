@@ -6,6 +6,7 @@ checked, and the chord/sagitta margin between them)."""
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pytest
@@ -115,3 +116,59 @@ def test_margin_is_the_chord_dip_plus_the_arc_sagitta() -> None:
     c, collision = sampled_clearance(_line(0.0)[None], np.zeros(1), np.array([3.0]),
                                      Obstacles.from_points([(3.0, R)]), S)  # fmt: skip
     assert c[0] == 0.0 and collision[0]  # touching is a collision
+
+
+# -- back-off paths: the forward stretch is checked too; the retreat check rejects them -----------------------
+
+
+def _back_off(
+    obstacles: list[tuple[float, float]], v: list[float], w: list[float], ahead: list[float]
+) -> Any:
+    """BackOffClearance and Retreat on candidates ``(v, w)`` (the backward arcs) whose forward stretches run
+    ``ahead`` metres first (NaN: a path that does not back off), from the origin facing +x over 3 s."""
+    from iaco_dwa.dwa import BackOffClearance, Retreat
+    from iaco_dwa.dwa.parts import Admissibility, CandidateSet, PlanInputs, Rollouts
+    from iaco_dwa.dwa.trajectories import BrakingPaths
+
+    n = len(v)
+    va, wa = np.array(v, dtype=float), np.array(w, dtype=float)
+    braking = BrakingPaths(np.full(n, np.nan), np.zeros(n), np.array(ahead, dtype=float))
+    inputs = PlanInputs(
+        RobotState(0.0, 0.0, 0.0), np.array([5.0, 0.0]), Obstacles.from_points(obstacles), DWAParams()
+    )
+    rollouts = Rollouts.of(inputs, CandidateSet(va, wa, va, wa, braking))
+    plain = Rollouts.of(inputs, CandidateSet(va, wa, va, wa))
+    start = Admissibility.start(n)
+    return (BackOffClearance().check(rollouts, start), Retreat().check(rollouts, start),
+            BackOffClearance().check(plain, start), Retreat().check(plain, start))  # fmt: skip
+
+
+def test_back_off_paths_are_checked_forwards_and_then_rejected_as_retreats() -> None:
+    nan = math.nan
+    # 0: does not back off; 1: 1 m straight on into the point at (0.9, 0); 2: 0.3 m straight on, 0.5 m from
+    # (0, -0.5) at its start; 3: a right turn of radius 0.5 m (curvature w / v = -2 /m), 0.5 m along, around the point at its
+    # centre (0, -0.5): 0.5 m from the whole arc; 4: the same circle for 2 m, sweeping 4 rad >= pi: rejected
+    # unchecked; 5: turning on the spot (v = 0) before backing off: an unbounded curvature, rejected unchecked
+    obstacles = [(0.9, 0.0), (0.0, -0.5)]
+    v = [-0.2, -0.2, -0.2, -0.2, -0.2, 0.0]
+    w = [0.0, 0.0, 0.0, 0.4, 0.4, 0.5]
+    ahead = [nan, 1.0, 0.3, 0.5, 2.0, 0.3]
+    back, retreat, back_plain, retreat_plain = _back_off(obstacles, v, w, ahead)
+    assert back.name == "back-off clearance" and retreat.name == "retreat"
+    assert back.ok.tolist() == [True, False, True, True, False, False]
+    assert back.clearance is not None
+    assert back.clearance[0] == math.inf and back.clearance[1] <= 0.0
+    assert back.clearance[2] == pytest.approx(0.5 - R) and back.clearance[3] == pytest.approx(0.5 - R)
+    assert back.clearance[4] == back.clearance[5] == -math.inf
+    assert retreat.ok.tolist() == [True, False, False, False, False, False]  # every back-off path
+    # without braking paths both pass everything
+    assert back_plain.ok.all() and np.all(back_plain.clearance == math.inf) and retreat_plain.ok.all()
+    assert retreat_plain.name == "retreat"
+
+
+def test_a_forward_stretch_that_touches_is_a_collision() -> None:
+    # 0.5 m straight on past a point 0.175 m (the robot radius) beside it: touching
+    back, *_ = _back_off([(0.25, R)], [-0.2], [0.0], [0.5])
+    assert back.clearance[0] == 0.0 and not back.ok[0]
+    back, *_ = _back_off([(0.25, R + 1e-6)], [-0.2], [0.0], [0.5])
+    assert back.ok[0] and back.clearance[0] == pytest.approx(1e-6, abs=1e-9)
