@@ -172,3 +172,108 @@ def test_a_forward_stretch_that_touches_is_a_collision() -> None:
     assert back.clearance[0] == 0.0 and not back.ok[0]
     back, *_ = _back_off([(0.25, R + 1e-6)], [-0.2], [0.0], [0.5])
     assert back.ok[0] and back.clearance[0] == pytest.approx(1e-6, abs=1e-9)
+
+
+# -- the speed cap of a tick ----------------------------------------------------------------------------------
+
+
+def _cap(cmd_v: list[float], v_cap: float) -> Any:
+    from iaco_dwa.dwa import SpeedCap
+    from iaco_dwa.dwa.parts import Admissibility, CandidateSet, PlanInputs, Rollouts
+
+    v = np.array(cmd_v, dtype=float)
+    inputs = PlanInputs(RobotState(0.0, 0.0, 0.0), np.array([5.0, 0.0]), Obstacles.from_points([]), DWAParams(),
+                        v_cap=v_cap)  # fmt: skip
+    return SpeedCap().check(
+        Rollouts.of(inputs, CandidateSet(v, 0 * v, v, 0 * v)), Admissibility.start(len(v))
+    )
+
+
+def test_speed_cap_rejects_what_is_faster_than_the_cap_or_the_slowest() -> None:
+    verdict = _cap([0.1, 0.2, 0.2 + 5e-10, 0.2 + 1e-6, 0.3], 0.2)
+    assert verdict.name == "speed cap" and verdict.ok.tolist() == [
+        True,
+        True,
+        True,
+        False,
+        False,
+    ]  # 1e-9 slack
+    # the window's slowest is above the cap (braking as hard as it can): the slowest passes, nothing faster
+    assert _cap([0.25, 0.3, 0.35], 0.2).ok.tolist() == [True, False, False]
+    none = _cap([0.25, 0.3], math.inf)  # no cap: all pass
+    assert none.name == "speed cap" and none.ok.tolist() == [True, True]
+    assert _cap([], 0.2).ok.tolist() == [] and _cap([], math.inf).ok.shape == (0,)
+
+
+# -- the static clearance check: exact arcs under pi, sampled rollouts from pi on, touching collides ----------
+
+
+def _static(v: list[float], w: list[float], obstacles: list[tuple[float, float]]) -> Any:
+    from iaco_dwa.dwa import StaticClearance
+    from iaco_dwa.dwa.parts import Admissibility, CandidateSet, PlanInputs, Rollouts
+
+    va, wa = np.array(v, dtype=float), np.array(w, dtype=float)
+    inputs = PlanInputs(
+        RobotState(0.0, 0.0, 0.0), np.array([5.0, 0.0]), Obstacles.from_points(obstacles), DWAParams()
+    )
+    return StaticClearance().check(
+        Rollouts.of(inputs, CandidateSet(va, wa, va, wa)), Admissibility.start(len(va))
+    )
+
+
+def test_each_candidate_is_judged_as_if_alone() -> None:
+    # 3 s horizon: w = 0 and 0.5 rad/s sweep under pi (exact arcs); 1.5 rad/s sweeps 4.5 rad (sampled)
+    obstacles = [(0.255, 0.2), (0.3, 0.5), (-0.2, 0.35)]
+    v, w = [0.1, 0.1, 0.1, 0.2], [0.0, 0.5, 1.5, -1.5]
+    mixed = _static(v, w, obstacles)
+    assert mixed.name == "static clearance"
+    alone = [_static([vi], [wi], obstacles) for vi, wi in zip(v, w, strict=True)]
+    assert mixed.clearance is not None
+    assert mixed.clearance.tolist() == [float(a.clearance[0]) for a in alone]  # type: ignore[index]
+    assert mixed.ok.tolist() == [bool(a.ok[0]) for a in alone]
+    # w = 0 is checked exactly: 0.2 m beside (0.255, 0.2), which lies between two samples 0.01 m apart
+    # (sampled, it would be hypot(0.005, 0.2) - r)
+    assert mixed.clearance[0] == pytest.approx(0.2 - R, abs=1e-12)
+
+
+def test_touching_is_a_collision_in_every_branch() -> None:
+    # straight on 0.3 m past a point exactly the robot radius beside the path: clearance 0, a collision
+    touch = [(0.15, R)]
+    assert _static([0.1], [0.0], touch).clearance.tolist() == [0.0]  # type: ignore[union-attr]
+    assert _static([0.1], [0.0], touch).ok.tolist() == [False]
+    mixed = _static([0.1, 0.1], [0.0, 1.5], touch)
+    assert mixed.clearance[0] == 0.0 and not mixed.ok[0]  # type: ignore[index]
+    assert _static([0.1], [0.0], [(0.15, R + 1e-6)]).ok.tolist() == [True]
+
+
+# -- delta of Eq (9), the planner's own arguments -------------------------------------------------------------
+
+
+def test_normalise_over_the_admissible_only_and_zero_for_a_flat_row() -> None:
+    from iaco_dwa.dwa.critics import normalise
+
+    raw = np.array([[0.0, 0.0, 0.0, 5.0], [1.0, 2.0, 3.0, 4.0], [2.0, 2.0, 2.0, 9.0]])
+    mask = np.array([True, True, True, False])
+    for _ in range(3):  # fresh arrays each time: nothing may come from memory that was not written
+        s = normalise(raw.copy(), mask, "sum")
+        assert s.tolist() == [[0.0, 0.0, 0.0, 0.0], [1 / 6, 2 / 6, 3 / 6, 0.0], [1 / 3, 1 / 3, 1 / 3, 0.0]]
+        m = normalise(raw.copy(), mask, "minmax")
+        assert m.tolist() == [[0.0, 0.0, 0.0, 0.0], [0.0, 0.5, 1.0, 0.0], [0.0, 0.0, 0.0, 0.0]]
+    assert normalise(raw, np.zeros(4, dtype=bool), "sum").tolist() == [[0.0] * 4] * 3
+
+
+def test_planner_arguments_reach_the_step() -> None:
+    from iaco_dwa.dwa import DWAPlanner, DWAWeights
+
+    planner, wts = DWAPlanner(), DWAWeights(0.8, 0.1, 0.1)
+    s, goal, free = RobotState(0.0, 0.0, 0.0, v=0.2), [5.0, 0.0], Obstacles.from_points([])
+    d = planner.plan(s, goal, free, wts)
+    assert d.trajectories is None and d.v > 0.05  # defaults: no trajectories kept
+    assert planner.plan(s, goal, free, wts, keep_trajectories=True).trajectories is not None
+    # the tick's cap is applied: below the window, the slowest the robot can brake to (0.2 - accel_v dt)
+    slowest = 0.2 - planner.params.accel_v * planner.params.dt
+    assert planner.plan(s, goal, free, wts, v_cap=0.05).v == pytest.approx(slowest) and d.v > slowest + 0.01
+    plain = planner.plan(s, goal, free, wts, angular_correction=False)
+    assert (d.v, d.w, d.candidates.tolist()) == (plain.v, plain.w, plain.candidates.tolist())
+    mine = DWAPlanner(moving_parts=planner.parts)
+    assert mine.moving_parts is planner.parts and DWAPlanner().moving_parts is not planner.parts
