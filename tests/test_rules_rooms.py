@@ -4,6 +4,7 @@ a run succeeds only if it reached the goal, touched nothing and ended within the
 from __future__ import annotations
 
 import math
+import warnings
 from types import SimpleNamespace
 from typing import Any
 
@@ -11,6 +12,7 @@ import numpy as np
 import pytest
 
 import sim.episode
+import sim.rooms
 from experiments.bench import rooms
 from experiments.bench.rooms import RoomsRun, summarise
 from sim.rooms import load_rooms, rooms_scenario
@@ -76,6 +78,15 @@ def test_rooms_job_runs_its_world_with_its_planner_seed_profile_and_params(
     )
     _job(monkeypatch, world, "reached", 0, 1.0, seen)
     assert dict(seen[1][0].params) == dict(rooms_scenario(world).params)  # no overrides: the benchmark's own
+    folders: list[Any] = []
+
+    def load(folder: Any = None) -> Any:
+        folders.append(folder)
+        return load_rooms()
+
+    monkeypatch.setattr(sim.rooms, "load_rooms", load)
+    _job(monkeypatch, world, "reached", 0, 1.0, None, ("my/rooms", world.id, "dwa-fixed", 0, (), None))
+    assert folders == ["my/rooms"]  # the job's folder is the one loaded
 
 
 def _run(planner: str, outcome: str, success: bool, t: float, length: float, collisions: int = 0,
@@ -97,7 +108,9 @@ def test_rooms_summary_counts_each_outcome_once() -> None:
         _run("a", "no_path", False, 0.0, 0.0),
         _run("b", "stuck", False, 20.0, 1.0),
     ]
-    a, b = summarise(runs)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no mean over an empty list of successes (b has none)
+        a, b = summarise(runs)
     assert (a["planner"], a["profile"], a["runs"], b["planner"], b["runs"]) == ("a", "qbot,paper", 7, "b", 1)
     assert a["success"] == pytest.approx(2 / 7) and a["collisions"] == 2
     assert a["stuck"] == pytest.approx(2 / 7) and a["timeout"] == pytest.approx(1 / 7)
