@@ -52,9 +52,9 @@ def test_rooms_success_gate_on_every_outcome(world: Any, monkeypatch: pytest.Mon
     for outcome, collisions, t, success in cases:
         run = _job(monkeypatch, world, outcome, collisions, t)
         assert (run.outcome, run.success, run.collisions, run.time_s) == (outcome, success, collisions, t)
-        assert (
-            run.time_limit_s == limit and run.optimum_m == world.optimum_m and run.ratio == pytest.approx(2.0)
-        )
+        assert run.time_limit_s == limit and run.optimum_m == world.optimum_m
+        assert run.ratio == pytest.approx(2.0)
+        assert (run.world, run.min_clearance_m, run.wall_s) == (world.id, 0.2, 0.5)
 
 
 def test_rooms_job_runs_its_world_with_its_planner_seed_profile_and_params(
@@ -99,10 +99,8 @@ def test_rooms_summary_counts_each_outcome_once() -> None:
     runs = [
         _run("a", "reached", True, 20.0, 12.0),
         _run("a", "reached", True, 40.0, 16.0, profile="paper"),
-        _run(
-            "a", "reached", False, 30.0, 11.0, collisions=2
-        ),  # touched on the way: a collision run, no success
-        _run("a", "collision", False, 5.0, 3.0, collisions=1),
+        _run("a", "reached", False, 30.0, 11.0, collisions=1),  # touched on the way: a collision run
+        _run("a", "collision", False, 5.0, 3.0, collisions=0),  # a collision outcome whatever the counter
         _run("a", "timeout", False, 60.0, 9.0),
         _run("a", "stuck", False, 15.1, 1.0),
         _run("a", "no_path", False, 0.0, 0.0),
