@@ -82,7 +82,7 @@ GROUPS: tuple[Group, ...] = (
                "EpisodeOptions' checks"),
     Group("control", ("sim/control.py",), ("tests/test_control.py", "tests/test_rules_control.py")),
     Group("colony", ("iaco_dwa/colony/equations.py", "iaco_dwa/colony/run.py", "iaco_dwa/colony/params.py"),
-          ("tests/test_aco.py", "tests/test_rules_colony.py", "tests/test_rules_equations.py",
+          ("tests/test_aco.py", "tests/test_rules_colony.py", "tests/test_rules_equations.py", "tests/test_rules_colony_run.py",
            "-k", "not numba_backends_agree and not never_beat_the_optima and not dungeon"),
           note="walk.py (the ant walk) is left out: its loops are compiled by numba, which cannot compile "
                "mutmut's trampolines"),
