@@ -277,3 +277,20 @@ def test_planner_arguments_reach_the_step() -> None:
     assert (d.v, d.w, d.candidates.tolist()) == (plain.v, plain.w, plain.candidates.tolist())
     mine = DWAPlanner(moving_parts=planner.parts)
     assert mine.moving_parts is planner.parts and DWAPlanner().moving_parts is not planner.parts
+
+
+def test_braking_parts_name_themselves_and_mark_their_paths() -> None:
+    from iaco_dwa.dwa import BrakingCondition, BrakingGenerator, DynamicWindow, Retreat
+    from iaco_dwa.dwa.parts import Admissibility, CandidateSet, PlanInputs, Rollouts
+
+    inputs = PlanInputs(RobotState(0.0, 0.0, 0.0, v=0.3), np.array([5.0, 0.0]), Obstacles.from_points([]),
+                        DWAParams())  # fmt: skip
+    window = DynamicWindow().generate(inputs, CandidateSet.empty())
+    out = BrakingGenerator().generate(inputs, window)
+    assert out.braking is not None and len(out) > len(window)
+    assert np.isfinite(out.braking.brake_from).sum() == len(out) - len(window)  # the added ones brake
+    rollouts = Rollouts.of(inputs, window)
+    start = Admissibility.start(len(window))
+    assert BrakingCondition().check(rollouts, start).name == "braking condition"
+    plain = Retreat().check(rollouts, start)  # no braking paths: all pass, as a boolean mask
+    assert plain.ok.dtype == np.bool_ and plain.ok.all() and len(plain.ok) == len(window)
