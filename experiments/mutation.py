@@ -61,34 +61,39 @@ GROUPS: tuple[Group, ...] = (
                 "experiments.bench.barn.x_summarise*", "experiments.bench.barn.x_reference_length*"),
           note="the scoring: barn_score, the success gate of _job, summarise, reference_length; not the "
                "report writers"),
-    Group("ledger", ("experiments/ledger.py",), ("tests/test_rules_sweep.py", "tests/test_sweep.py",
-                                                 "-k", "not ray and not killed and not pool")),
+    Group("rooms", ("experiments/bench/rooms.py",), ("tests/test_rules_rooms.py",),
+          only=("experiments.bench.rooms.x__job*", "experiments.bench.rooms.x_summarise*"),
+          note="the success gate of _job and summarise; not the report writers"),
+    Group("ledger", ("experiments/ledger.py",), ("tests/test_rules_sweep.py", "tests/test_rules_ledger.py",
+                                                 "tests/test_sweep.py", "-k", "not ray and not killed and not pool")),
     Group("fuzzy", ("iaco_dwa/fuzzy.py",), ("tests/test_fuzzy.py", "tests/test_rules_fuzzy.py",
                                             "-k", "not skfuzzy_control"),
           skip=("iaco_dwa.fuzzy.x_build_skfuzzy_controllers*",),
           note="build_skfuzzy_controllers is left out: it builds scikit-fuzzy's own controllers, the reference "
                "that test_numpy_path_equals_skfuzzy_control checks the rules against (that test takes ~20 s "
                "a run, too long to run once per mutant)"),
-    Group("episode", ("sim/episode.py",), ("tests/test_rules_stuck.py",
-                                           "tests/test_episode.py::test_blind_robot_collides_and_stops_at_once",
-                                           "tests/test_episode.py::test_timeout_ends_the_episode_at_the_limit",
-                                           "tests/test_episode.py::test_a_contact_shorter_than_a_control_tick_is_a_collision"),
-          only=("sim.episode.xǁNavigationTaskǁ_check_stuck*", "sim.episode.xǁNavigationTaskǁafter_step*",
-                "sim.episode.xǁEpisodeOptionsǁ__post_init__*"),
-          note="the outcome rules only: NavigationTask.after_step and _check_stuck, EpisodeOptions' checks"),
-    Group("control", ("sim/control.py",), ("tests/test_control.py",)),
+    Group("episode", ("sim/task.py",), ("tests/test_rules_stuck.py",
+                                        "tests/test_episode.py::test_blind_robot_collides_and_stops_at_once",
+                                        "tests/test_episode.py::test_timeout_ends_the_episode_at_the_limit",
+                                        "tests/test_episode.py::test_a_contact_shorter_than_a_control_tick_is_a_collision"),
+          only=("sim.task.xǁNavigationTaskǁ_check_stuck*", "sim.task.xǁNavigationTaskǁafter_step*",
+                "sim.task.xǁEpisodeOptionsǁ__post_init__*"),
+          note="the outcome rules of sim/task.py only: NavigationTask.after_step and _check_stuck, "
+               "EpisodeOptions' checks"),
+    Group("control", ("sim/control.py",), ("tests/test_control.py", "tests/test_rules_control.py")),
     Group("colony", ("iaco_dwa/colony/equations.py", "iaco_dwa/colony/run.py", "iaco_dwa/colony/params.py"),
-          ("tests/test_aco.py", "tests/test_rules_colony.py",
+          ("tests/test_aco.py", "tests/test_rules_colony.py", "tests/test_rules_equations.py", "tests/test_rules_colony_run.py",
            "-k", "not numba_backends_agree and not never_beat_the_optima and not dungeon"),
           note="walk.py (the ant walk) is left out: its loops are compiled by numba, which cannot compile "
                "mutmut's trampolines"),
-    Group("hybrid", ("iaco_dwa/hybrid.py",), ("tests/test_hybrid.py",)),
+    Group("hybrid", ("iaco_dwa/hybrid.py",), ("tests/test_hybrid.py", "tests/test_rules_hybrid.py")),
     Group("dwa", ("iaco_dwa/dwa/critics.py", "iaco_dwa/dwa/checks.py", "iaco_dwa/dwa/generators.py",
                   "iaco_dwa/dwa/planner.py"),
-          ("tests/test_dwa.py", "tests/test_dwa_parts.py", "-k", "not arc_distance_equals_finely")),
+          ("tests/test_dwa.py", "tests/test_dwa_parts.py", "tests/test_moving_dwa.py", "tests/test_rules_dwa.py",
+           "-k", "not arc_distance_equals_finely")),
 )  # fmt: skip
 
-_KILLED = {1, 3}
+_KILLED = {1, 3, -11}  # -11: the test process died of SIGSEGV on the mutant (mutmut: "segfault"): detected
 _TIMEOUT = {-24, 24, 152, 255, 36}
 _SURVIVED = {0, 5, 33}  # 5, 33: no test reaches the mutant
 
@@ -276,7 +281,8 @@ def write_report(
         "",
         "mutmut 3.8 over the modules that hold the rules, each group with only its own fast unit tests",
         "(`experiments/mutation.py`: `GROUPS`). Score = (killed + timeout) / (mutants - equivalent); a mutant",
-        "no selected test reaches counts as surviving. Equivalent mutants and why: `docs/mutation_equivalent.toml`.",
+        "no selected test reaches counts as surviving; one that crashes the test process (SIGSEGV, e.g. a None",
+        "name handed to MuJoCo) counts as killed. Equivalent mutants and why: `docs/mutation_equivalent.toml`.",
         "",
         "| group | files | mutants | killed | timeout | equivalent | surviving (of which no test reaches) | score "
         "| run time [s] |",

@@ -30,7 +30,7 @@ def _fake_episode(outcome: str, collisions: int, t: float, seen: list[Any] | Non
         traj = np.arange(18.0).reshape(3, 6)  # columns t, x, y, yaw, v, w: all different
         return SimpleNamespace(outcome=outcome, collisions=collisions, time=t, path_length=4.0,
                                min_clearance=0.2, wall_time=0.5, trajectory=traj, plan=np.ones((2, 2)),
-                               planner=scenario.planner, profile="qbot")  # fmt: skip
+                               planner=scenario.planner, profile=scenario.profile)  # fmt: skip
 
     return run_episode
 
@@ -65,6 +65,9 @@ def test_barn_job_runs_its_world_with_its_planner_seed_limit_and_params(world, m
     assert run.plan.tolist() == [[1.0, 1.0], [1.0, 1.0]]
     barn._job(("barn", 0, "astar-dwa", 7, 0.7, 60.0, (), None))
     assert dict(seen[1][0].params) == dict(barn_scenario(world).params)  # no overrides: BARN's parameters
+    assert seen[1][0].profile == barn_scenario(world).profile  # no profile given: the scenario's own
+    run = barn._job(("barn", 0, "astar-dwa", 7, 0.7, 60.0, (), "paper"))
+    assert seen[2][0].profile == run.profile == "paper" != barn_scenario(world).profile
 
 
 @pytest.mark.parametrize(
@@ -127,3 +130,50 @@ def test_summary_rates_count_each_outcome_once() -> None:
     assert a["mean_time_s"] == pytest.approx(40.0)  # successes only
     assert a["mean_score"] == pytest.approx((1 / 3 + 0.2) / 6)
     assert b["success"] == 0.0 and b["stuck"] == 1.0 and math.isnan(float(b["mean_time_s"]))  # type: ignore[arg-type]
+
+
+def test_summary_means_the_jackal_score_and_the_time_ratio_of_successes() -> None:
+    z = np.zeros((0, 2))
+    runs = [  # t_opt 10 s: T / T_opt of the successes 3.0 and 5.0; the failure's 9.0 is left out
+        BarnRun(
+            0,
+            "a",
+            "reached",
+            True,
+            30.0,
+            10.0,
+            1 / 3,
+            1.0,
+            0.1,
+            0.1,
+            z,
+            z,
+            score_jackal=0.125,
+            profile="qbot",
+        ),
+        BarnRun(
+            1,
+            "a",
+            "reached",
+            True,
+            50.0,
+            10.0,
+            0.2,
+            1.0,
+            0.1,
+            0.1,
+            z,
+            z,
+            score_jackal=0.0625,
+            profile="paper",
+        ),
+        BarnRun(2, "a", "timeout", False, 90.0, 10.0, 0.0, 1.0, 0.1, 0.1, z, z, profile="qbot"),
+        BarnRun(3, "b", "stuck", False, 15.1, 10.0, 0.0, 1.0, 0.1, 0.1, z, z, profile="qbot"),
+    ]
+    a, b = summarise(runs)
+    assert (
+        a["profile"] == "qbot,paper" and b["profile"] == "qbot"
+    )  # each profile once, in order of appearance
+    assert a["mean_score_jackal"] == pytest.approx((0.125 + 0.0625) / 3)
+    assert a["mean_t_ratio"] == pytest.approx(4.0)
+    assert b["mean_score_jackal"] == 0.0 and math.isnan(float(b["mean_t_ratio"]))  # type: ignore[arg-type]
