@@ -232,5 +232,6 @@ def test_errors_of_the_file_system_and_of_sqlite_are_one_line(
     monkeypatch.setattr(experiments.ledger.sqlite3, "connect", refuse)
     with pytest.raises(LedgerError, match=r"^\S*l\.sqlite: cannot open the ledger \(disk I/O error\)$"):
         Ledger.open_readonly(path)
-    with pytest.raises(LedgerError, match=r"^\S*new\.sqlite: not a sweep ledger \(disk I/O error\)$"):
-        Ledger(tmp_path / "new.sqlite")  # a new file: no read-only check first, the writer's own error
+    with pytest.raises(LedgerError, match=r"^\S*new\.sqlite: cannot create the ledger \(disk I/O error\)$"):
+        Ledger(tmp_path / "new.sqlite")  # a new file is created whole in a temporary file first: that error
+    assert not (tmp_path / "new.sqlite").exists()  # and nothing is left in its place
