@@ -112,11 +112,16 @@ _MOVING = Profile(
         "agent.predict_mode": "velocity",
         "dwa.v_min": -0.2,
         "dwa.velocity_score": "forward",
+        # a walker stepping out from behind a carton: track it by its free edge, and drive slowly enough past
+        # corners to stop for one (sim.agents.AgentConfig.occlusion_reaction); crawling round a carton's corner
+        # then needs the turn on the spot, but never next to a walker
         "agent.predict_occlusion": True,
         "agent.occlusion_reaction": 0.3,
         "agent.sharp_turn": math.radians(60.0),
         "agent.crawl_speed": 0.1,
         "agent.sharp_turn_moving_gap": 1.0,
+        # no path that ends in a walker's way, even where the walker gets there after the 3 s horizon; and keep
+        # away from people standing, who may start to walk (crossing and overtaking collisions)
         "dwa.moving_rest": 2.0,
         "agent.standing_berth": 0.9,
     },

@@ -412,6 +412,13 @@ def _table4_field() -> Scenario:
     )
 
 
+def _profile_params(name: str) -> dict[str, Any]:
+    """The overrides of the registered robot profile ``name`` (:mod:`sim.profiles`, their one definition)."""
+    from sim.profiles import get_profile
+
+    return dict(get_profile(name).params)
+
+
 # ---------------------------------------------------------------------- BARN worlds
 #: What every BARN scenario holds about its world: a 0.15 m cylinder slips between the default ring's 72 rays
 #: (5 deg: 0.17 m apart at 2 m), so BARN's ring has 360 rays (a sensor fact of the scenario, not a behaviour).
@@ -420,14 +427,7 @@ BARN_WORLD: dict[str, Any] = {"scan.count": 360}
 #: use the default profile.
 BARN_PROFILE = "barn"
 #: The overrides a BARN episode ran with before profiles: the ``barn`` profile and :data:`BARN_WORLD`.
-BARN_PARAMS: dict[str, Any] = {
-    "agent.safety_margin": 0.15,
-    "agent.shortcut_slack": 0.0,
-    "dwa.robot_radius": 0.2,
-    "scan.count": 360,
-    "agent.sharp_turn": math.radians(60.0),
-    "agent.crawl_speed": 0.1,
-}
+BARN_PARAMS: dict[str, Any] = {**_profile_params(BARN_PROFILE), **BARN_WORLD}
 
 
 def barn_scenario(
@@ -517,28 +517,7 @@ MOVING_WORLD: dict[str, Any] = {"scan.min_range": 0.15}
 #: The robot profile the moving scenes use (:data:`sim.profiles.PROFILES` ``"moving"``).
 MOVING_PROFILE = "moving"
 #: The overrides a moving scene ran with before profiles: the ``moving`` profile and :data:`MOVING_WORLD`.
-MOVING_PARAMS: dict[str, Any] = {
-    "agent.memory_s": 1.0,
-    "agent.memory_blind": 0.2,
-    "agent.predict_s": 2.0,
-    "scan.min_range": 0.15,
-    "dwa.robot_radius": 0.175,
-    "agent.predict_mode": "velocity",
-    "dwa.v_min": -0.2,
-    "dwa.velocity_score": "forward",
-    # a walker stepping out from behind a carton: track it by its free edge, and drive slowly enough past
-    # corners to stop for one (sim.agents.AgentConfig.occlusion_reaction); crawling round a carton's corner
-    # then needs the turn on the spot of BARN_PARAMS, but never next to a walker
-    "agent.predict_occlusion": True,
-    "agent.occlusion_reaction": 0.3,
-    "agent.sharp_turn": math.radians(60.0),
-    "agent.crawl_speed": 0.1,
-    "agent.sharp_turn_moving_gap": 1.0,
-    # no path that ends in a walker's way, even where the walker gets there after the 3 s horizon; and keep
-    # away from people standing, who may start to walk (issue 6: crossing and overtaking collisions)
-    "dwa.moving_rest": 2.0,
-    "agent.standing_berth": 0.9,
-}
+MOVING_PARAMS: dict[str, Any] = {**_profile_params(MOVING_PROFILE), **MOVING_WORLD}
 
 
 def moving_scenario(name: str, speed: float | None = None) -> Scenario:

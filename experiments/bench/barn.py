@@ -209,11 +209,9 @@ def run_barn(
         ParameterError: for a bad ``workers``, ``limit`` or ``v_top``, or a ``planner.*`` override the planner
             does not declare; ScenarioError for a planner that resolves to nothing (before any episode runs).
     """
-    check_planners(planners, params or {})
-    if workers < 1:
-        raise ParameterError(f"--workers must be >= 1, got {workers}")
-    if limit is not None and limit < 1:
-        raise ParameterError(f"--limit must be >= 1, got {limit}")
+    from experiments.bench.runner import check_run, run_jobs
+
+    check_run(planners, params, workers, limit)
     if not (math.isfinite(v_top) and v_top > 0):
         raise ParameterError(f"--v-top must be a positive speed [m/s], got {v_top}")
     base = str(Path(folder) if folder is not None else benchmarks_dir() / "barn")
@@ -224,23 +222,7 @@ def run_barn(
 
         get_profile(profile)  # an unknown profile fails before anything runs
     jobs = [(base, w.id, p, seed, v_top, time_limit, pt, profile) for w in worlds for p in planners]
-    runs: list[BarnRun] = []
-    if workers == 1 and ray_address is None:
-        for j in jobs:
-            runs.append(_job(j))
-            if on_result is not None:
-                on_result(runs[-1])
-    else:
-        from experiments.sweep import make_pool
-
-        pool = make_pool(workers, ray_address)  # spawned local processes, or Ray actors
-        try:
-            for r in pool.imap_unordered(_job, jobs):
-                runs.append(r)
-                if on_result is not None:
-                    on_result(r)
-        finally:
-            pool.terminate()
+    runs: list[BarnRun] = run_jobs(_job, jobs, workers, ray_address, on_result)
     order = {p: k for k, p in enumerate(planners)}
     return sorted(runs, key=lambda r: (r.world, order[r.spec]))
 

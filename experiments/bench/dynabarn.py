@@ -27,7 +27,6 @@ from __future__ import annotations
 import argparse
 import csv
 import math
-import multiprocessing as mp
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -175,33 +174,16 @@ def run_dynabarn(
     Raises:
         ParameterError: for a bad ``workers``, ``limit`` or ``time_scale``; ScenarioError for an unknown planner.
     """
-    from sim.planners import check_planner
+    from experiments.bench.runner import check_run, run_jobs
 
-    for p in planners:
-        check_planner(p)  # any planner of the registry (sim/planners.py); one line if it resolves to nothing
-    if workers < 1:
-        raise ParameterError(f"--workers must be >= 1, got {workers}")
-    if limit is not None and limit < 1:
-        raise ParameterError(f"--limit must be >= 1, got {limit}")
+    check_run(planners, params, workers, limit)
     if not (math.isfinite(time_scale) and time_scale > 0):
         raise ParameterError(f"--time-scale must be a positive factor, got {time_scale}")
     base = str(Path(folder) if folder is not None else benchmarks_dir() / "dynabarn")
     worlds = load_dynabarn(base)[:limit]
     pt = tuple(sorted((params or {}).items()))
     jobs = [(base, w.id, p, seed, time_scale, pt) for w in worlds for p in planners]
-    runs: list[DynaBarnRun] = []
-    if workers == 1:
-        results: Any = map(_job, jobs)
-    else:
-        pool = mp.get_context("spawn").Pool(workers)
-        results = pool.imap_unordered(_job, jobs)
-    for r in results:
-        runs.append(r)
-        if on_result is not None:
-            on_result(r)
-    if workers > 1:
-        pool.close()
-        pool.join()
+    runs: list[DynaBarnRun] = run_jobs(_job, jobs, workers, None, on_result)
     order = {p: k for k, p in enumerate(planners)}
     return sorted(runs, key=lambda r: (r.world, order[r.planner]))
 

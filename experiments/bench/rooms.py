@@ -26,7 +26,6 @@ from experiments.bench.progress import episode_progress
 from experiments.io import check_writable, write_figure, write_text
 from experiments.tables import Column, to_csv, to_markdown, to_terminal
 from iaco_dwa.benchmarks import benchmarks_dir
-from iaco_dwa.errors import ParameterError
 
 __all__ = ["RoomsRun", "run_rooms", "run_rooms_command", "summarise", "write_outputs"]
 
@@ -116,38 +115,17 @@ def run_rooms(
     Raises:
         ParameterError: for a bad ``workers`` or ``limit``; ScenarioError for an unknown planner or profile.
     """
-    from sim.planners import check_planner
+    from experiments.bench.runner import check_run, run_jobs
     from sim.profiles import get_profile
     from sim.rooms import load_rooms
 
-    for p in planners:
-        check_planner(p)  # any planner of the registry (sim/planners.py); one line if it resolves to nothing
-    if workers < 1:
-        raise ParameterError(f"--workers must be >= 1, got {workers}")
-    if limit is not None and limit < 1:
-        raise ParameterError(f"--limit must be >= 1, got {limit}")
+    check_run(planners, params, workers, limit)
     get_profile(profile)
     base = str(Path(folder) if folder is not None else benchmarks_dir() / "rooms")
     worlds = load_rooms(base)[:limit]
     pt = tuple(sorted((params or {}).items()))
     jobs = [(base, w.id, p, seed, pt, profile) for w in worlds for p in planners]
-    runs: list[RoomsRun] = []
-    local = workers == 1 and ray_address is None
-    if local:
-        results: Any = map(_job, jobs)
-    else:
-        from experiments.sweep import make_pool
-
-        pool = make_pool(workers, ray_address)
-        results = pool.imap_unordered(_job, jobs)
-    try:
-        for r in results:
-            runs.append(r)
-            if on_result is not None:
-                on_result(r)
-    finally:
-        if not local:
-            pool.terminate()
+    runs: list[RoomsRun] = run_jobs(_job, jobs, workers, ray_address, on_result)
     order = {p: k for k, p in enumerate(planners)}
     return sorted(runs, key=lambda r: (r.world, order[r.planner]))
 
