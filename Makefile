@@ -5,6 +5,7 @@ PYTHON ?= python3.11
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+KERNELS := $(VENV)/.kernels-compiled
 export MUJOCO_GL ?= egl
 
 .PHONY: all setup sysdeps demo test lint typecheck pytest bench mutate clean
@@ -19,7 +20,13 @@ $(STAMP): pyproject.toml Makefile | $(BIN)/python
 	$(BIN)/pip install -q -e '.[test,ray,gym]'
 	touch $(STAMP)
 
-setup: sysdeps $(STAMP)
+# The numba kernels compiled ahead of time (iaco_dwa/aot.py): no command pays numba's import and first call.
+# Without them (no C compiler) every command still runs, on numba's JIT, with the same results.
+$(KERNELS): $(STAMP) iaco_dwa/aot.py iaco_dwa/_kernels.py iaco_dwa/colony/walk.py
+	@if $(BIN)/python -m iaco_dwa.aot; then touch $(KERNELS); \
+	else echo "warning: could not compile the kernels ahead of time (numba's JIT compiles them instead)"; fi
+
+setup: sysdeps $(STAMP) $(KERNELS)
 
 # Offscreen GL: EGL (Mesa, on the CPU) by default, OSMesa when asked. Installed where we can (root + apt);
 # without them the simulator still runs, only video is unavailable.
@@ -63,4 +70,4 @@ mutate: setup $(MUTATE_STAMP)
 	$(BIN)/python -m experiments.mutation $(MUTATE_ARGS)
 
 clean:
-	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis
+	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis iaco_dwa/_aot_kernels*.so

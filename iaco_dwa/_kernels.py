@@ -1,27 +1,43 @@
-"""Compiled inner loops (numba, when installed) for the exact clearance tests.
+"""Compiled inner loops (numba, when installed) for the exact clearance tests and the graph search.
 
 ``segment_box_min`` returns the smallest distance between one segment and a set of axis-aligned boxes. The
 numpy version in :mod:`iaco_dwa.grid` costs about 80 us a call on the carton room, almost all of it numpy call
 overhead on a few hundred boxes; the compiled loop does the same arithmetic in a few microseconds and stops
-at the first box it touches. Both give the same numbers (tests compare them).
+at the first box it touches. Both give the same numbers (tests compare them). ``reach`` marks the nodes a
+breadth-first search reaches in a neighbour table.
+
+Each kernel is the ahead-of-time compiled one of :mod:`iaco_dwa.aot` when it is built, else numba's JIT of
+the same Python loop (compiled at its first call, ``cache=True``), else the loop itself: numba is imported
+only when the JIT is needed.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
-__all__ = ["HAVE_NUMBA", "segment_box_min"]
+from iaco_dwa.aot import Kernel
 
-_numba: Any
-try:  # pragma: no cover - exercised where numba is installed (it is a dependency)
-    import numba as _numba
-except ImportError:  # pragma: no cover
-    _numba = None
+__all__ = ["HAVE_NUMBA", "arc_point_min", "reach", "segment_box_min"]
 
-HAVE_NUMBA = _numba is not None
+HAVE_NUMBA = importlib.util.find_spec("numba") is not None
+
+
+def _jit(fn: Callable[..., Any]) -> Callable[[], Callable[..., Any]]:
+    """The fallback of a :class:`~iaco_dwa.aot.Kernel`: numba's JIT of ``fn``, or ``fn`` without numba."""
+
+    def make() -> Callable[..., Any]:
+        if not HAVE_NUMBA:
+            return fn
+        import numba
+
+        return numba.njit(cache=True, nogil=True)(fn)
+
+    return make
 
 
 def _segment_box_min_py(
@@ -81,9 +97,7 @@ def _segment_box_min_py(
     return best
 
 
-segment_box_min: Any = (
-    _numba.njit(cache=True, nogil=True)(_segment_box_min_py) if _numba is not None else _segment_box_min_py
-)
+segment_box_min = Kernel("segment_box_min", _jit(_segment_box_min_py))
 
 
 def _arc_point_min_py(
@@ -139,6 +153,41 @@ def _arc_point_min_py(
         out[i] = best
 
 
-arc_point_min: Any = (
-    _numba.njit(cache=True, nogil=True)(_arc_point_min_py) if _numba is not None else _arc_point_min_py
-)
+arc_point_min = Kernel("arc_point_min", _jit(_arc_point_min_py))
+
+
+def _reach_py(nbr: np.ndarray, source: int, out: np.ndarray, queue: np.ndarray) -> None:
+    """Breadth-first search from node ``source`` over the neighbour table ``nbr`` ``(N, 8)`` (-1: no move):
+    sets ``out`` ``(N,)`` (all False on entry) True on every node reached; ``queue`` ``(N,)`` is scratch."""
+    out[source] = True
+    queue[0] = source
+    head, tail = 0, 1
+    while head < tail:
+        p = queue[head]
+        head += 1
+        for k in range(nbr.shape[1]):
+            j = nbr[p, k]
+            if j >= 0 and not out[j]:
+                out[j] = True
+                queue[tail] = j
+                tail += 1
+
+
+def _reach_scipy() -> Callable[..., None]:
+    """Without the compiled module: scipy's breadth-first search (a loop in C), with :func:`_reach_py`'s
+    arguments."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import breadth_first_order
+
+    def reach(nbr: np.ndarray, source: int, out: np.ndarray, queue: np.ndarray) -> None:
+        n = nbr.shape[0]
+        rows = np.repeat(np.arange(n), nbr.shape[1])
+        cols = nbr.reshape(-1)
+        keep = cols >= 0
+        m = csr_matrix((np.ones(int(keep.sum())), (rows[keep], cols[keep])), shape=(n, n))
+        out[breadth_first_order(m, source, directed=True, return_predecessors=False)] = True
+
+    return reach
+
+
+reach = Kernel("reach", _reach_scipy)

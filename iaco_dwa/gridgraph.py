@@ -11,9 +11,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import breadth_first_order
 
+from iaco_dwa._kernels import reach
 from iaco_dwa.grid import Cell, GridMap
 
 __all__ = ["MOVES", "STEP", "GridGraph"]
@@ -74,12 +73,8 @@ class GridGraph:
         return int(self.index[cell[0], cell[1]])
 
     def reachable(self, source: int) -> np.ndarray:
-        """``(N,)`` bool: nodes reachable from ``source`` by legal moves."""
-        rows = np.repeat(np.arange(self.n), 8)
-        cols = self.nbr.reshape(-1)
-        keep = cols >= 0
-        m = csr_matrix((np.ones(int(keep.sum())), (rows[keep], cols[keep])), shape=(self.n, self.n))
-        order = breadth_first_order(m, source, directed=True, return_predecessors=False)
+        """``(N,)`` bool: nodes reachable from ``source`` by legal moves (a breadth-first search:
+        :func:`iaco_dwa._kernels.reach`)."""
         out = np.zeros(self.n, dtype=bool)
-        out[order] = True
+        reach(self.nbr, source, out, np.empty(self.n, dtype=np.int64))
         return out

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import math
 from dataclasses import dataclass, fields, replace
 from typing import Any
@@ -17,13 +18,8 @@ WHY_SCALE = "a pheromone scale: a million times the default changes nothing but 
 
 __all__ = ["HAVE_NUMBA", "ACOParams"]
 
-_numba: Any
-try:  # pragma: no cover - exercised through the numba back-end tests
-    import numba as _numba
-except ImportError:  # pragma: no cover
-    _numba = None
-
-HAVE_NUMBA = _numba is not None
+#: numba is installed (looked up without importing it: the walk imports it only when it compiles).
+HAVE_NUMBA = importlib.util.find_spec("numba") is not None
 
 
 @dataclass(frozen=True)

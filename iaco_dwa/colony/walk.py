@@ -2,7 +2,8 @@
 
 The two walk back-ends give the same result bit for bit (same generator, same draws, same arithmetic):
 :func:`_walk_numpy` steps all ants at once with the precomputed neighbour table, :func:`_walk_loop` is the
-same steps as loops for numba. The numba kernels are compiled at their first call (``cache=True``).
+same steps as loops for numba. The compiled loops are those of :mod:`iaco_dwa.aot` when it is built, else
+numba's JIT, compiled at their first call (``cache=True``); numba is imported only when the JIT is needed.
 """
 
 from __future__ import annotations
@@ -11,7 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from iaco_dwa.colony.params import HAVE_NUMBA, _numba
+from iaco_dwa.aot import Kernel
+from iaco_dwa.colony.params import HAVE_NUMBA
 
 __all__: list[str] = []  # private to the colony; iaco_dwa.aco re-exports what tests use
 
@@ -134,13 +136,31 @@ def _walk_numpy(
         act = act[keep]
 
 
-def _jit(fn: Any) -> Any:
-    """A helper of :func:`_walk_loop` for numba, inlined into it when it is compiled (``inline="always"``: the
-    compiled walk is the one loop it was before the helpers were split out), or the function itself."""
-    return fn if _numba is None else _numba.njit(inline="always", cache=True, nogil=True)(fn)
+#: The helpers of :func:`_walk_loop`, made numba functions by :func:`inline_helpers`.
+_HELPERS = ("_start_loop", "_weigh_loop", "_pick_loop")
 
 
-@_jit
+def inline_helpers() -> None:
+    """Make the helpers of :func:`_walk_loop` numba functions that are inlined into it when it is compiled
+    (``inline="always"``: the compiled walk is the one loop it was before the helpers were split out). The
+    compiled walk finds them by name among this module's globals, so they are replaced there, once; before
+    that they are plain functions and this module imports no numba."""
+    import numba
+
+    g = globals()
+    for name in _HELPERS:
+        if not hasattr(g[name], "py_func"):  # not yet a numba function
+            g[name] = numba.njit(inline="always", cache=True, nogil=True)(g[name])
+
+
+def _njit(fn: Any) -> Any:
+    """numba's JIT of a kernel of this module (compiled at its first call, ``cache=True``)."""
+    import numba
+
+    inline_helpers()
+    return numba.njit(cache=True, nogil=True)(fn)
+
+
 def _start_loop(
     n: int,
     start: int,
@@ -165,7 +185,6 @@ def _start_loop(
     return visited, pos, act
 
 
-@_jit
 def _weigh_loop(
     w: np.ndarray, nbr: np.ndarray, visited: np.ndarray, a: int, p: int, c: np.ndarray
 ) -> tuple[float, int, int]:  # pragma: no cover - compiled by numba
@@ -190,7 +209,6 @@ def _weigh_loop(
     return tot, kg, last
 
 
-@_jit
 def _pick_loop(
     c: np.ndarray, u0: float, u1: float, q0: float, tot: float, kg: int, last: int
 ) -> int:  # pragma: no cover - compiled by numba
@@ -264,19 +282,15 @@ def _walk_loop(
         na = nn
 
 
-_walk_numba: Any = None
+_walk_numba = Kernel("walk", lambda: _njit(_walk_loop))
 
 
 def _get_walk(backend: str, backtrack: bool = False) -> Any:
     """The ant walk of ``backend`` with the 13 arguments of :func:`_walk_numpy`; ``backtrack``: the walk of
     ``dead_end="backtrack"``."""
-    global _walk_numba
     if backend == "numpy" or (backend == "auto" and not HAVE_NUMBA):
         fn: Any = _walk_numpy
     else:
-        assert _numba is not None
-        if _walk_numba is None:
-            _walk_numba = _numba.njit(cache=True, nogil=True)(_walk_loop)
         fn = _walk_numba
 
     def walk(*args: Any) -> None:
@@ -356,15 +370,11 @@ def _shortcut_loop(
         length[a] = (out - nd) * step[0] + nd * step[4]
 
 
-_shortcut_numba: Any = None
+_shortcut_numba = Kernel("shortcut", lambda: _njit(_shortcut_loop))
 
 
 def _get_shortcut(backend: str) -> Any:
     """The local search of ``shortcut=True`` for ``backend`` (numba-compiled unless ``"numpy"``)."""
-    global _shortcut_numba
     if backend == "numpy" or (backend == "auto" and not HAVE_NUMBA):
         return _shortcut_loop
-    if _shortcut_numba is None:
-        assert _numba is not None
-        _shortcut_numba = _numba.njit(cache=True, nogil=True)(_shortcut_loop)
     return _shortcut_numba

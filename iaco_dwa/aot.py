@@ -1,0 +1,239 @@
+"""The numba kernels compiled ahead of time into one extension module, so that no command pays for numba.
+
+Importing numba costs about 0.2 s and the first call of a cached ``@njit`` kernel another 0.3 s (its target
+context and the cached machine code are loaded): more than a whole ``iaco-dwa plan``. ``make setup`` runs
+``python -m iaco_dwa.aot``, which compiles the same Python loops with ``numba.pycc`` into
+``iaco_dwa/_aot_kernels*.so`` (a plain extension module: loading it imports no numba). The module records a
+hash of the kernels' source files (:data:`SOURCES`); :func:`load` uses it only when that hash matches the
+sources of this tree, and otherwise (not built, built from other sources, ``IACO_DWA_AOT=0``) every kernel is
+numba's JIT as before. Both compile the same code with the same types, so they give the same numbers bit for
+bit (``tests/test_aot.py``).
+
+The compiled code knows only the types of :data:`KERNELS`: an argument of another dtype, dimension or memory
+layout would be misread, so :class:`Kernel` checks every array argument and hands any other call to the JIT.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import os
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["KERNELS", "SOURCES", "Kernel", "build", "load", "source_key"]
+
+HERE = Path(__file__).resolve().parent
+MODULE = "_aot_kernels"
+#: The files whose code is compiled (and this one, which holds the signatures), relative to the package.
+SOURCES = ("aot.py", "_kernels.py", "colony/walk.py")
+
+#: name -> (module, function, result type, argument types). ``f8``/``i8``/``i4``/``b1``: float64, int64,
+#: int32, bool; ``[:]``/``[:,:]``: a C-contiguous array of one or two dimensions; ``gen``: a numpy Generator.
+KERNELS: dict[str, tuple[str, str, str, tuple[str, ...]]] = {
+    "walk": (
+        "iaco_dwa.colony.walk",
+        "_walk_loop",
+        "void",
+        (
+            "f8[:,:]",
+            "i4[:,:]",
+            "f8[:]",
+            "i8",
+            "i8",
+            "i8",
+            "f8",
+            "gen",
+            *("i8[:,:]",) * 2,
+            "f8[:]",
+            "i8[:]",
+            "b1[:]",
+            "b1",
+        ),
+    ),
+    "shortcut": (
+        "iaco_dwa.colony.walk",
+        "_shortcut_loop",
+        "void",
+        ("i8[:,:]", "i8[:,:]", "i8[:]", "b1[:]", "i4[:,:]", "f8[:]", "f8[:]", "i8[:]"),
+    ),
+    "reach": ("iaco_dwa._kernels", "_reach_py", "void", ("i4[:,:]", "i8", "b1[:]", "i8[:]")),
+    "segment_box_min": (
+        "iaco_dwa._kernels",
+        "_segment_box_min_py",
+        "f8",
+        ("f8", "f8", "f8", "f8", "f8[:,:]", "f8[:,:]", "f8"),
+    ),
+    "arc_point_min": (
+        "iaco_dwa._kernels",
+        "_arc_point_min_py",
+        "void",
+        ("b1[:]", *("f8[:]",) * 9, "f8[:,:]", "f8[:]"),
+    ),
+}
+
+_DTYPES = {
+    "f8": np.dtype(np.float64),
+    "i8": np.dtype(np.int64),
+    "i4": np.dtype(np.int32),
+    "b1": np.dtype(bool),
+}
+
+
+def source_key() -> int:
+    """A 56-bit hash of the bytes of :data:`SOURCES` (what the compiled module must have been built from)."""
+    h = hashlib.sha256()
+    for rel in SOURCES:
+        h.update((HERE / rel).read_bytes())
+    return int.from_bytes(h.digest()[:7], "little")
+
+
+_loaded: list[Any] = []
+
+
+def load() -> Any:
+    """The compiled module if it is built from this tree's sources and not switched off, else ``None``
+    (looked up once a process). ``IACO_DWA_AOT=0`` switches it off."""
+    if not _loaded:
+        mod = None
+        if os.environ.get("IACO_DWA_AOT", "1") != "0":
+            try:
+                mod = importlib.import_module(f"iaco_dwa.{MODULE}")
+            except ImportError:
+                mod = None
+            if mod is not None and mod.source_key() != source_key():
+                mod = None  # built from other sources: the JIT compiles these
+        _loaded.append(mod)
+    return _loaded[0]
+
+
+def _checks(args: tuple[str, ...]) -> tuple[tuple[int, Any, int], ...]:
+    """``(index, dtype, ndim)`` of each array argument (dtype ``None``: a numpy Generator)."""
+    out: list[tuple[int, Any, int]] = []
+    for i, a in enumerate(args):
+        if a == "gen":
+            out.append((i, None, 0))
+        elif "[" in a:
+            out.append((i, _DTYPES[a[:2]], a.count(":")))
+    return tuple(out)
+
+
+class Kernel:
+    """One kernel of :data:`KERNELS`: the compiled one for the arguments it was built for, else ``fallback()``
+    (numba's JIT of the same function, made at the first call that needs it)."""
+
+    __slots__ = ("_aot", "_checks", "_fallback", "_jit", "name")
+
+    def __init__(self, name: str, fallback: Callable[[], Callable[..., Any]]) -> None:
+        self.name = name
+        self._fallback = fallback
+        self._checks = _checks(KERNELS[name][3])
+        self._aot: Any = False  # False: not looked up yet
+        self._jit: Any = None
+
+    @property
+    def compiled(self) -> Callable[..., Any] | None:
+        """The ahead-of-time compiled function (``None`` when the module is not used)."""
+        if self._aot is False:
+            mod = load()
+            self._aot = None if mod is None else getattr(mod, self.name)
+        return self._aot
+
+    def jit(self) -> Callable[..., Any]:
+        """The fallback (made once)."""
+        if self._jit is None:
+            self._jit = self._fallback()
+        return self._jit
+
+    def fits(self, args: tuple[Any, ...]) -> bool:
+        """Whether every array argument has the dtype, dimensions and C layout the compiled code reads."""
+        for i, dt, nd in self._checks:
+            a = args[i]
+            if dt is None:
+                if type(a) is not np.random.Generator:
+                    return False
+            elif type(a) is not np.ndarray or a.dtype != dt or a.ndim != nd or not a.flags.c_contiguous:
+                return False
+        return True
+
+    def __call__(self, *args: Any) -> Any:
+        fn = self.compiled
+        if fn is not None and self.fits(args):
+            return fn(*args)
+        return self.jit()(*args)
+
+
+def _numba_type(spec: str, types: Any) -> Any:
+    if spec == "gen":
+        return types.NumPyRandomGeneratorType("gen")
+    base = {
+        "f8": types.float64,
+        "i8": types.int64,
+        "i4": types.int32,
+        "b1": types.boolean,
+        "void": types.void,
+    }[spec[:4] if spec == "void" else spec[:2]]
+    nd = spec.count(":")
+    return base if nd == 0 else types.Array(base, nd, "C")
+
+
+def build(out_dir: Path | None = None, verbose: bool = False) -> Path:
+    """Compile :data:`KERNELS` with ``numba.pycc`` into ``out_dir`` (default: the package); returns the file.
+
+    The module is built in a temporary folder and moved into place in one step, so a process that has the
+    old one loaded, or a second build running at the same time, never sees half a file.
+    """
+    import tempfile
+    import warnings
+
+    from numba import types
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # numba.pycc is "pending deprecation" in numba 0.57-0.68
+        from numba.pycc import CC
+
+    from iaco_dwa.colony import walk
+
+    walk.inline_helpers()
+    out_dir = HERE if out_dir is None else Path(out_dir)
+    key = source_key()
+    with tempfile.TemporaryDirectory(dir=out_dir, prefix=".aot-build-") as tmp:
+        cc = CC(MODULE)
+        cc.output_dir = tmp
+        cc.verbose = verbose
+        for name, (module, func, result, args) in KERNELS.items():
+            fn = getattr(importlib.import_module(module), func)
+            sig = _numba_type(result, types)(*(_numba_type(a, types) for a in args))
+            cc.export(name, sig)(fn)
+        cc.export("source_key", types.int64())(_constant(key))
+        cc.compile()
+        built = Path(tmp) / cc.output_file
+        target = out_dir / cc.output_file
+        os.replace(built, target)
+    return target
+
+
+def _constant(value: int) -> Callable[[], int]:
+    def source_key() -> int:
+        return value
+
+    return source_key
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m iaco_dwa.aot [DIR]``: build the compiled kernels (into the package by default)."""
+    import time
+
+    argv = sys.argv[1:] if argv is None else argv
+    t0 = time.perf_counter()
+    path = build(Path(argv[0]) if argv else None)
+    print(f"compiled kernels: {path} ({time.perf_counter() - t0:.1f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
