@@ -30,3 +30,19 @@ def benchmarks() -> Path:
         return benchmarks_dir()
     except ScenarioError as e:
         pytest.skip(str(e))
+
+
+@pytest.fixture(scope="session")
+def compiled_kernels() -> object:
+    """The ahead-of-time compiled kernels of :mod:`iaco_dwa.aot`, built into the package first if they are not
+    (``make setup`` builds them; a build here takes ~10-20 s)."""
+    from iaco_dwa import aot
+
+    mod = aot.load()
+    if mod is None:
+        assert os.environ.get("IACO_DWA_AOT", "1") != "0", "the tests need the compiled kernels: unset IACO_DWA_AOT"
+        aot.build()
+        aot._loaded.clear()
+        mod = aot.load()
+    assert mod is not None, "the compiled kernels were built but do not load"
+    return mod

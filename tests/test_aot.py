@@ -1,0 +1,131 @@
+"""The kernels compiled ahead of time (:mod:`iaco_dwa.aot`) compute what numba's JIT of the same loops computes,
+bit for bit; a call they were not built for goes to the JIT; a module built from other sources is not used."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from iaco_dwa import aot
+from iaco_dwa._kernels import arc_point_min, reach, segment_box_min
+from iaco_dwa.benchmarks import classic_20x20
+from iaco_dwa.colony.walk import _shortcut_numba, _walk_numba
+from iaco_dwa.grid import GridMap
+from iaco_dwa.gridgraph import STEP, GridGraph
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _walk_args(n_ants: int, seed: int) -> tuple[Any, ...]:
+    graph = GridGraph.build(classic_20x20())
+    n = graph.n
+    rng = np.random.default_rng(seed)
+    w = rng.uniform(0.0, 1.0, (n, 8)) * (graph.nbr >= 0)
+    buffers = (
+        np.full((n_ants, n), -1, dtype=np.int64),
+        np.full((n_ants, n), -1, dtype=np.int64),
+        np.zeros(n_ants),
+        np.zeros(n_ants, dtype=np.int64),
+        np.zeros(n_ants, dtype=bool),
+    )
+    return (w, graph.nbr, STEP * 0.5, 0, n - 1, n_ants, 0.4, np.random.default_rng(seed), *buffers)
+
+
+@pytest.mark.parametrize("backtrack", [False, True])
+def test_compiled_walk_and_shortcut_equal_the_jit(compiled_kernels: Any, backtrack: bool) -> None:
+    a, b = _walk_args(30, 4), _walk_args(30, 4)
+    compiled_kernels.walk(*a, backtrack)
+    _walk_numba.jit()(*b, backtrack)
+    for x, y in zip(a, b, strict=True):
+        if isinstance(x, np.ndarray):
+            assert x.dtype == y.dtype and np.array_equal(x, y)
+    assert a[7].random() == b[7].random()  # the same number of draws taken from the generator
+    assert a[12].any()  # some ants arrived: the shortcut below has paths to cut
+    pos_a, pos_b = np.full(a[0].shape[0], -1, dtype=np.int64), np.full(a[0].shape[0], -1, dtype=np.int64)
+    compiled_kernels.shortcut(a[8], a[9], a[11], a[12], a[1], a[2], a[10], pos_a)
+    _shortcut_numba.jit()(b[8], b[9], b[11], b[12], b[1], b[2], b[10], pos_b)
+    for x, y in zip(a[8:], b[8:], strict=True):
+        assert np.array_equal(x, y)
+
+
+def test_compiled_clearance_kernels_equal_the_jit(compiled_kernels: Any) -> None:
+    rng = np.random.default_rng(11)
+    lo = rng.uniform(0, 10, (300, 2))
+    hi = lo + rng.uniform(0.05, 0.5, (300, 2))
+    for _ in range(300):
+        p, q = rng.uniform(0, 10, 2), rng.uniform(0, 10, 2)
+        cap = float(rng.choice([1e300, 0.3]))
+        args = (float(p[0]), float(p[1]), float(q[0]), float(q[1]), lo, hi, cap)
+        assert compiled_kernels.segment_box_min(*args) == segment_box_min.jit()(*args)  # exactly
+    n, m = 40, 200
+    curved = rng.uniform(size=n) < 0.7
+    vec = [rng.uniform(-2, 2, n) for _ in range(9)]
+    pts = rng.uniform(-3, 3, (m, 2))
+    out_a, out_b = np.empty(n), np.empty(n)
+    compiled_kernels.arc_point_min(curved, *vec, pts, out_a)
+    arc_point_min.jit()(curved, *vec, pts, out_b)
+    assert np.array_equal(out_a, out_b)
+
+
+def test_compiled_reach_equals_scipys_search(compiled_kernels: Any) -> None:
+    rng = np.random.default_rng(2)
+    for trial in range(5):
+        occ = rng.uniform(size=(30, 40)) < 0.3
+        occ[14:17, 19:22] = False
+        graph = GridGraph.build(GridMap(occ), corner_cutting=bool(trial % 2))
+        src = int(graph.index[15, 20])
+        a, b = np.zeros(graph.n, dtype=bool), np.zeros(graph.n, dtype=bool)
+        compiled_kernels.reach(graph.nbr, src, a, np.empty(graph.n, dtype=np.int64))
+        reach.jit()(graph.nbr, src, b, np.empty(graph.n, dtype=np.int64))
+        assert np.array_equal(a, b) and 1 < a.sum() < graph.n
+
+
+def test_a_call_the_module_was_not_built_for_goes_to_the_jit(compiled_kernels: Any) -> None:
+    rng = np.random.default_rng(5)
+    lo = rng.uniform(0, 10, (50, 2))
+    hi = lo + 0.3
+    args = (1.0, 2.0, 7.0, 3.0)
+    assert segment_box_min.fits((*args, lo, hi, 1e300))
+    for bad in (np.asfortranarray(lo), lo.astype(np.float32), np.hstack([lo, lo])[:, ::2], lo.reshape(-1)):
+        assert not segment_box_min.fits((*args, bad, hi, 1e300))
+    # a Fortran-ordered copy is not what the compiled code reads: the JIT answers, with the same number
+    assert segment_box_min(*args, np.asfortranarray(lo), hi, 1e300) == segment_box_min(*args, lo, hi, 1e300)
+    walk_args = _walk_args(3, 0)
+    assert _walk_numba.fits((*walk_args, False))
+    legacy = np.random.RandomState(0)
+    assert not _walk_numba.fits((*walk_args[:7], legacy, *walk_args[8:], False))
+
+
+def test_a_module_built_from_other_sources_is_not_used(compiled_kernels: Any, monkeypatch) -> None:
+    assert compiled_kernels.source_key() == aot.source_key()
+    monkeypatch.setattr(aot, "_loaded", [])
+    monkeypatch.setattr(aot, "source_key", lambda: compiled_kernels.source_key() + 1)
+    assert aot.load() is None
+    monkeypatch.setattr(aot, "_loaded", [])
+    monkeypatch.setenv("IACO_DWA_AOT", "0")
+    monkeypatch.undo()
+    assert aot.load() is compiled_kernels
+
+
+def _plan(algo: str, env: dict[str, str], tmp_path: Path) -> list[str]:
+    m = tmp_path / "classic.txt"
+    np.savetxt(m, classic_20x20().occupancy.astype(int), fmt="%d")
+    cmd = [sys.executable, "-m", "experiments.cli", "plan", "--map", str(m), "--start", "0,0", "--goal", "19,19"]
+    out = subprocess.run([*cmd, "--algo", algo], cwd=ROOT, env=env, capture_output=True, text=True, check=True)
+    return [line.rsplit(maxsplit=1)[0] for line in out.stdout.splitlines()]  # without the time column
+
+
+@pytest.mark.parametrize("algo", ["iaco", "iaco-bt", "iaco-ls"])
+def test_plan_prints_the_same_with_and_without_the_compiled_kernels(
+    compiled_kernels: Any, algo: str, tmp_path: Path
+) -> None:
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH")) if p)}
+    with_aot = _plan(algo, {**env, "IACO_DWA_AOT": "1"}, tmp_path)
+    jit = _plan(algo, {**env, "IACO_DWA_AOT": "0"}, tmp_path)
+    assert with_aot == jit and len(with_aot) == 4
