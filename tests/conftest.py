@@ -40,7 +40,9 @@ def compiled_kernels() -> object:
 
     mod = aot.load()
     if mod is None:
-        assert os.environ.get("IACO_DWA_AOT", "1") != "0", "the tests need the compiled kernels: unset IACO_DWA_AOT"
+        assert os.environ.get("IACO_DWA_AOT", "1") != "0", (
+            "the tests need the compiled kernels: unset IACO_DWA_AOT"
+        )
         aot.build()
         aot._loaded.clear()
         mod = aot.load()

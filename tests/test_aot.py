@@ -107,8 +107,10 @@ def test_a_module_built_from_other_sources_is_not_used(compiled_kernels: Any, mo
     monkeypatch.setattr(aot, "_loaded", [])
     monkeypatch.setattr(aot, "source_key", lambda: compiled_kernels.source_key() + 1)
     assert aot.load() is None
+    monkeypatch.undo()
     monkeypatch.setattr(aot, "_loaded", [])
     monkeypatch.setenv("IACO_DWA_AOT", "0")
+    assert aot.load() is None  # switched off
     monkeypatch.undo()
     assert aot.load() is compiled_kernels
 
@@ -116,8 +118,21 @@ def test_a_module_built_from_other_sources_is_not_used(compiled_kernels: Any, mo
 def _plan(algo: str, env: dict[str, str], tmp_path: Path) -> list[str]:
     m = tmp_path / "classic.txt"
     np.savetxt(m, classic_20x20().occupancy.astype(int), fmt="%d")
-    cmd = [sys.executable, "-m", "experiments.cli", "plan", "--map", str(m), "--start", "0,0", "--goal", "19,19"]
-    out = subprocess.run([*cmd, "--algo", algo], cwd=ROOT, env=env, capture_output=True, text=True, check=True)
+    cmd = [
+        sys.executable,
+        "-m",
+        "experiments.cli",
+        "plan",
+        "--map",
+        str(m),
+        "--start",
+        "0,0",
+        "--goal",
+        "19,19",
+    ]
+    out = subprocess.run(
+        [*cmd, "--algo", algo], cwd=ROOT, env=env, capture_output=True, text=True, check=True
+    )
     return [line.rsplit(maxsplit=1)[0] for line in out.stdout.splitlines()]  # without the time column
 
 
@@ -125,7 +140,10 @@ def _plan(algo: str, env: dict[str, str], tmp_path: Path) -> list[str]:
 def test_plan_prints_the_same_with_and_without_the_compiled_kernels(
     compiled_kernels: Any, algo: str, tmp_path: Path
 ) -> None:
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH")) if p)}
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH")) if p),
+    }
     with_aot = _plan(algo, {**env, "IACO_DWA_AOT": "1"}, tmp_path)
     jit = _plan(algo, {**env, "IACO_DWA_AOT": "0"}, tmp_path)
     assert with_aot == jit and len(with_aot) == 4

@@ -51,3 +51,22 @@ def test_a_planner_name_resolves_without_importing_its_agent_until_made() -> Non
     code = "from sim.planners import BUILTIN\nassert list(BUILTIN)[:2] == ['iaco-dwa', 'astar-dwa']"
     assert _imported_after(code) == []  # names and descriptions only: no numpy/scipy/numba agent yet
     assert _imported_after(code + "\nimport sim.agents.idwa") != []  # the probe sees an agent's imports
+
+
+def test_plan_imports_neither_numba_nor_scipy(compiled_kernels: object, tmp_path: Path) -> None:
+    """With the kernels compiled ahead of time (iaco_dwa/aot.py) a plan needs neither numba nor scipy."""
+    import numpy as np
+
+    from iaco_dwa.benchmarks import classic_20x20
+
+    m = tmp_path / "classic.txt"
+    np.savetxt(m, classic_20x20().occupancy.astype(int), fmt="%d")
+
+    def plan(algo: str) -> list[str]:
+        args = ["plan", "--map", str(m), "--start", "0,0", "--goal", "19,19", "--algo", algo]
+        quiet = "import contextlib, io\nfrom experiments.cli import main\nwith contextlib.redirect_stdout(io.StringIO()):"
+        return _imported_after(f"{quiet}\n    assert main({args!r}) == 0")
+
+    for algo in ("iaco", "iaco-ls"):
+        assert [x for x in plan(algo) if x in ("scipy", "numba", "matplotlib", "mujoco")] == []
+    assert "scipy" in plan("astar")  # the probe sees them where a planner needs them: A* searches with scipy
