@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 
-import cv2
 import numpy as np
 
 from iaco_dwa.errors import ParameterError
@@ -52,6 +51,8 @@ def grid_from_points(
     for label, v in (("close_radius", close_radius), ("inflate_radius", inflate_radius)):
         if not (math.isfinite(v) and v >= 0):
             raise ParameterError(f"{label} must be >= 0 m, got {v!r}")
+    import cv2  # here: only a scenario with ``mapping`` needs OpenCV (~0.05 s to import)
+
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
     pts = pts[np.isfinite(pts).all(axis=1)]
     k = max(1, round(like.resolution / image_resolution))  # pixels per cell side

@@ -17,8 +17,6 @@ from iaco_dwa.errors import IacoDwaError
 from iaco_dwa.grid import GridMap
 from sim.agents import Action, Observation
 from sim.agents.planning import route_waypoints
-from sim.log.common import BASE_FRAME, WORLD_FRAME
-from sim.log.scene import LASER_FRAME
 from sim.moving import MovingContact
 from sim.overlay import PREDICT_S
 from sim.scenarios import Scenario
@@ -83,6 +81,7 @@ def open_log(
     sub-goal (the first one highlighted), the goal with its tolerance, the robot's footprint and its fixed
     frames (``base_link -> laser``, ``base_link -> head_camera``, read from ``model``), and the start event."""
     from sim.log import EpisodeLog
+    from sim.log.common import BASE_FRAME
 
     logger = EpisodeLog(path, meta)
     logger.grid(0.0, plan_grid)
@@ -109,6 +108,7 @@ def robot_frames(model: Any) -> list[tuple[str, np.ndarray, np.ndarray]]:
     model: ``laser`` at the site ``scan_origin`` (where the range ring casts, axes as base_link's, so the
     scan's bearings hold), ``head_camera`` at the camera ``head`` in the optical convention (z forward, x
     right, y down: MuJoCo's camera looks along -z with y up, hence a half turn about its x axis)."""
+    from sim.log.scene import LASER_FRAME
     from sim.robot import robot_prefix
 
     prefix = robot_prefix(model)
@@ -195,6 +195,9 @@ def log_tick(
 ) -> None:  # fmt: skip
     """Log one control tick; ``before`` is the behaviour that drove the tick before (an event on a change);
     ``route`` the waypoints driven (start, key nodes, goal), whose sub-goals are logged again on a switch."""
+    from sim.log.common import BASE_FRAME, WORLD_FRAME  # here: an episode without a log imports no MCAP
+    from sim.log.scene import LASER_FRAME
+
     x, y, yaw = obs.pose
     logger.pose(t, x, y, yaw, obs.velocity[0], obs.velocity[1])
     for child, xyz, quat in getattr(logger, "robot_frames", []):

@@ -23,20 +23,21 @@ one line on the command line, exit code 2).
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import importlib
 import importlib.util
 import inspect
 import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from importlib import metadata
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from iaco_dwa.errors import ParameterError, ScenarioError
 from iaco_dwa.limits import check_limits
 from iaco_dwa.params import replace_checked
+
+if TYPE_CHECKING:
+    from importlib import metadata
 
 __all__ = [
     "BUILTIN",
@@ -159,6 +160,8 @@ BUILTIN: dict[str, PlannerEntry] = _builtins()
 
 def entry_point_planners() -> dict[str, metadata.EntryPoint]:
     """The planners other distributions declare in the entry-point group :data:`ENTRY_POINT_GROUP`."""
+    from importlib import metadata  # here: a built-in planner needs no look-up of installed distributions
+
     return {ep.name: ep for ep in metadata.entry_points(group=ENTRY_POINT_GROUP)}
 
 
@@ -192,6 +195,8 @@ def _load_file(path_text: str, spec: str) -> Any:
         return _FILE_MODULES[p]
     if not p.is_file():
         raise PlannerError(f"planner {spec!r}: no such file {path_text}")
+    import hashlib
+
     name = f"iaco_dwa_planner_{p.stem}_{hashlib.sha256(str(p).encode()).hexdigest()[:8]}"
     mspec = importlib.util.spec_from_file_location(name, p)
     if mspec is None or mspec.loader is None:
