@@ -214,9 +214,7 @@ class GridMap:
         d = np.arange(-k, k + 1)
         gap = np.maximum(np.abs(d) * res - h, 0.0)
         kernel = np.hypot(gap[:, None], gap[None, :]) < radius
-        from scipy import ndimage  # here, not at the top: a quarter of a second a command need not pay
-
-        out = ndimage.binary_dilation(occ, structure=kernel) if occ.any() else occ.copy()
+        out = dilate_rows(occ, kernel) if occ.any() else occ.copy()
         if edges:
             rows = (np.arange(self.height) + 0.5) * res
             cols = (np.arange(self.width) + 0.5) * res
@@ -332,6 +330,34 @@ class GridMap:
         lines = ["type octile", f"height {self.height}", f"width {self.width}", "map"]
         lines += ["".join("@" if v else "." for v in row) for row in self.occupancy]
         return "\n".join(lines) + "\n"
+
+
+def dilate_rows(occ: np.ndarray, kernel: np.ndarray) -> np.ndarray:
+    """``scipy.ndimage.binary_dilation(occ, structure=kernel)`` (outside the map free) for a symmetric kernel
+    ``(2k+1, 2k+1)`` whose every row is one run of cells centred on the middle column (a disc, as in
+    :meth:`GridMap.inflate`): the map is dilated along its rows by each run's half-width, and every kernel row
+    ORs its row-dilated map shifted by its offset. The same cells as scipy's, in ``O(cells x k)``, without
+    importing ``scipy.ndimage`` (0.05-0.3 s)."""
+    k = kernel.shape[0] // 2
+    half = kernel.sum(axis=1) // 2
+    if kernel.shape != (2 * k + 1, 2 * k + 1) or any(
+        kernel[i].any() and not (kernel[i].sum() == 2 * r + 1 and kernel[i, k - r : k + r + 1].all())
+        for i, r in enumerate(half)
+    ):
+        raise ValueError("dilate_rows: every kernel row must be one centred run of cells")
+    h, w = occ.shape
+    pad = np.zeros((h + 2 * k, w + 2 * k), dtype=bool)
+    pad[k : k + h, k : k + w] = occ
+    grown, by_half = pad.copy(), {0: pad}
+    for r in range(1, int(half.max()) + 1):  # grown: pad dilated along its rows by r cells either way
+        grown[:, r:] |= pad[:, :-r]
+        grown[:, :-r] |= pad[:, r:]
+        by_half[r] = grown.copy()
+    out = np.zeros((h, w), dtype=bool)
+    for i, r in enumerate(half):
+        if kernel[i].any():
+            out |= by_half[int(r)][i : i + h, k : k + w]
+    return out
 
 
 def segment_box_distances(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:

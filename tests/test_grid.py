@@ -166,3 +166,26 @@ def test_segment_inside_an_obstacle_block_has_zero_clearance() -> None:
     g = GridMap.from_strings([".....", ".@@@.", ".@@@.", ".@@@.", "....."])
     # both ends inside the block: interior cells are not in the boundary index, the end test catches it
     assert g.segment_clearance((2.4, 2.4), (2.6, 2.6), edges=False) == 0.0
+
+
+def test_inflation_dilates_exactly_as_scipy() -> None:
+    """GridMap.inflate's own dilation (no scipy.ndimage import) marks the cells scipy's binary_dilation does."""
+    from scipy import ndimage
+
+    from iaco_dwa.grid import dilate_rows
+
+    rng = np.random.default_rng(3)
+    for trial in range(60):
+        h, w = (int(v) for v in rng.integers(1, 40, 2))
+        occ = rng.uniform(size=(h, w)) < rng.choice([0.01, 0.05, 0.3])
+        res = float(rng.choice([0.05, 0.1, 0.5, 1.0]))
+        radius = float(rng.uniform(0.01, 6.0)) * res
+        k = int(np.ceil(radius / res)) + 1
+        gap = np.maximum(np.abs(np.arange(-k, k + 1)) * res - res / 2, 0.0)
+        kernel = np.hypot(gap[:, None], gap[None, :]) < radius
+        assert np.array_equal(dilate_rows(occ, kernel), ndimage.binary_dilation(occ, structure=kernel)), trial
+        g = GridMap(occ, resolution=res)
+        out = g.inflate(radius, edges=False).occupancy
+        assert np.array_equal(out, ndimage.binary_dilation(occ, structure=kernel) if occ.any() else occ)
+    with pytest.raises(ValueError, match="centred run"):
+        dilate_rows(np.ones((3, 3), bool), np.eye(3, dtype=bool))
