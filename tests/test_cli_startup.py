@@ -23,8 +23,8 @@ HEAVY = (
 )
 
 
-def _imported_after(code: str) -> list[str]:
-    probe = f"import sys\n{code}\nprint(','.join(m for m in {HEAVY!r} if m in sys.modules))"
+def _imported_after(code: str, modules: tuple[str, ...] = HEAVY) -> list[str]:
+    probe = f"import sys\n{code}\nprint(','.join(m for m in {modules!r} if m in sys.modules))"
     env = {
         **os.environ,
         "PYTHONPATH": os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH")) if p),
@@ -70,3 +70,15 @@ def test_plan_imports_neither_numba_nor_scipy(compiled_kernels: object, tmp_path
     for algo in ("iaco", "iaco-ls"):
         assert [x for x in plan(algo) if x in ("scipy", "numba", "matplotlib", "mujoco")] == []
     assert "scipy" in plan("astar")  # the probe sees them where a planner needs them: A* searches with scipy
+
+
+def test_an_episode_without_log_imports_neither_numba_nor_mcap(compiled_kernels: object) -> None:
+    """The carton room (no --log, no mapping, no video): numba, the MCAP/protobuf log modules, OpenCV and
+    scipy.ndimage stay unimported (the compiled kernels, the lazy imports of sim/outputs and sim/mapping, and
+    GridMap.inflate's own dilation)."""
+    code = (
+        "import contextlib, io\nfrom experiments.cli import main\nwith contextlib.redirect_stdout(io.StringIO()):\n"
+        "    main(['run', 'carton_room', '--quiet'])"
+    )
+    out = _imported_after(code, ("numba", "mcap", "google.protobuf", "cv2", "scipy.ndimage", "sim.episode"))
+    assert out == ["sim.episode"]  # the probe sees the episode it ran, and nothing of the rest
