@@ -147,3 +147,14 @@ def test_plan_prints_the_same_with_and_without_the_compiled_kernels(
     with_aot = _plan(algo, {**env, "IACO_DWA_AOT": "1"}, tmp_path)
     jit = _plan(algo, {**env, "IACO_DWA_AOT": "0"}, tmp_path)
     assert with_aot == jit and len(with_aot) == 4
+
+
+def test_the_makefile_rebuilds_the_module_when_a_compiled_source_changes() -> None:
+    """Every module a kernel comes from is hashed (SOURCES), and the Makefile's rule depends on exactly those."""
+    sources = {f"iaco_dwa/{rel}" for rel in aot.SOURCES}
+    for module, *_ in aot.KERNELS.values():
+        assert module.replace(".", "/") + ".py" in sources, module
+    rule = next(
+        line for line in (ROOT / "Makefile").read_text().splitlines() if line.startswith("$(KERNELS):")
+    )
+    assert set(rule.split(":", 1)[1].split()) - {"$(STAMP)"} == sources
