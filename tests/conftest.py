@@ -36,6 +36,8 @@ def benchmarks() -> Path:
 def compiled_kernels() -> object:
     """The ahead-of-time compiled kernels of :mod:`iaco_dwa.aot`, built into the package first if they are not
     (``make setup`` builds them; a build here takes ~10-20 s)."""
+    import importlib
+
     from iaco_dwa import aot
 
     mod = aot.load()
@@ -44,6 +46,7 @@ def compiled_kernels() -> object:
             "the tests need the compiled kernels: unset IACO_DWA_AOT"
         )
         aot.build()
+        importlib.invalidate_caches()  # the folder listing the import system keeps may predate the file
         aot._loaded.clear()
         mod = aot.load()
     assert mod is not None, "the compiled kernels were built but do not load"
