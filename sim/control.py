@@ -199,6 +199,20 @@ class WheelPID:
             out[k] = u
         return np.array(out)
 
+    def native_layout(self) -> tuple[list[int], list[int], list[float], list[float]]:
+        """``(dofs, actuators, lo, hi)`` of (left, right): what :mod:`sim.native` needs to run :meth:`update`."""
+        return self._dof_list, self._act_list, self._lo_list, self._hi_list
+
+    def native_state(self) -> tuple[list[float], list[float], list[float | None]]:
+        """``(target, integral, last)`` of (left, right): the state :meth:`update` reads (``last`` None before
+        the first update), handed to the native loop before a tick (:mod:`sim.native`)."""
+        return self._target_list, self._integral_list, self._last
+
+    def load_native_state(self, integral: list[float], last: list[float | None]) -> None:
+        """Take back the integral and the last measurement after the native loop ran :meth:`update`'s steps."""
+        self._integral_list = [float(integral[0]), float(integral[1])]
+        self._last = [last[0], last[1]]
+
     def step(self, model: Any, data: Any, nstep: int = 1) -> None:
         """Advance the physics ``nstep`` steps with a PID update before each (one control period: 50).
 
@@ -210,3 +224,8 @@ class WheelPID:
         for _ in range(nstep):
             self.update(m, d)
             mujoco.mj_step(m, d)
+
+
+#: The update the native loop reproduces (:mod:`sim.native`): a ``WheelPID`` whose ``update`` is another
+#: function (a subclass's, a wrapper, a patch) runs in the Python loop.
+PYTHON_UPDATE = WheelPID.update

@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import collections
 import math
+import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -19,7 +21,7 @@ from dm_env import specs
 
 from iaco_dwa.errors import ParameterError
 from iaco_dwa.limits import WHY_DISTANCE, WHY_TIME, check_limits, limited
-from sim.control import WheelPID
+from sim.control import PYTHON_UPDATE, WheelPID
 from sim.faults import EpisodeHook
 from sim.robot import QBot, RobotParams
 from sim.scenarios import Scenario
@@ -38,6 +40,10 @@ WHY_PHYSICS_DT = "5x finer to 5x coarser than the 2 ms the wheel PID and the con
 #: Why ``episode.control_dt`` lies in [1 ms, 1 s]: the range ring and the DWA run once a period; at 1 s the
 #: robot drives 0.7 m blind between two decisions, more than its 0.35 m body.
 WHY_CONTROL_DT = "at 1 s the robot drives 0.7 m blind between two decisions, twice its body"
+#: The environment variable that chooses the physics loop (``native`` or ``python``, see NavigationPhysics).
+STEPPING_ENV = "IACO_DWA_STEPPING"
+#: The contact check the native loop reproduces (taken when this module is imported, before any patch).
+_TOUCHING = QBot.touching_obstacle
 PARAM_GROUPS = frozenset(
     {"aco", "dwa", "subgoal", "follower", "robot", "scan", "agent", "episode", "fault", "moving", "planner"}
 )
@@ -89,6 +95,12 @@ class NavigationPhysics(dm_mujoco.Physics):
     """A dm_control Physics whose ``step`` runs the wheel PID before every MuJoCo step.
 
     A frame hook (for video) may be called every ``hook_every`` steps.
+
+    Two loops give the same steps bit for bit: ``native`` (the default) makes a control tick one
+    ``mj_step(model, data, nstep)`` call with the PID and the contact check in MuJoCo's control callback
+    (:mod:`sim.native`); ``python`` runs them here, one Python call each per step. ``stepping`` chooses
+    ("" takes ``$IACO_DWA_STEPPING``, else ``native``); ``native`` falls back to the Python loop, saying why in
+    ``python_reason``, where the callback cannot stand in for it (:meth:`_python_reason`).
     """
 
     wheels: WheelPID | None = None
@@ -100,22 +112,66 @@ class NavigationPhysics(dm_mujoco.Physics):
     #: Simulated time [s] of the first physics step at which ``contact_check`` held, or None. Checked on every
     #: step, not once a control tick: a graze shorter than a tick (0.1 s) would otherwise go unseen.
     first_contact: float | None = None
+    #: ``native``, ``python`` or "" (``$IACO_DWA_STEPPING``, else ``native``): see the class docstring.
+    stepping: str = ""
+    #: Why the last ``step`` ran in the Python loop ("" if it ran natively).
+    python_reason: str = ""
+    _stepper: Any = None
 
     def step(self, nstep: int = 1) -> None:
+        with self.check_invalid_state():
+            why = self._python_reason()
+            if not why and not self._native_stepper().tick(self, nstep):
+                why = "another mjcb_control callback is installed"
+            self.python_reason = why
+            if why:
+                self._python_step(nstep)
+
+    def _python_step(self, nstep: int) -> None:
         m, d = self.model.ptr, self.data.ptr
         wheels, hook, every = self.wheels, self.hook, self.hook_every
         check = self.contact_check if self.first_contact is None else None
-        with self.check_invalid_state():
-            for _ in range(nstep):
-                if wheels is not None:
-                    wheels.update(m, d)
-                mujoco.mj_step(m, d)
-                self._count += 1
-                if check is not None and check():
-                    self.first_contact = float(d.time)
-                    check = None
-                if hook is not None and every and self._count % every == 0:
-                    hook(m, d)
+        for _ in range(nstep):
+            if wheels is not None:
+                wheels.update(m, d)
+            mujoco.mj_step(m, d)
+            self._count += 1
+            if check is not None and check():
+                self.first_contact = float(d.time)
+                check = None
+            if hook is not None and every and self._count % every == 0:
+                hook(m, d)
+
+    def _python_reason(self) -> str:
+        """Why this step must run in the Python loop, or "": the native loop reproduces exactly
+        :meth:`WheelPID.update` and :meth:`QBot.touching_obstacle` of this physics's data."""
+        mode = self.stepping or os.environ.get(STEPPING_ENV, "") or "native"
+        if mode not in ("native", "python"):
+            where = "NavigationPhysics.stepping" if self.stepping else f"${STEPPING_ENV}"
+            raise ParameterError(f"{where} must be 'native' or 'python', got {mode!r}")
+        if mode == "python":
+            return "stepping is 'python'"
+        if self.wheels is not None and type(self.wheels).update is not PYTHON_UPDATE:
+            return "WheelPID.update is replaced"
+        check = self.contact_check
+        if check is not None and not (
+            getattr(check, "__func__", None) is _TOUCHING
+            and getattr(check.__self__, "data", None) is self.data.ptr  # type: ignore[attr-defined]
+        ):
+            return "the contact check is not QBot.touching_obstacle of this data"
+        try:
+            from sim.native import native_problem
+        except ModuleNotFoundError as e:  # numba is a dependency, but the planners run without it too
+            return f"the native loop needs numba ({e})"
+        return native_problem(self.model.ptr)
+
+    def _native_stepper(self) -> Any:
+        from sim.native import NativeStepper
+
+        d = self.data.ptr
+        if self._stepper is None or self._stepper.data is not d:
+            self._stepper = NativeStepper(self.model.ptr, d)
+        return self._stepper
 
 
 class NavigationTask(control.Task):
