@@ -361,24 +361,22 @@ class NativeStepper:
         return int(self._ints[CALLS])
 
     def _load_pid(self, wheels: Any) -> None:
+        """The PID's state, gains and time step into the slot (ints DOF..HAS_LAST and floats TARGET..DT are
+        contiguous: one assignment each)."""
         dof, act, lo, hi = wheels.native_layout()
         target, integral, last = wheels.native_state()
-        ints, row = self._ints, self._row
-        ints[PID] = 1
-        ints[DOF : DOF + 2], ints[ACT : ACT + 2] = dof, act
-        ints[HAS_LAST : HAS_LAST + 2] = [v is not None for v in last]
-        row[TARGET : TARGET + 2], row[INTEGRAL : INTEGRAL + 2] = target, integral
-        row[LAST : LAST + 2] = [0.0 if v is None else v for v in last]
-        row[LO : LO + 2], row[HI : HI + 2] = lo, hi
         g = wheels.gains
-        row[KP], row[KI], row[KD] = g.kp, g.ki, g.kd
-        row[DT] = float(self.model.opt.timestep)
+        self._ints[PID] = 1
+        self._ints[DOF : HAS_LAST + 2] = [*dof, *act, last[0] is not None, last[1] is not None]
+        self._row[TARGET : DT + 1] = [*target, *integral, 0.0 if last[0] is None else last[0],
+                                      0.0 if last[1] is None else last[1], *lo, *hi, g.kp, g.ki, g.kd,
+                                      self.model.opt.timestep]  # fmt: skip
 
     def _save_pid(self, wheels: Any) -> None:
-        ints, row = self._ints, self._row
-        has = ints[HAS_LAST : HAS_LAST + 2].tolist()
-        last = [v if h else None for v, h in zip(row[LAST : LAST + 2].tolist(), has, strict=True)]
-        wheels.load_native_state(row[INTEGRAL : INTEGRAL + 2].tolist(), last)
+        """The integral and the last measurement back into ``wheels``."""
+        h0, h1 = self._ints[HAS_LAST : HAS_LAST + 2].tolist()
+        i0, i1, l0, l1 = self._row[INTEGRAL : LAST + 2].tolist()
+        wheels.load_native_state([i0, i1], [l0 if h0 else None, l1 if h1 else None])
 
     def _load_check(self, qbot: Any) -> None:
         if qbot is None:
@@ -387,7 +385,7 @@ class NativeStepper:
         if self._kind_of is not qbot:
             self._kind = np.asarray(qbot._geom_kind, dtype=np.int8)  # 1 robot, 2 floor, 0 other
             self._kind_of = qbot
-        self._ints[KIND], self._ints[NGEOM] = self._kind.ctypes.data, len(self._kind)
+            self._ints[KIND], self._ints[NGEOM] = self._kind.ctypes.data, len(self._kind)
         self._ints[CHECK] = CHECKING
 
     def _run(self, nstep: int) -> float | None:

@@ -3,15 +3,18 @@
 Run: ``python -m experiments.bench rtf`` (writes ``runs/bench/rtf.md``; part of ``make bench``).
 
 - **Real-time factor as a ratio** (issue 17): the carton-room episode (its default planner, no log, no video)
-  and raw ``mj_step`` of *the same model* from the episode's own start state, measured in alternating
-  blocks in one process, so that the ratio ``episode RTF / mj_step RTF`` shows a regression as a number on a
-  shared, noisy machine (the issue's target: >= 0.6).
-- **Per-tick split**: one more episode with timers around ``mj_step``, the wheel PID
-  (:meth:`sim.control.WheelPID.update`), the per-step contact check
-  (:meth:`sim.robot.QBot.touching_obstacle`), the rest of ``env.step`` (scan, task, observation) and the
-  agent's ``act``; what is left of the loop (trace, clearance, progress) is the remainder. The timers add a
-  little (a ``perf_counter`` pair per call); the table gives the instrumented episode's wall time next to the
-  plain one.
+  in the native physics loop (a tick is one ``mj_step`` call, the wheel PID and the contact check in MuJoCo's
+  control callback, :mod:`sim.native`) and in the Python loop (``IACO_DWA_STEPPING=python``), and raw
+  ``mj_step`` of *the same model* from the episode's own start state, measured in alternating blocks in one
+  process, so that the ratio ``episode RTF / mj_step RTF`` shows a regression as a number on a shared, noisy
+  machine (the issue's target: >= 0.6). Both loops give the same episode bit for bit.
+- **Per-tick split** of each loop: one more episode with timers around ``mj_step``, the rest of
+  ``NavigationPhysics.step``, the wheel PID (:meth:`sim.control.WheelPID.update`) and the per-step contact check
+  (:meth:`sim.robot.QBot.touching_obstacle`) of the Python loop (inside ``mj_step`` in the native one), the
+  rest of ``env.step`` (scan, task, observation) and the agent's ``act``; what is left of the loop (trace,
+  clearance, progress) is the remainder. The timers add a little (a ``perf_counter`` pair per call).
+- **The physics alone**: ``NavigationPhysics.step`` a tick in each loop against raw ``mj_step``, from the
+  episode's start state.
 - **Start-up**: whole-process wall time of ``iaco-dwa --help``, ``iaco-dwa plan`` on the classic 20x20 map
   and ``iaco-dwa run carton_room --quiet`` (medians of a few runs), next to ``python -c pass`` of the same
   run as the baseline of the interpreter itself.
@@ -74,29 +77,47 @@ def _patched(owner: Any, name: str, timer: _Timer) -> Iterator[None]:
         setattr(owner, name, old)
 
 
-def _episode(capture: dict[str, Any] | None = None) -> Any:
-    """One carton-room episode; with ``capture``, the model and a copy of the data at the first PID call."""
-    from sim.control import WheelPID
+@contextlib.contextmanager
+def _stepping(loop: str) -> Iterator[None]:
+    """Run the episodes inside with the ``native`` or the ``python`` physics loop (``$IACO_DWA_STEPPING``)."""
+    from sim.task import STEPPING_ENV
+
+    old = os.environ.get(STEPPING_ENV)
+    os.environ[STEPPING_ENV] = loop
+    try:
+        yield
+    finally:
+        if old is None:
+            del os.environ[STEPPING_ENV]
+        else:
+            os.environ[STEPPING_ENV] = old
+
+
+def _episode(loop: str = "native", capture: dict[str, Any] | None = None) -> Any:
+    """One carton-room episode in the ``loop``; with ``capture``, the model and a copy of the data at the first
+    physics step, and the loop that step ran in."""
     from sim.episode import run_episode
     from sim.scenarios import get_scenario
+    from sim.task import NavigationPhysics
 
-    if capture is None:
-        return run_episode(get_scenario(SCENARIO))
-    old = WheelPID.update
+    with _stepping(loop):
+        if capture is None:
+            return run_episode(get_scenario(SCENARIO))
+        old = NavigationPhysics.step
 
-    def first(self: Any, model: Any, data: Any) -> Any:
-        capture.setdefault("model", model)
-        capture.setdefault("data", mujoco.MjData(model))
-        if "copied" not in capture:
-            mujoco.mj_copyData(capture["data"], model, data)
-            capture["copied"] = True
-        return old(self, model, data)
+        def first(self: Any, nstep: int = 1) -> None:
+            if "data" not in capture:
+                capture["model"] = self.model.ptr
+                capture["data"] = mujoco.MjData(self.model.ptr)
+                mujoco.mj_copyData(capture["data"], self.model.ptr, self.data.ptr)
+            old(self, nstep)
+            capture.setdefault("python_reason", self.python_reason)
 
-    WheelPID.update = first  # type: ignore[method-assign]
-    try:
-        return run_episode(get_scenario(SCENARIO))
-    finally:
-        WheelPID.update = old  # type: ignore[method-assign]
+        NavigationPhysics.step = first  # type: ignore[method-assign]
+        try:
+            return run_episode(get_scenario(SCENARIO))
+        finally:
+            NavigationPhysics.step = old  # type: ignore[method-assign]
 
 
 def mj_step_rtf(model: Any, start: Any, steps: int) -> float:
@@ -109,35 +130,79 @@ def mj_step_rtf(model: Any, start: Any, steps: int) -> float:
     return steps * float(model.opt.timestep) / (time.perf_counter() - t0)
 
 
-def tick_split() -> tuple[dict[str, float], Any]:
-    """Milliseconds per control tick of each part of an instrumented episode, and its result."""
+def tick_split(loop: str = "native") -> tuple[dict[str, float], Any]:
+    """Milliseconds per control tick of each part of an episode instrumented in the ``loop``, and its result.
+
+    ``native``: ``mj_step`` is one call a tick with the wheel PID and the contact check inside (MuJoCo's control
+    callback, :mod:`sim.native`); ``step_rest`` is the rest of ``NavigationPhysics.step`` (the callback's state
+    in and out, installing it). ``python``: ``mj_step`` is 50 calls, ``pid`` and ``contact`` the Python calls
+    around them (timing them runs the Python loop anyway: a wrapped function is not the one the callback
+    stands in for), ``step_rest`` the loop itself."""
     from dm_control.rl import control
 
     from sim.agents.idwa import IdwaAgent
     from sim.control import WheelPID
     from sim.robot import QBot
+    from sim.task import NavigationPhysics
 
-    parts = {k: _Timer() for k in ("mj_step", "pid", "contact", "env_step", "agent")}
+    names = ("mj_step", "pid", "contact", "physics", "env_step", "agent")
+    parts = {k: _Timer() for k in names}
     with contextlib.ExitStack() as stack:
         stack.enter_context(_patched(mujoco, "mj_step", parts["mj_step"]))
-        stack.enter_context(_patched(WheelPID, "update", parts["pid"]))
-        stack.enter_context(_patched(QBot, "touching_obstacle", parts["contact"]))
+        if loop == "python":
+            stack.enter_context(_patched(WheelPID, "update", parts["pid"]))
+            stack.enter_context(_patched(QBot, "touching_obstacle", parts["contact"]))
+        stack.enter_context(_patched(NavigationPhysics, "step", parts["physics"]))
         stack.enter_context(_patched(control.Environment, "step", parts["env_step"]))
         stack.enter_context(_patched(IdwaAgent, "act", parts["agent"]))
-        result = _episode()
+        result = _episode(loop)
     ticks = max(parts["agent"].calls, 1)
     ms = {k: v.seconds * 1e3 / ticks for k, v in parts.items()}
-    inner = ms["mj_step"] + ms["pid"] + ms["contact"]
     split = {
         "mj_step": ms["mj_step"],
         "pid": ms["pid"],
         "contact": ms["contact"],
-        "scan_task_obs": ms["env_step"] - inner,
+        "step_rest": ms["physics"] - ms["mj_step"] - ms["pid"] - ms["contact"],
+        "scan_task_obs": ms["env_step"] - ms["physics"],
         "agent": ms["agent"],
         "loop_rest": result.wall_time * 1e3 / ticks - ms["env_step"] - ms["agent"],
         "tick_total": result.wall_time * 1e3 / ticks,
     }
     return split, result
+
+
+def physics_ladder(model: Any, start: Any, ticks: int = 200) -> dict[str, float]:
+    """Milliseconds per tick of the physics alone from the episode's start state, driving straight at 0.3 m/s:
+    raw ``mj_step`` (no PID: the robot stands), ``NavigationPhysics.step`` in the native loop and in the
+    Python one (PID and contact check each step), one block each, alternating twice; the minimum of the two."""
+    from dm_control.mujoco import wrapper
+
+    from sim.control import WheelPID
+    from sim.robot import QBot
+    from sim.task import NavigationPhysics
+
+    n = round(0.1 / float(model.opt.timestep))
+    best: dict[str, float] = {}
+    for _ in range(2):
+        d = mujoco.MjData(model)
+        mujoco.mj_copyData(d, model, start)
+        t0 = time.perf_counter()
+        for _ in range(ticks):
+            mujoco.mj_step(model, d, n)
+        best["raw mj_step"] = min(best.get("raw mj_step", 1e9), (time.perf_counter() - t0) * 1e3 / ticks)
+        for loop in ("native", "python"):
+            physics = NavigationPhysics.from_model(wrapper.MjModel(model))
+            mujoco.mj_copyData(physics.data.ptr, model, start)
+            physics.stepping = loop
+            physics.wheels = WheelPID(physics.model.ptr)
+            physics.wheels.set_target(0.3, 0.0)
+            physics.contact_check = QBot(physics.model.ptr, physics.data.ptr).touching_obstacle
+            t0 = time.perf_counter()
+            for _ in range(ticks):
+                physics.step(n)
+            key = f"{loop} loop (PID + contact)"
+            best[key] = min(best.get(key, 1e9), (time.perf_counter() - t0) * 1e3 / ticks)
+    return best
 
 
 def _classic_map(folder: Path) -> Path:
@@ -181,24 +246,35 @@ def cli_startup(runs: int = STARTUP_RUNS) -> list[dict[str, object]]:
 
 def main(out: Path) -> None:
     capture: dict[str, Any] = {}
-    _episode(capture)  # warm-up (numba kernels, caches) and the episode's model and start state
+    _episode("native", capture)  # warm-up (numba kernels, caches) and the episode's model and start state
     model, start = capture["model"], capture["data"]
+    if capture["python_reason"]:
+        print(f"rtf: the native loop did not run: {capture['python_reason']}", file=sys.stderr)
     rows: list[dict[str, object]] = []
     for b in range(BLOCKS):
-        res = _episode()
-        steps = round(res.time / float(model.opt.timestep))
+        nat, py = _episode("native"), _episode("python")
+        steps = round(nat.time / float(model.opt.timestep))
         raw = mj_step_rtf(model, start, steps)
-        rows.append({"block": b + 1, "episode_rtf": res.real_time_factor, "mj_step_rtf": raw,
-                     "ratio": res.real_time_factor / raw})  # fmt: skip
-    ratio = statistics.median(float(r["ratio"]) for r in rows)  # type: ignore[arg-type]
-    rows.append({"block": "median", "episode_rtf": statistics.median(float(r["episode_rtf"]) for r in rows),  # type: ignore[arg-type]
-                 "mj_step_rtf": statistics.median(float(r["mj_step_rtf"]) for r in rows), "ratio": ratio})  # type: ignore[arg-type]  # fmt: skip
-    rtf_cols = [Column("block"), Column("episode_rtf", "episode RTF", ".1f"),
-                Column("mj_step_rtf", "raw mj_step RTF", ".1f"), Column("ratio", "episode / mj_step", ".3f")]  # fmt: skip
+        rows.append({"block": b + 1, "native": nat.real_time_factor, "python": py.real_time_factor,
+                     "mj_step_rtf": raw, "ratio": nat.real_time_factor / raw,
+                     "ratio_py": py.real_time_factor / raw})  # fmt: skip
+    keys = ("native", "python", "mj_step_rtf", "ratio", "ratio_py")
+    med = {k: statistics.median(float(r[k]) for r in rows) for k in keys}  # type: ignore[arg-type]
+    rows.append({"block": "median", **med})
+    rtf_cols = [Column("block"), Column("native", "episode RTF, native loop", ".1f"),
+                Column("python", "episode RTF, Python loop", ".1f"), Column("mj_step_rtf", "raw mj_step RTF", ".1f"),
+                Column("ratio", "native / mj_step", ".3f"), Column("ratio_py", "Python / mj_step", ".3f")]  # fmt: skip
 
-    split, res = tick_split()
-    split_rows = [{"part": k, "ms_per_tick": v} for k, v in split.items()]
-    split_cols = [Column("part"), Column("ms_per_tick", "ms per 0.1 s tick", ".3f")]
+    splits = {loop: tick_split(loop) for loop in ("native", "python")}
+    res = splits["native"][1]
+    split_rows = [
+        {"part": k, "native": v, "python": splits["python"][0][k]} for k, v in splits["native"][0].items()
+    ]
+    split_cols = [Column("part"), Column("native", "native loop [ms]", ".3f"), Column("python", "Python loop [ms]", ".3f")]  # fmt: skip
+
+    ladder = physics_ladder(model, start)
+    ladder_rows = [{"loop": k, "ms_per_tick": v} for k, v in ladder.items()]
+    ladder_cols = [Column("loop"), Column("ms_per_tick", "ms per 0.1 s tick", ".3f")]
 
     startup = cli_startup()
     startup_cols = [
@@ -208,16 +284,21 @@ def main(out: Path) -> None:
     ]
 
     title_rtf = f"{SCENARIO}: episode RTF vs raw mj_step of the same model ({BLOCKS} alternating blocks)"
-    title_split = f"{SCENARIO}: per-tick split (instrumented episode, {res.time:.1f} s simulated)"
+    title_split = f"{SCENARIO}: per-tick split (instrumented episodes, {res.time:.1f} s simulated)"
+    title_ladder = (
+        f"{SCENARIO}: the physics alone, from the episode's start state (driving straight, best of 2)"
+    )
     title_startup = f"command-line start-up, whole process ({STARTUP_RUNS} runs each, alternating)"
     print(to_terminal(rows, rtf_cols, title=title_rtf))
     print(to_terminal(split_rows, split_cols, title=title_split))
+    print(to_terminal(ladder_rows, ladder_cols, title=title_ladder))
     print(to_terminal(startup, startup_cols, title=title_startup))
     text = "\n\n".join(
         [
             "# Real-time factor, per-tick split, start-up (`python -m experiments.bench rtf`)",
             f"## {title_rtf}\n\n{to_markdown(rows, rtf_cols)}",
             f"## {title_split}\n\n{to_markdown(split_rows, split_cols)}",
+            f"## {title_ladder}\n\n{to_markdown(ladder_rows, ladder_cols)}",
             f"## {title_startup}\n\n{to_markdown(startup, startup_cols)}",
         ]
     )
