@@ -91,6 +91,19 @@ class EpisodeOptions:
         check_limits(self)
 
 
+def stepping_mode(stepping: str) -> str:
+    """``stepping`` ("native" or "python"), or if it is "" ``$IACO_DWA_STEPPING``, else "native".
+
+    Raises:
+        ParameterError: for any other value (naming where it came from).
+    """
+    mode = stepping or os.environ.get(STEPPING_ENV, "") or "native"
+    if mode not in ("native", "python"):
+        where = "NavigationPhysics.stepping" if stepping else f"${STEPPING_ENV}"
+        raise ParameterError(f"{where} must be 'native' or 'python', got {mode!r}")
+    return mode
+
+
 class NavigationPhysics(dm_mujoco.Physics):
     """A dm_control Physics whose ``step`` runs the wheel PID before every MuJoCo step.
 
@@ -117,6 +130,10 @@ class NavigationPhysics(dm_mujoco.Physics):
     #: Why the last ``step`` ran in the Python loop ("" if it ran natively).
     python_reason: str = ""
     _stepper: Any = None
+
+    def __init__(self, data: Any) -> None:
+        super().__init__(data)
+        stepping_mode("")  # a bad $IACO_DWA_STEPPING stops the episode before anything is built on it
 
     def step(self, nstep: int = 1) -> None:
         with self.check_invalid_state():
@@ -145,11 +162,7 @@ class NavigationPhysics(dm_mujoco.Physics):
     def _python_reason(self) -> str:
         """Why this step must run in the Python loop, or "": the native loop reproduces exactly
         :meth:`WheelPID.update` and :meth:`QBot.touching_obstacle` of this physics's data."""
-        mode = self.stepping or os.environ.get(STEPPING_ENV, "") or "native"
-        if mode not in ("native", "python"):
-            where = "NavigationPhysics.stepping" if self.stepping else f"${STEPPING_ENV}"
-            raise ParameterError(f"{where} must be 'native' or 'python', got {mode!r}")
-        if mode == "python":
+        if stepping_mode(self.stepping) == "python":
             return "stepping is 'python'"
         if self.wheels is not None and type(self.wheels).update is not PYTHON_UPDATE:
             return "WheelPID.update is replaced"

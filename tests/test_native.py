@@ -186,10 +186,11 @@ def test_where_the_python_loop_runs_instead(monkeypatch: pytest.MonkeyPatch) -> 
     w.env.step(np.zeros(2))
     assert w.physics.python_reason == "stepping is 'python'"
     monkeypatch.setenv(STEPPING_ENV, "fast")
-    with pytest.raises(
-        ParameterError, match=r"^\$IACO_DWA_STEPPING must be 'native' or 'python', got 'fast'$"
-    ):
+    message = r"^\$IACO_DWA_STEPPING must be 'native' or 'python', got 'fast'$"
+    with pytest.raises(ParameterError, match=message):
         w.env.step(np.zeros(2))
+    with pytest.raises(ParameterError, match=message):  # before anything is built on the physics
+        episode.build_world(get_scenario("carton_room"), 0)
 
 
 def test_the_struct_offsets_match_this_mujoco() -> None:
@@ -233,3 +234,16 @@ def test_the_native_pid_is_the_python_pid_bit_for_bit() -> None:
         pid.update(m, d_py)
         assert np.array_equal(d_nat.ctrl[acts], d_py.ctrl[acts])
         assert nat_state == pid.native_state()[1:]
+
+
+def test_a_bad_stepping_variable_is_one_line_and_exit_2(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Any, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from experiments.cli import main
+
+    monkeypatch.setenv(STEPPING_ENV, "fast")
+    log = tmp_path / "run.mcap"
+    assert main(["run", "carton_room", "--quiet", "--log", str(log)]) == 2
+    err = capsys.readouterr().err
+    assert err == "iaco-dwa: error: $IACO_DWA_STEPPING must be 'native' or 'python', got 'fast'\n"
+    assert not log.exists() and list(tmp_path.iterdir()) == []
