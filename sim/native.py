@@ -46,6 +46,7 @@ __all__ = [
     "WORDS",
     "Layout",
     "NativeStepper",
+    "free_slots",
     "installed",
     "layout_problem",
     "native_problem",
@@ -315,13 +316,16 @@ def native_problem(model: mujoco.MjModel) -> str:
         return "the RK4 integrator runs the control callback four times a step"
     if model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_ACTUATION:
         return "actuation is disabled (MuJoCo then skips the control callback)"
-    if not _FREE:
-        return f"all {CAPACITY} native stepping slots are in use"
     return layout_problem()
 
 
 # -- one physics's slot
 _FREE = list(range(CAPACITY - 1, -1, -1))
+
+
+def free_slots() -> int:
+    """How many more :class:`NativeStepper` can be made (of :data:`CAPACITY`)."""
+    return len(_FREE)
 
 
 def _release(slot: int) -> None:
@@ -337,7 +341,7 @@ class NativeStepper:
         data: The raw ``mujoco.MjData``; its ``qvel`` and ``ctrl`` views are stable for its lifetime.
 
     Raises:
-        RuntimeError: if every slot is taken (:data:`CAPACITY`).
+        RuntimeError: if every slot is taken (:data:`CAPACITY`; :func:`free_slots` says whether one is free).
     """
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:

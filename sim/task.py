@@ -138,8 +138,12 @@ class NavigationPhysics(dm_mujoco.Physics):
     def step(self, nstep: int = 1) -> None:
         with self.check_invalid_state():
             why = self._python_reason()
-            if not why and not self._native_stepper().tick(self, nstep):
-                why = "another mjcb_control callback is installed"
+            if not why:
+                stepper = self._native_stepper()
+                if stepper is None:
+                    why = "every native stepping slot is in use"
+                elif not stepper.tick(self, nstep):
+                    why = "another mjcb_control callback is installed"
             self.python_reason = why
             if why:
                 self._python_step(nstep)
@@ -179,10 +183,15 @@ class NavigationPhysics(dm_mujoco.Physics):
         return native_problem(self.model.ptr)
 
     def _native_stepper(self) -> Any:
-        from sim.native import NativeStepper
+        """This data's :class:`sim.native.NativeStepper` (made at the first native step), or None if every
+        slot is taken."""
+        from sim.native import NativeStepper, free_slots
 
         d = self.data.ptr
         if self._stepper is None or self._stepper.data is not d:
+            self._stepper = None  # frees the slot of an earlier data
+            if not free_slots():
+                return None
             self._stepper = NativeStepper(self.model.ptr, d)
         return self._stepper
 

@@ -181,6 +181,12 @@ def test_where_the_python_loop_runs_instead(monkeypatch: pytest.MonkeyPatch) -> 
     assert w.physics.python_reason == "WheelPID.update is replaced"
     monkeypatch.undo()
 
+    monkeypatch.setattr(native, "_FREE", [])
+    w = _world("native")
+    w.env.step(np.zeros(2))
+    assert w.physics.python_reason == "every native stepping slot is in use"
+    monkeypatch.undo()
+
     monkeypatch.setenv(STEPPING_ENV, "python")
     w = _world("")
     w.env.step(np.zeros(2))
