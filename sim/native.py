@@ -310,11 +310,15 @@ def layout_problem() -> str:
     return _LAYOUT_PROBLEM
 
 
+_RK4, _NO_ACTUATION = int(mujoco.mjtIntegrator.mjINT_RK4), int(mujoco.mjtDisableBit.mjDSBL_ACTUATION)
+
+
 def native_problem(model: mujoco.MjModel) -> str:
     """Why the callback cannot stand in for the Python loop on ``model`` ("" if it can)."""
-    if model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4:
+    opt = model.opt
+    if opt.integrator == _RK4:
         return "the RK4 integrator runs the control callback four times a step"
-    if model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_ACTUATION:
+    if opt.disableflags & _NO_ACTUATION:
         return "actuation is disabled (MuJoCo then skips the control callback)"
     return layout_problem()
 
@@ -358,6 +362,10 @@ class NativeStepper:
         self._kind_of: Any = None
         self._kind = np.zeros(0, dtype=np.int8)
         self._finalizer = weakref.finalize(self, _release, self.slot)
+
+    def model_problem(self) -> str:
+        """:func:`native_problem` of this stepper's model."""
+        return native_problem(self.model)
 
     @property
     def calls(self) -> int:

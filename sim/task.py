@@ -176,6 +176,9 @@ class NavigationPhysics(dm_mujoco.Physics):
             and getattr(check.__self__, "data", None) is self.data.ptr  # type: ignore[attr-defined]
         ):
             return "the contact check is not QBot.touching_obstacle of this data"
+        stepper = self._stepper
+        if stepper is not None and stepper.data is self.data.ptr:
+            return stepper.model_problem()
         try:
             from sim.native import native_problem
         except ModuleNotFoundError as e:  # numba is a dependency, but the planners run without it too
@@ -185,10 +188,10 @@ class NavigationPhysics(dm_mujoco.Physics):
     def _native_stepper(self) -> Any:
         """This data's :class:`sim.native.NativeStepper` (made at the first native step), or None if every
         slot is taken."""
-        from sim.native import NativeStepper, free_slots
-
         d = self.data.ptr
         if self._stepper is None or self._stepper.data is not d:
+            from sim.native import NativeStepper, free_slots
+
             self._stepper = None  # frees the slot of an earlier data
             if not free_slots():
                 return None

@@ -23,6 +23,7 @@ Run: ``python -m experiments.bench rtf`` (writes ``runs/bench/rtf.md``; part of 
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import statistics
 import subprocess
@@ -120,14 +121,47 @@ def _episode(loop: str = "native", capture: dict[str, Any] | None = None) -> Any
             NavigationPhysics.step = old  # type: ignore[method-assign]
 
 
-def mj_step_rtf(model: Any, start: Any, steps: int) -> float:
-    """Real-time factor of ``steps`` raw ``mj_step`` calls of ``model`` from the state ``start`` (no control)."""
+class _BothClocks:
+    """Stands in for the ``time`` module in :mod:`sim.episode`: its ``perf_counter`` (read at the start and the
+    end of the episode loop) also notes the process's CPU time, so one episode gives both spans."""
+
+    def __init__(self) -> None:
+        self.marks: list[tuple[float, float]] = []
+
+    def perf_counter(self) -> float:
+        self.marks.append((time.perf_counter(), time.process_time()))
+        return self.marks[-1][0]
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(time, name)
+
+
+def _clocked_episode(loop: str) -> tuple[float, float]:
+    """Real-time factors of one episode in the ``loop``: against wall-clock and against CPU time (the
+    process's: on a shared, loaded machine it counts only what this process computed)."""
+    import sim.episode
+
+    clocks = _BothClocks()
+    old = sim.episode.time
+    sim.episode.time = clocks  # type: ignore[assignment]
+    try:
+        res = _episode(loop)
+    finally:
+        sim.episode.time = old
+    (w0, c0), (w1, c1) = clocks.marks[0], clocks.marks[-1]
+    return res.time / (w1 - w0), res.time / (c1 - c0)
+
+
+def mj_step_rtf(model: Any, start: Any, steps: int) -> tuple[float, float]:
+    """Real-time factors (wall-clock, CPU time) of ``steps`` raw ``mj_step`` calls of ``model`` from the state
+    ``start`` (no control)."""
     d = mujoco.MjData(model)
     mujoco.mj_copyData(d, model, start)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for _ in range(steps):
         mujoco.mj_step(model, d)
-    return steps * float(model.opt.timestep) / (time.perf_counter() - t0)
+    sim_time = steps * float(model.opt.timestep)
+    return sim_time / (time.perf_counter() - t0), sim_time / (time.process_time() - c0)
 
 
 def tick_split(loop: str = "native") -> tuple[dict[str, float], Any]:
@@ -172,9 +206,9 @@ def tick_split(loop: str = "native") -> tuple[dict[str, float], Any]:
 
 
 def physics_ladder(model: Any, start: Any, ticks: int = 200) -> dict[str, float]:
-    """Milliseconds per tick of the physics alone from the episode's start state, driving straight at 0.3 m/s:
-    raw ``mj_step`` (no PID: the robot stands), ``NavigationPhysics.step`` in the native loop and in the
-    Python one (PID and contact check each step), one block each, alternating twice; the minimum of the two."""
+    """CPU milliseconds per tick of the physics alone from the episode's start state, driving straight at
+    0.3 m/s: raw ``mj_step`` (no PID: the robot stands), ``NavigationPhysics.step`` in the native loop and in
+    the Python one (PID and contact check each step); ``BLOCKS`` alternating blocks, the minimum of each."""
     from dm_control.mujoco import wrapper
 
     from sim.control import WheelPID
@@ -183,13 +217,17 @@ def physics_ladder(model: Any, start: Any, ticks: int = 200) -> dict[str, float]
 
     n = round(0.1 / float(model.opt.timestep))
     best: dict[str, float] = {}
-    for _ in range(2):
+
+    def note(key: str, c0: float) -> None:
+        best[key] = min(best.get(key, math.inf), (time.process_time() - c0) * 1e3 / ticks)
+
+    for _ in range(BLOCKS):
         d = mujoco.MjData(model)
         mujoco.mj_copyData(d, model, start)
-        t0 = time.perf_counter()
+        c0 = time.process_time()
         for _ in range(ticks):
             mujoco.mj_step(model, d, n)
-        best["raw mj_step"] = min(best.get("raw mj_step", 1e9), (time.perf_counter() - t0) * 1e3 / ticks)
+        note("raw mj_step", c0)
         for loop in ("native", "python"):
             physics = NavigationPhysics.from_model(wrapper.MjModel(model))
             mujoco.mj_copyData(physics.data.ptr, model, start)
@@ -197,11 +235,10 @@ def physics_ladder(model: Any, start: Any, ticks: int = 200) -> dict[str, float]
             physics.wheels = WheelPID(physics.model.ptr)
             physics.wheels.set_target(0.3, 0.0)
             physics.contact_check = QBot(physics.model.ptr, physics.data.ptr).touching_obstacle
-            t0 = time.perf_counter()
+            c0 = time.process_time()
             for _ in range(ticks):
                 physics.step(n)
-            key = f"{loop} loop (PID + contact)"
-            best[key] = min(best.get(key, 1e9), (time.perf_counter() - t0) * 1e3 / ticks)
+            note(f"{loop} loop (PID + contact)", c0)
     return best
 
 
@@ -246,35 +283,40 @@ def cli_startup(runs: int = STARTUP_RUNS) -> list[dict[str, object]]:
 
 def main(out: Path) -> None:
     capture: dict[str, Any] = {}
-    _episode("native", capture)  # warm-up (numba kernels, caches) and the episode's model and start state
+    warm = _episode(
+        "native", capture
+    )  # warm-up (numba kernels, caches) and the episode's model and start state
     model, start = capture["model"], capture["data"]
     if capture["python_reason"]:
         print(f"rtf: the native loop did not run: {capture['python_reason']}", file=sys.stderr)
     rows: list[dict[str, object]] = []
+    steps = round(warm.time / float(model.opt.timestep))
     for b in range(BLOCKS):
-        nat, py = _episode("native"), _episode("python")
-        steps = round(nat.time / float(model.opt.timestep))
-        raw = mj_step_rtf(model, start, steps)
-        rows.append({"block": b + 1, "native": nat.real_time_factor, "python": py.real_time_factor,
-                     "mj_step_rtf": raw, "ratio": nat.real_time_factor / raw,
-                     "ratio_py": py.real_time_factor / raw})  # fmt: skip
-    keys = ("native", "python", "mj_step_rtf", "ratio", "ratio_py")
+        (nat, nat_cpu), (py, py_cpu) = _clocked_episode("native"), _clocked_episode("python")
+        raw, raw_cpu = mj_step_rtf(model, start, steps)
+        rows.append({"block": b + 1, "native": nat, "python": py, "mj_step_rtf": raw, "ratio": nat / raw,
+                     "ratio_py": py / raw, "cpu": nat_cpu / raw_cpu, "cpu_py": py_cpu / raw_cpu})  # fmt: skip
+    keys = ("native", "python", "mj_step_rtf", "ratio", "ratio_py", "cpu", "cpu_py")
     med = {k: statistics.median(float(r[k]) for r in rows) for k in keys}  # type: ignore[arg-type]
     rows.append({"block": "median", **med})
     rtf_cols = [Column("block"), Column("native", "episode RTF, native loop", ".1f"),
                 Column("python", "episode RTF, Python loop", ".1f"), Column("mj_step_rtf", "raw mj_step RTF", ".1f"),
-                Column("ratio", "native / mj_step", ".3f"), Column("ratio_py", "Python / mj_step", ".3f")]  # fmt: skip
+                Column("ratio", "native / mj_step", ".3f"), Column("ratio_py", "Python / mj_step", ".3f"),
+                Column("cpu", "native / mj_step, CPU time", ".3f"),
+                Column("cpu_py", "Python / mj_step, CPU time", ".3f")]  # fmt: skip
 
-    splits = {loop: tick_split(loop) for loop in ("native", "python")}
-    res = splits["native"][1]
-    split_rows = [
-        {"part": k, "native": v, "python": splits["python"][0][k]} for k, v in splits["native"][0].items()
-    ]
+    runs: dict[str, list[dict[str, float]]] = {"native": [], "python": []}
+    for _ in range(BLOCKS):  # alternating; the median of each part
+        for loop, got in runs.items():
+            split, res = tick_split(loop)
+            got.append(split)
+    split_rows = [{"part": k, **{loop: statistics.median(r[k] for r in got) for loop, got in runs.items()}}
+                  for k in runs["native"][0]]  # fmt: skip
     split_cols = [Column("part"), Column("native", "native loop [ms]", ".3f"), Column("python", "Python loop [ms]", ".3f")]  # fmt: skip
 
     ladder = physics_ladder(model, start)
     ladder_rows = [{"loop": k, "ms_per_tick": v} for k, v in ladder.items()]
-    ladder_cols = [Column("loop"), Column("ms_per_tick", "ms per 0.1 s tick", ".3f")]
+    ladder_cols = [Column("loop"), Column("ms_per_tick", "CPU ms per 0.1 s tick", ".3f")]
 
     startup = cli_startup()
     startup_cols = [
@@ -284,10 +326,10 @@ def main(out: Path) -> None:
     ]
 
     title_rtf = f"{SCENARIO}: episode RTF vs raw mj_step of the same model ({BLOCKS} alternating blocks)"
-    title_split = f"{SCENARIO}: per-tick split (instrumented episodes, {res.time:.1f} s simulated)"
-    title_ladder = (
-        f"{SCENARIO}: the physics alone, from the episode's start state (driving straight, best of 2)"
+    title_split = (
+        f"{SCENARIO}: per-tick split (instrumented episodes, {res.time:.1f} s simulated, median of {BLOCKS})"
     )
+    title_ladder = f"{SCENARIO}: the physics alone, from the episode's start state (driving straight, best of {BLOCKS}, CPU time)"
     title_startup = f"command-line start-up, whole process ({STARTUP_RUNS} runs each, alternating)"
     print(to_terminal(rows, rtf_cols, title=title_rtf))
     print(to_terminal(split_rows, split_cols, title=title_split))
