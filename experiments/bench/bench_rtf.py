@@ -281,16 +281,9 @@ def cli_startup(runs: int = STARTUP_RUNS) -> list[dict[str, object]]:
     return [{"command": k, "median_s": statistics.median(v), "min_s": min(v)} for k, v in times.items()]
 
 
-def main(out: Path) -> None:
-    capture: dict[str, Any] = {}
-    warm = _episode(
-        "native", capture
-    )  # warm-up (numba kernels, caches) and the episode's model and start state
-    model, start = capture["model"], capture["data"]
-    if capture["python_reason"]:
-        print(f"rtf: the native loop did not run: {capture['python_reason']}", file=sys.stderr)
+def _rtf_rows(model: Any, start: Any, steps: int) -> tuple[list[dict[str, object]], list[Column]]:
+    """The RTF table: ``BLOCKS`` alternating blocks of (native episode, Python episode, raw mj_step), median."""
     rows: list[dict[str, object]] = []
-    steps = round(warm.time / float(model.opt.timestep))
     for b in range(BLOCKS):
         (nat, nat_cpu), (py, py_cpu) = _clocked_episode("native"), _clocked_episode("python")
         raw, raw_cpu = mj_step_rtf(model, start, steps)
@@ -299,19 +292,36 @@ def main(out: Path) -> None:
     keys = ("native", "python", "mj_step_rtf", "ratio", "ratio_py", "cpu", "cpu_py")
     med = {k: statistics.median(float(r[k]) for r in rows) for k in keys}  # type: ignore[arg-type]
     rows.append({"block": "median", **med})
-    rtf_cols = [Column("block"), Column("native", "episode RTF, native loop", ".1f"),
-                Column("python", "episode RTF, Python loop", ".1f"), Column("mj_step_rtf", "raw mj_step RTF", ".1f"),
-                Column("ratio", "native / mj_step", ".3f"), Column("ratio_py", "Python / mj_step", ".3f"),
-                Column("cpu", "native / mj_step, CPU time", ".3f"),
-                Column("cpu_py", "Python / mj_step, CPU time", ".3f")]  # fmt: skip
+    cols = [Column("block"), Column("native", "episode RTF, native loop", ".1f"),
+            Column("python", "episode RTF, Python loop", ".1f"), Column("mj_step_rtf", "raw mj_step RTF", ".1f"),
+            Column("ratio", "native / mj_step", ".3f"), Column("ratio_py", "Python / mj_step", ".3f"),
+            Column("cpu", "native / mj_step, CPU time", ".3f"),
+            Column("cpu_py", "Python / mj_step, CPU time", ".3f")]  # fmt: skip
+    return rows, cols
 
+
+def _split_rows() -> tuple[list[dict[str, object]], Any]:
+    """The per-tick split of each loop: ``BLOCKS`` alternating instrumented episodes, the median of each part."""
     runs: dict[str, list[dict[str, float]]] = {"native": [], "python": []}
-    for _ in range(BLOCKS):  # alternating; the median of each part
+    res = None
+    for _ in range(BLOCKS):
         for loop, got in runs.items():
             split, res = tick_split(loop)
             got.append(split)
-    split_rows = [{"part": k, **{loop: statistics.median(r[k] for r in got) for loop, got in runs.items()}}
-                  for k in runs["native"][0]]  # fmt: skip
+    rows = [{"part": k, **{loop: statistics.median(r[k] for r in got) for loop, got in runs.items()}}
+            for k in runs["native"][0]]  # fmt: skip
+    return rows, res
+
+
+def main(out: Path) -> None:
+    capture: dict[str, Any] = {}
+    # the warm-up (numba kernels, caches), and the episode's model and start state
+    warm = _episode("native", capture)
+    model, start = capture["model"], capture["data"]
+    if capture["python_reason"]:
+        print(f"rtf: the native loop did not run: {capture['python_reason']}", file=sys.stderr)
+    rows, rtf_cols = _rtf_rows(model, start, round(warm.time / float(model.opt.timestep)))
+    split_rows, res = _split_rows()
     split_cols = [Column("part"), Column("native", "native loop [ms]", ".3f"), Column("python", "Python loop [ms]", ".3f")]  # fmt: skip
 
     ladder = physics_ladder(model, start)
