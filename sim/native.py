@@ -15,8 +15,9 @@ bit-identical trajectories (``tests/test_native.py``; the behaviour fingerprint 
 
 State lives in a table of slots (:data:`CAPACITY` rows of :data:`WORDS` 8-byte words), one per live
 :class:`NativeStepper`, keyed by the ``mjData`` address: the callback is process-global, so it acts only on a
-data whose slot is marked active, and only while :meth:`NativeStepper.step` runs; it is installed for that call
-and removed after it (reference-counted across threads), and never replaces a callback someone else installed.
+data whose slot is marked active, i.e. inside the ``mj_step`` calls of :meth:`NativeStepper.tick`; it is
+installed for a tick and removed after it (reference-counted across threads), and never replaces a callback
+someone else installed (the Python loop runs then).
 The table's address reaches the cached ``cfunc`` through a linker symbol (``llvmlite.binding.add_symbol``),
 so the compiled code can be cached on disk and the table still be this process's.
 
@@ -338,7 +339,7 @@ def _release(slot: int) -> None:
 
 
 class NativeStepper:
-    """The slot of one ``mjData`` and the native step (:meth:`step`); the slot is freed with the stepper.
+    """The slot of one ``mjData`` and the native tick (:meth:`tick`); the slot is freed with the stepper.
 
     Args:
         model: The raw ``mujoco.MjModel``.
