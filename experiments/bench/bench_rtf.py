@@ -14,7 +14,7 @@ Run: ``python -m experiments.bench rtf`` (writes ``runs/bench/rtf.md``; part of 
   rest of ``env.step`` (scan, task, observation) and the agent's ``act``; what is left of the loop (trace,
   clearance, progress) is the remainder. The timers add a little (a ``perf_counter`` pair per call).
 - **The physics alone**: ``NavigationPhysics.step`` a tick in each loop against raw ``mj_step``, from the
-  episode's start state.
+  episode's start state, and the native callback alone (50 calls from a compiled loop), in CPU time.
 - **Start-up**: whole-process wall time of ``iaco-dwa --help``, ``iaco-dwa plan`` on the classic 20x20 map
   and ``iaco-dwa run carton_room --quiet`` (medians of a few runs), next to ``python -c pass`` of the same
   run as the baseline of the interpreter itself.
@@ -40,7 +40,7 @@ import numpy as np
 from experiments.io import write_text
 from experiments.tables import Column, to_markdown, to_terminal
 
-__all__ = ["cli_startup", "main", "mj_step_rtf", "tick_split"]
+__all__ = ["callback_cost", "cli_startup", "main", "mj_step_rtf", "physics_ladder", "tick_split"]
 
 SCENARIO = "carton_room"
 BLOCKS = 3  # alternating (episode, raw mj_step) blocks
@@ -242,6 +242,44 @@ def physics_ladder(model: Any, start: Any, ticks: int = 200) -> dict[str, float]
     return best
 
 
+def callback_cost(calls: int = 1_000_000) -> float:
+    """CPU microseconds of 50 calls of the native callback alone (the PID and the contact check of one tick,
+    :mod:`sim.native`), called from a compiled loop on the carton room's data while driving (best of 3)."""
+    from numba import njit
+
+    from sim import native
+    from sim.episode import build_world
+    from sim.scenarios import get_scenario
+
+    w = build_world(get_scenario(SCENARIO), 0)
+    w.env.reset()
+    w.task.wheels.set_target(0.3, 0.0)
+    for _ in range(10):
+        w.physics.step(50)
+    m, d, stepper = w.physics.model.ptr, w.physics.data.ptr, w.physics._stepper
+    callback = native._CALLBACK
+
+    @njit
+    def run(m_at: int, d_at: int, n: int) -> None:  # pragma: no cover - compiled
+        for _ in range(n):
+            callback(m_at, d_at)
+
+    stepper._load_pid(w.task.wheels)
+    stepper._load_check(w.task.qbot)
+    stepper._ints[native.ACTIVE] = 1
+    try:
+        run(m._address, d._address, 10)
+        best = math.inf
+        for _ in range(3):
+            c0 = time.process_time()
+            run(m._address, d._address, calls)
+            best = min(best, (time.process_time() - c0) / calls)
+    finally:
+        stepper._ints[native.ACTIVE] = 0
+        stepper._ints[native.CHECK] = native.OFF
+    return best * 50 * 1e6
+
+
 def _classic_map(folder: Path) -> Path:
     from iaco_dwa.benchmarks import classic_20x20
 
@@ -325,8 +363,9 @@ def main(out: Path) -> None:
     split_cols = [Column("part"), Column("native", "native loop [ms]", ".3f"), Column("python", "Python loop [ms]", ".3f")]  # fmt: skip
 
     ladder = physics_ladder(model, start)
+    ladder["the native callback alone (50 calls)"] = callback_cost() * 1e-3
     ladder_rows = [{"loop": k, "ms_per_tick": v} for k, v in ladder.items()]
-    ladder_cols = [Column("loop"), Column("ms_per_tick", "CPU ms per 0.1 s tick", ".3f")]
+    ladder_cols = [Column("loop"), Column("ms_per_tick", "CPU ms per 0.1 s tick", ".4f")]
 
     startup = cli_startup()
     startup_cols = [
