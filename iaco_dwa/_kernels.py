@@ -109,7 +109,10 @@ def _arc_point_min_py(
     n = rad.shape[0]
     m = q.shape[0]
     for i in range(n):
-        best = 1e300
+        # sqrt is monotone and correctly rounded, so the smallest root is the root of the smallest square:
+        # the distances to the ends (and along a segment) are compared squared, one root per candidate
+        near = math.inf  # smallest squared distance to an end or a segment
+        best = 1e300  # smallest distance from a point inside the wedge
         if curved[i]:
             c_x, c_y, e_x, e_y, s = cx[i], cy[i], ex[i], ey[i], sg[i]
             b_x, b_y = e_x - c_x, e_y - c_y
@@ -122,21 +125,19 @@ def _arc_point_min_py(
                 w1 = s * (rx * b_y - ry * b_x)
                 if w0 >= 0.0 and w1 >= 0.0:
                     d = abs(math.sqrt(rx * rx + ry * ry) - r_abs)
+                    if d < best:
+                        best = d
                 else:
                     dx, dy = qx - e_x, qy - e_y
-                    d = min(math.sqrt(dx * dx + dy * dy), math.sqrt(qx * qx + qy * qy))
-                if d < best:
-                    best = d
+                    near = min(near, dx * dx + dy * dy, qx * qx + qy * qy)
         else:
             u_x, u_y, ln = ux[i], uy[i], length[i]
             for j in range(m):
                 qx, qy = q[j, 0], q[j, 1]
                 t = min(max(qx * u_x + qy * u_y, 0.0), ln)
                 dx, dy = qx - t * u_x, qy - t * u_y
-                d = math.sqrt(dx * dx + dy * dy)
-                if d < best:
-                    best = d
-        out[i] = best
+                near = min(near, dx * dx + dy * dy)
+        out[i] = min(math.sqrt(near), best)
 
 
 arc_point_min: Any = (

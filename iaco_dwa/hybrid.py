@@ -127,7 +127,7 @@ class SubgoalTracker:
         first = float(cum[1])  # arc length at the current sub-goal
 
         def point(at: float) -> np.ndarray:
-            k = int(np.clip(np.searchsorted(cum, at, side="right") - 1, 0, len(seg) - 1))
+            k = min(max(int(np.searchsorted(cum, at, side="right")) - 1, 0), len(seg) - 1)
             t = (at - cum[k]) / seg[k] if seg[k] > 0 else 0.0
             return pts[k] + min(max(t, 0.0), 1.0) * (pts[k + 1] - pts[k])
 
@@ -176,6 +176,8 @@ class SubgoalTracker:
         while self.index < last:
             g = self.subgoals[self.index]
             d = float(np.hypot(*(p - g)))
+            if d > self.params.switch_radius and not (self.params.pass_by and d <= 2 * self.params.switch_radius):
+                break  # too far to switch either way: no need to test the line of sight
             nxt = self.subgoals[self.index + 1]
             visible = can_see is None or d <= self.params.switch_radius / 4 or can_see(p, nxt)
             if d <= self.params.switch_radius and visible:

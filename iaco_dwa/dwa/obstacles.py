@@ -18,7 +18,11 @@ from iaco_dwa.dwa.trajectories import _arc_geometry
 from iaco_dwa.errors import ParameterError
 from iaco_dwa.grid import GridMap
 
-__all__ = ["MovingPoints", "Obstacles"]
+__all__ = ["BRUTE_FORCE_POINTS", "MovingPoints", "Obstacles"]
+
+#: Up to this many points, :meth:`Obstacles.nearest_distance` searches them all rather than build a KD-tree
+#: (building one for ~400 points costs ~85 us, the search ~9 us; both give the same distance).
+BRUTE_FORCE_POINTS = 2048
 
 
 @dataclass(frozen=True, eq=False)
@@ -27,6 +31,10 @@ class Obstacles:
 
     Range-scan points are discs of radius 0; pillars are points with a radius; a grid becomes the centres of its
     boundary cells, each covered by a disc of radius ``res/sqrt(2)`` (conservative: it contains the square).
+
+    The KD-tree is built on the first query that needs it (:meth:`tree`): a local planner that makes new
+    obstacles from every scan mostly asks only :meth:`nearest_distance`, which a small set answers faster
+    by brute force (the same number: the tree's distance is ``sqrt(dx*dx + dy*dy)`` too).
 
     Attributes:
         points: ``(N, 2)`` world ``(x, y)`` [m] (read-only copy).
@@ -49,7 +57,12 @@ class Obstacles:
             raise ParameterError(f"Obstacles.radius must be finite and >= 0, got {self.radius!r}")
         pts.setflags(write=False)
         object.__setattr__(self, "points", pts)
-        object.__setattr__(self, "_tree", cKDTree(pts) if len(pts) else None)
+
+    def tree(self) -> cKDTree | None:
+        """The KD-tree of :attr:`points` (None when there are none), built on first use."""
+        if self._tree is None and len(self.points):
+            object.__setattr__(self, "_tree", cKDTree(self.points))
+        return self._tree
 
     @classmethod
     def from_points(
@@ -90,9 +103,10 @@ class Obstacles:
         """
         q = np.asarray(xy, dtype=float)
         shape = q.shape[:-1]
-        if self._tree is None:
+        tree = self.tree()
+        if tree is None:
             return np.full(shape, math.inf)
-        d, _ = self._tree.query(q.reshape(-1, 2), k=1, distance_upper_bound=upper_bound + self.radius)
+        d, _ = tree.query(q.reshape(-1, 2), k=1, distance_upper_bound=upper_bound + self.radius)
         return (np.asarray(d) - self.radius).reshape(shape)
 
     def arc_distance(
@@ -133,7 +147,7 @@ class Obstacles:
         """:meth:`arc_distance` with the arcs' geometry ``geo`` (:func:`_arc_geometry`) already known."""
         n = v.size
         out = np.full(v.shape, math.inf)
-        if self._tree is None or n == 0:
+        if not len(self.points) or n == 0:
             return out
         q = self._near_arcs(state, w, duration, limit, geo)
         if len(q) == 0:
@@ -154,7 +168,6 @@ class Obstacles:
         self, state: RobotState, w: np.ndarray, duration: float, limit: float, geo: tuple[np.ndarray, ...]
     ) -> np.ndarray:
         """``(M, 2)`` the obstacle points relative to the start [m] that can be within ``limit`` of an arc."""
-        assert self._tree is not None
         s0, c0 = math.sin(state.yaw), math.cos(state.yaw)
         curved, rad, _, _, ex, ey = geo
         # Broad phase: an arc sweeping less than pi lies in the triangle of its ends and the crossing of its end
@@ -167,7 +180,9 @@ class Obstacles:
         lo_x, hi_x, lo_y, hi_y = xs.min() - m, xs.max() + m, ys.min() - m, ys.max() + m
         if len(self.points) > 4096:
             reach = math.hypot(max(-lo_x, hi_x), max(-lo_y, hi_y))
-            near = np.sort(np.asarray(self._tree.query_ball_point((state.x, state.y), reach), dtype=np.intp))
+            tree = self.tree()
+            assert tree is not None
+            near = np.sort(np.asarray(tree.query_ball_point((state.x, state.y), reach), dtype=np.intp))
             rel = self.points[near] - (state.x, state.y)
         else:
             rel = self.points - (state.x, state.y)
@@ -175,7 +190,15 @@ class Obstacles:
         return rel[inside]
 
     def nearest_distance(self, x: float, y: float) -> float:
-        """Distance [m] from one world point to the nearest obstacle surface (``inf`` if there is none)."""
+        """Distance [m] from one world point to the nearest obstacle surface (``inf`` if there is none).
+
+        Without a KD-tree built yet, up to :data:`BRUTE_FORCE_POINTS` points are searched one by one: the
+        same ``sqrt(dx*dx + dy*dy)`` as the tree's, without building it.
+        """
+        if self._tree is None and 0 < len(self.points) <= BRUTE_FORCE_POINTS:
+            dx = self.points[:, 0] - x
+            dy = self.points[:, 1] - y
+            return float(np.sqrt((dx * dx + dy * dy).min())) - self.radius
         return float(self.distance(np.array([x, y]))[()])
 
 
