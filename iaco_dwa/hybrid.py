@@ -176,7 +176,8 @@ class SubgoalTracker:
         while self.index < last:
             g = self.subgoals[self.index]
             d = float(np.hypot(*(p - g)))
-            if d > self.params.switch_radius and not (self.params.pass_by and d <= 2 * self.params.switch_radius):
+            far = d > 2 * self.params.switch_radius if self.params.pass_by else d > self.params.switch_radius
+            if far:
                 break  # too far to switch either way: no need to test the line of sight
             nxt = self.subgoals[self.index + 1]
             visible = can_see is None or d <= self.params.switch_radius / 4 or can_see(p, nxt)

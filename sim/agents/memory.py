@@ -37,8 +37,20 @@ class ObstacleMemory:
         if len(pts):
             ij = np.floor(pts / self.voxel).astype(np.int64)
             keys = ij[:, 0] * 1_000_003 + ij[:, 1]  # one int per voxel (maps up to ~50 km at 5 cm)
-            _, first = np.unique(keys, return_index=True)  # the first occurrence is the newest
-            first.sort()
+            first = _first_per_key(keys)  # the first occurrence is the newest
             pts, ts = pts[first], ts[first]
         self._pts, self._t = pts, ts
         return pts
+
+
+def _first_per_key(keys: np.ndarray) -> np.ndarray:
+    """Sorted indices of the first occurrence of every distinct value of ``keys`` ``(K,)`` (what
+    ``np.unique(keys, return_index=True)`` gives, sorted, at a third of its overhead: a stable sort)."""
+    order = np.argsort(keys, kind="stable")
+    ordered = keys[order]
+    starts = np.empty(len(keys), dtype=bool)
+    starts[0] = True
+    np.not_equal(ordered[1:], ordered[:-1], out=starts[1:])
+    first = order[starts]
+    first.sort()
+    return first

@@ -1,0 +1,136 @@
+"""The agent's per-tick speed-ups give exactly the numbers of the plain computations they replace (issue 17).
+
+Each reference below is the computation as it was before (np.unique over the voxels, a KD-tree query, one
+square root per point): equality is exact (``==``), not approximate, because the behaviour fingerprint hashes
+every command.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from iaco_dwa._kernels import _arc_point_min_py, arc_point_min
+from iaco_dwa.dwa import Obstacles, RobotState
+from iaco_dwa.dwa.obstacles import BRUTE_FORCE_POINTS
+from iaco_dwa.dwa.trajectories import _arc_geometry
+from sim.agents.memory import ObstacleMemory
+
+
+def _reference_update(mem: dict[str, np.ndarray], m: ObstacleMemory, t: float, points: np.ndarray,
+                      xy: tuple[float, float]) -> np.ndarray:  # fmt: skip
+    """The memory update as it was written with ``np.unique``."""
+    new = np.asarray(points, dtype=float).reshape(-1, 2)
+    pts = np.concatenate([new, mem["pts"]])
+    ts = np.concatenate([np.full(len(new), t), mem["t"]])
+    dist = np.hypot(pts[:, 0] - xy[0], pts[:, 1] - xy[1])
+    keep = ((ts >= t - m.keep_s) | (dist <= m.blind)) & (dist <= m.keep_range)
+    pts, ts = pts[keep], ts[keep]
+    if len(pts):
+        ij = np.floor(pts / m.voxel).astype(np.int64)
+        keys = ij[:, 0] * 1_000_003 + ij[:, 1]
+        _, first = np.unique(keys, return_index=True)
+        first.sort()
+        pts, ts = pts[first], ts[first]
+    mem["pts"], mem["t"] = pts, ts
+    return pts
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_memory_equals_the_unique_rebuild_on_random_scans(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    m = ObstacleMemory(keep_s=float(rng.uniform(0.3, 3.0)), blind=0.6)
+    ref = {"pts": np.zeros((0, 2)), "t": np.zeros(0)}
+    xy = np.zeros(2)
+    for k in range(60):
+        t = 0.1 * k
+        xy = xy + rng.normal(0.0, 0.15, 2)
+        n = int(rng.integers(0, 120))
+        # a ring of hits, many sharing a 5 cm voxel (coarse ranges), some beyond keep_range, some on a
+        # voxel edge
+        ang = rng.uniform(-math.pi, math.pi, n)
+        rngs = np.round(rng.uniform(0.1, 5.0, n), int(rng.integers(1, 3)))
+        pts = np.stack([xy[0] + rngs * np.cos(ang), xy[1] + rngs * np.sin(ang)], axis=1)
+        if n > 4:
+            pts[:3] = np.round(pts[:3] / 0.05) * 0.05
+            pts[3] = pts[0]  # a duplicate within the scan
+        got = m.update(t, pts, (float(xy[0]), float(xy[1])))
+        want = _reference_update(ref, m, t, pts, (float(xy[0]), float(xy[1])))
+        assert got.shape == want.shape and np.array_equal(got, want), f"tick {k}"
+        assert np.array_equal(m._t, ref["t"])
+
+
+def test_nearest_distance_without_a_tree_is_the_trees_number() -> None:
+    rng = np.random.default_rng(3)
+    for k in range(300):
+        scale = 10 ** rng.uniform(-1.5, 1.5)
+        pts = rng.uniform(-1, 1, (int(rng.integers(1, 600)), 2)) * scale + rng.uniform(-20, 20, 2)
+        radius = float(rng.choice([0.0, 0.035]))
+        obs = Obstacles.from_points(pts, radius)
+        tree = cKDTree(pts)
+        for x, y in rng.uniform(-1.3, 1.3, (5, 2)) * scale + pts.mean(axis=0):
+            d, _ = tree.query([[x, y]], k=1)
+            assert obs.nearest_distance(float(x), float(y)) == float(d[0]) - radius, k
+        assert obs._tree is None  # answered without building one
+
+
+def test_large_sets_and_other_queries_build_the_tree() -> None:
+    pts = np.random.default_rng(0).uniform(0, 50, (BRUTE_FORCE_POINTS + 1, 2))
+    big = Obstacles.from_points(pts)
+    d, _ = cKDTree(pts).query([[25.0, 25.0]], k=1)
+    assert big.nearest_distance(25.0, 25.0) == float(d[0])
+    assert big._tree is not None
+    small = Obstacles.from_points(pts[:10])
+    assert small._tree is None
+    small.distance(np.array([[1.0, 2.0]]))
+    assert small._tree is not None
+
+
+def _per_point_reference(geo: tuple[np.ndarray, ...], v: np.ndarray, w: np.ndarray, yaw: float,
+                         duration: float, q: np.ndarray) -> np.ndarray:  # fmt: skip
+    """``(N,)`` the smallest of one square root per point (the arc kernel as it was written)."""
+    curved, rad, cx, cy, ex, ey = geo
+    s0, c0 = math.sin(yaw), math.cos(yaw)
+    out = np.empty(len(rad))
+    qx, qy = q[:, 0], q[:, 1]
+    for i in range(len(rad)):
+        if curved[i]:
+            s = -1.0 if w[i] < 0 else 1.0
+            rx, ry = qx - cx[i], qy - cy[i]
+            w0 = s * (cx[i] * ry - cy[i] * rx) * -1.0
+            w1 = s * (rx * (ey[i] - cy[i]) - ry * (ex[i] - cx[i]))
+            inside = (w0 >= 0.0) & (w1 >= 0.0)
+            dx, dy = qx - ex[i], qy - ey[i]
+            d_end = np.minimum(np.sqrt(dx * dx + dy * dy), np.sqrt(qx * qx + qy * qy))
+            d = np.where(inside, np.abs(np.sqrt(rx * rx + ry * ry) - abs(rad[i])), d_end)
+        else:
+            ux, uy = np.sign(v[i]) * c0, np.sign(v[i]) * s0
+            t = np.minimum(np.maximum(qx * ux + qy * uy, 0.0), abs(v[i]) * duration)
+            dx, dy = qx - t * ux, qy - t * uy
+            d = np.sqrt(dx * dx + dy * dy)
+        out[i] = min(1e300, float(d.min())) if len(q) else 1e300
+    return out
+
+
+@pytest.mark.parametrize("kernel", [arc_point_min, _arc_point_min_py], ids=["compiled", "python"])
+def test_arc_kernel_equals_one_root_per_point(kernel: object) -> None:
+    rng = np.random.default_rng(5)
+    duration = 3.0
+    for k in range(40):
+        yaw = float(rng.uniform(-math.pi, math.pi))
+        state = RobotState(0.0, 0.0, yaw)
+        v = rng.uniform(-0.2, 0.7, 60)
+        w = rng.uniform(-1.0, 1.0, 60)
+        w[:5] = 0.0  # straight segments
+        geo = _arc_geometry(state, v, w, duration)
+        q = rng.uniform(-3, 3, (int(rng.integers(1, 300)), 2))
+        curved, rad, cx, cy, ex, ey = geo
+        sgn_v = np.sign(v)
+        res = np.empty(v.size)
+        kernel(curved, rad, cx, cy, ex, ey, np.where(w < 0, -1.0, 1.0), sgn_v * math.cos(yaw),  # type: ignore[operator]
+               sgn_v * math.sin(yaw), np.abs(v) * duration, np.ascontiguousarray(q), res)  # fmt: skip
+        want = _per_point_reference(geo, v, w, yaw, duration, q)
+        assert np.array_equal(res, want), k
