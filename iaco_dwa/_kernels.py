@@ -108,16 +108,28 @@ def _arc_point_min_py(
     """
     n = rad.shape[0]
     m = q.shape[0]
+    # The points by distance from the start: a path of length L (``length``) stays within L of the start, so
+    # a point farther than (the nearest distance so far) + L cannot be nearer; the loop stops there (1 um of
+    # slack covers the rounding of the arcs' geometry). The smallest distance does not depend on the order.
+    dist0 = np.empty(m)
+    for j in range(m):
+        dist0[j] = math.sqrt(q[j, 0] * q[j, 0] + q[j, 1] * q[j, 1])
+    order = np.argsort(dist0)
     for i in range(n):
         # sqrt is monotone and correctly rounded, so the smallest root is the root of the smallest square:
         # the distances to the ends (and along a segment) are compared squared, one root per candidate
         near = math.inf  # smallest squared distance to an end or a segment
         best = 1e300  # smallest distance from a point inside the wedge
+        bound = 1e300  # min(best, sqrt(near))
+        reach = length[i] + 1e-6
         if curved[i]:
             c_x, c_y, e_x, e_y, s = cx[i], cy[i], ex[i], ey[i], sg[i]
             b_x, b_y = e_x - c_x, e_y - c_y
             r_abs = abs(rad[i])
-            for j in range(m):
+            for k in range(m):
+                j = order[k]
+                if dist0[j] - reach > bound:
+                    break
                 qx, qy = q[j, 0], q[j, 1]
                 rx, ry = qx - c_x, qy - c_y
                 # inside the wedge: (0 - c) x (q - c) and (q - c) x (e - c) both on the turning side
@@ -127,16 +139,26 @@ def _arc_point_min_py(
                     d = abs(math.sqrt(rx * rx + ry * ry) - r_abs)
                     if d < best:
                         best = d
+                        bound = min(bound, d)
                 else:
                     dx, dy = qx - e_x, qy - e_y
-                    near = min(near, dx * dx + dy * dy, qx * qx + qy * qy)
+                    sq = min(dx * dx + dy * dy, qx * qx + qy * qy)
+                    if sq < near:
+                        near = sq
+                        bound = min(bound, math.sqrt(sq))
         else:
             u_x, u_y, ln = ux[i], uy[i], length[i]
-            for j in range(m):
+            for k in range(m):
+                j = order[k]
+                if dist0[j] - reach > bound:
+                    break
                 qx, qy = q[j, 0], q[j, 1]
                 t = min(max(qx * u_x + qy * u_y, 0.0), ln)
                 dx, dy = qx - t * u_x, qy - t * u_y
-                near = min(near, dx * dx + dy * dy)
+                sq = dx * dx + dy * dy
+                if sq < near:
+                    near = sq
+                    bound = min(bound, math.sqrt(sq))
         out[i] = min(math.sqrt(near), best)
 
 

@@ -126,7 +126,7 @@ def test_arc_kernel_equals_one_root_per_point(kernel: object) -> None:
         w = rng.uniform(-1.0, 1.0, 60)
         w[:5] = 0.0  # straight segments
         geo = _arc_geometry(state, v, w, duration)
-        q = rng.uniform(-3, 3, (int(rng.integers(1, 300)), 2))
+        q = rng.uniform(-1, 1, (int(rng.integers(1, 300)), 2)) * rng.uniform(0.5, 8.0)
         curved, rad, cx, cy, ex, ey = geo
         sgn_v = np.sign(v)
         res = np.empty(v.size)
