@@ -58,7 +58,7 @@ def candidates(
     vs = _samples(v_lo, v_hi, params.v_resolution)
     ws = _samples(w_lo, w_hi, params.w_resolution)
     v = np.repeat(vs, ws.size)
-    w = np.tile(ws, vs.size)
+    w = np.repeat(ws[None, :], vs.size, axis=0).reshape(-1)  # np.tile(ws, vs.size), without its overhead
     if angular_correction:
         w = np.clip(np.abs(v) / params.v_max * w, w_lo, w_hi)
     return v, w

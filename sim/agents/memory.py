@@ -32,13 +32,12 @@ class ObstacleMemory:
         pts = np.concatenate([new, self._pts])
         ts = np.concatenate([np.full(len(new), t), self._t])
         dist = np.hypot(pts[:, 0] - robot_xy[0], pts[:, 1] - robot_xy[1])
-        keep = ((ts >= t - self.keep_s) | (dist <= self.blind)) & (dist <= self.keep_range)
-        pts, ts = pts[keep], ts[keep]
-        if len(pts):
+        kept = np.flatnonzero(((ts >= t - self.keep_s) | (dist <= self.blind)) & (dist <= self.keep_range))
+        if len(kept):
             ij = np.floor(pts / self.voxel).astype(np.int64)
             keys = ij[:, 0] * 1_000_003 + ij[:, 1]  # one int per voxel (maps up to ~50 km at 5 cm)
-            first = _first_per_key(keys)  # the first occurrence is the newest
-            pts, ts = pts[first], ts[first]
+            kept = kept[_first_per_key(keys[kept])]  # the first occurrence is the newest
+        pts, ts = pts[kept], ts[kept]
         self._pts, self._t = pts, ts
         return pts
 
