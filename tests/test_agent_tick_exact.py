@@ -134,3 +134,14 @@ def test_arc_kernel_equals_one_root_per_point(kernel: object) -> None:
                sgn_v * math.sin(yaw), np.abs(v) * duration, np.ascontiguousarray(q), res)  # fmt: skip
         want = _per_point_reference(geo, v, w, yaw, duration, q)
         assert np.array_equal(res, want), k
+
+
+def test_wrap_angle_float_is_wrap_angle_to_the_bit() -> None:
+    from iaco_dwa.dwa.params import wrap_angle, wrap_angle_float
+
+    rng = np.random.default_rng(11)
+    special = [0.0, -0.0, math.pi, -math.pi, 3 * math.pi, -3 * math.pi, math.nextafter(math.pi, 0.0), 1e-300]
+    xs = np.concatenate([rng.uniform(-10, 10, 20_000), rng.uniform(-1e4, 1e4, 2_000), special])
+    want = wrap_angle(xs)
+    got = np.array([wrap_angle_float(x) for x in xs.tolist()])
+    assert np.array_equal(got, want) and np.array_equal(np.signbit(got), np.signbit(want))

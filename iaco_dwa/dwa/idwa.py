@@ -12,7 +12,7 @@ import numpy as np
 
 from iaco_dwa.dwa.deadlock import DeadlockEscape
 from iaco_dwa.dwa.obstacles import MovingPoints, Obstacles
-from iaco_dwa.dwa.params import DWAParams, DWAWeights, RobotState, wrap_angle
+from iaco_dwa.dwa.params import DWAParams, DWAWeights, RobotState, wrap_angle_float
 from iaco_dwa.dwa.parts import DWADecision
 from iaco_dwa.dwa.planner import DWAPlanner
 from iaco_dwa.fuzzy import FuzzyOutput, FuzzyWeights
@@ -101,7 +101,7 @@ class IDWA:
         """
         gx, gy = float(goal_xy[0]), float(goal_xy[1])
         gd = math.hypot(gx - state.x, gy - state.y) if goal_distance is None else float(goal_distance)
-        hd = abs(float(wrap_angle(math.atan2(gy - state.y, gx - state.x) - state.yaw))) if gd > 0 else 0.0
+        hd = abs(wrap_angle_float(math.atan2(gy - state.y, gx - state.x) - state.yaw)) if gd > 0 else 0.0
         near = obstacles.nearest_distance(state.x, state.y)
         if moving is not None:
             near = min(near, moving.nearest_distance(state.x, state.y))

@@ -24,12 +24,18 @@ from iaco_dwa.limits import (
 )
 from iaco_dwa.work import check_dwa_work
 
-__all__ = ["DWAParams", "DWAWeights", "RobotState", "wrap_angle"]
+__all__ = ["DWAParams", "DWAWeights", "RobotState", "wrap_angle", "wrap_angle_float"]
 
 
 def wrap_angle(a: np.ndarray | float) -> np.ndarray:
     """Angles wrapped to ``[-pi, pi)`` [rad]."""
     return (np.asarray(a, dtype=float) + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def wrap_angle_float(a: float) -> float:
+    """:func:`wrap_angle` of one angle [rad], as a float: the same arithmetic without building an array
+    (Python's float ``%`` is numpy's ``remainder``: the same result to the bit)."""
+    return float((a + math.pi) % (2.0 * math.pi) - math.pi)
 
 
 @dataclass(frozen=True)

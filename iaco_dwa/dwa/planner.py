@@ -19,7 +19,7 @@ from iaco_dwa.dwa.critics import ClearanceCritic, HeadingCritic, VelocityCritic,
 from iaco_dwa.dwa.generators import DynamicWindow
 from iaco_dwa.dwa.moving import MOVING_OBSTACLE_PARTS
 from iaco_dwa.dwa.obstacles import MovingPoints, Obstacles
-from iaco_dwa.dwa.params import DWAParams, DWAWeights, RobotState, wrap_angle
+from iaco_dwa.dwa.params import DWAParams, DWAWeights, RobotState, wrap_angle_float
 from iaco_dwa.dwa.parts import (
     Admissibility,
     CandidateSet,
@@ -40,7 +40,7 @@ def rotate_in_place(state: RobotState, goal: np.ndarray, params: DWAParams) -> f
     """``w`` [rad/s] turning towards the goal (counter-clockwise when it is straight ahead or behind), within
     the window."""
     p = params
-    err = float(wrap_angle(math.atan2(goal[1] - state.y, goal[0] - state.x) - state.yaw))
+    err = wrap_angle_float(math.atan2(goal[1] - state.y, goal[0] - state.x) - state.yaw)
     sign = -1.0 if err < 0 else 1.0
     _, _, w_lo, w_hi = dynamic_window(state, p)
     w = min(max(sign * p.w_max, w_lo), w_hi)

@@ -24,6 +24,7 @@ from typing import Protocol
 import numpy as np
 
 from iaco_dwa.dwa import IDWA, DWAParams, IDWAStep, MovingPoints, Obstacles, RobotState, wrap_angle
+from iaco_dwa.dwa.params import wrap_angle_float
 from iaco_dwa.grid import GridMap
 from iaco_dwa.hybrid import SubgoalTracker
 from iaco_dwa.plan import PlanResult
@@ -92,7 +93,7 @@ class Tick:
     def aim_error(self) -> float:
         """Bearing of the aim point off the heading [rad], in [-pi, pi)."""
         s = self.state
-        return float(wrap_angle(math.atan2(self.aim[1] - s.y, self.aim[0] - s.x) - s.yaw))
+        return wrap_angle_float(math.atan2(self.aim[1] - s.y, self.aim[0] - s.x) - s.yaw)
 
 
 class Behaviour(Protocol):
@@ -245,7 +246,7 @@ class SharpTurn:
         cfg = self.config
         if cfg.angle <= 0.0 or not self.has_path:
             return None
-        err = float(wrap_angle(math.atan2(aim[1] - state.y, aim[0] - state.x) - state.yaw))
+        err = wrap_angle_float(math.atan2(aim[1] - state.y, aim[0] - state.x) - state.yaw)
         if self.turning:
             limit = cfg.exit
         else:
