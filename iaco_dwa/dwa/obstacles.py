@@ -187,7 +187,7 @@ class Obstacles:
         else:
             rel = self.points - (state.x, state.y)
         inside = (rel[:, 0] >= lo_x) & (rel[:, 0] <= hi_x) & (rel[:, 1] >= lo_y) & (rel[:, 1] <= hi_y)
-        return rel[inside]
+        return np.compress(inside, rel, axis=0)  # rel[inside], at half the overhead
 
     def nearest_distance(self, x: float, y: float) -> float:
         """Distance [m] from one world point to the nearest obstacle surface (``inf`` if there is none).
