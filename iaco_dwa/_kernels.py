@@ -86,6 +86,68 @@ segment_box_min: Any = (
 )
 
 
+def _jit(fn: Any) -> Any:
+    """``fn`` compiled (cached on disk), or ``fn`` itself without numba."""
+    return _numba.njit(cache=True, nogil=True)(fn) if _numba is not None else fn
+
+
+def _arc_min_py(
+    c_x: float, c_y: float, e_x: float, e_y: float, s: float, r_abs: float, reach: float, q: np.ndarray,
+    dist0: np.ndarray,
+) -> float:  # fmt: skip
+    """Smallest distance from the arc of centre ``c`` and radius ``r_abs`` from the origin to ``e`` (turning
+    side ``s``) to the points ``q`` ``(M, 2)``, sorted by their distance ``dist0`` from the origin, stopping
+    past ``reach`` (the arc's length and the slack) beyond the nearest so far (:func:`_arc_point_min_py`)."""
+    b_x, b_y = e_x - c_x, e_y - c_y
+    near = math.inf  # smallest squared distance to an end
+    best = 1e300  # smallest distance from a point inside the wedge
+    bound = 1e300  # min(best, sqrt(near))
+    for j in range(q.shape[0]):
+        if dist0[j] - reach > bound:
+            break
+        qx, qy = q[j, 0], q[j, 1]
+        rx, ry = qx - c_x, qy - c_y
+        # inside the wedge: (0 - c) x (q - c) and (q - c) x (e - c) both on the turning side
+        w0 = s * (c_x * ry - c_y * rx) * -1.0
+        w1 = s * (rx * b_y - ry * b_x)
+        if w0 >= 0.0 and w1 >= 0.0:
+            d = abs(math.sqrt(rx * rx + ry * ry) - r_abs)
+            if d < best:
+                best = d
+                bound = min(bound, d)
+        else:
+            dx, dy = qx - e_x, qy - e_y
+            sq = min(dx * dx + dy * dy, qx * qx + qy * qy)
+            if sq < near:
+                near = sq
+                bound = min(bound, math.sqrt(sq))
+    return min(math.sqrt(near), best)
+
+
+def _segment_min_py(
+    u_x: float, u_y: float, ln: float, reach: float, q: np.ndarray, dist0: np.ndarray
+) -> float:
+    """Smallest distance from the segment of length ``ln`` along ``u`` from the origin to the points ``q``
+    (visited as in :func:`_arc_min_py`)."""
+    near = math.inf  # smallest squared distance
+    bound = 1e300  # sqrt(near)
+    for j in range(q.shape[0]):
+        if dist0[j] - reach > bound:
+            break
+        qx, qy = q[j, 0], q[j, 1]
+        t = min(max(qx * u_x + qy * u_y, 0.0), ln)
+        dx, dy = qx - t * u_x, qy - t * u_y
+        sq = dx * dx + dy * dy
+        if sq < near:
+            near = sq
+            bound = min(bound, math.sqrt(sq))
+    return min(math.sqrt(near), 1e300)
+
+
+_arc_min = _jit(_arc_min_py)
+_segment_min = _jit(_segment_min_py)
+
+
 def _arc_point_min_py(
     curved: np.ndarray,
     rad: np.ndarray,
@@ -105,63 +167,27 @@ def _arc_point_min_py(
     A curved path is an arc of centre ``c`` and signed radius ``rad`` from the start (the origin) to ``e``,
     sweeping less than pi: a point inside its wedge is ``| |q - c| - |rad| |`` away, any other point is nearest
     an end. A straight path is a segment along ``u`` of ``length``. Writes ``out`` ``(N,)``.
+
+    The points are visited by distance from the start: a path of length L (``length``) stays within L of the
+    start, so a point farther than (the nearest distance so far) + L cannot be nearer, and the loop stops there
+    (1 um of slack covers the rounding of the arcs' geometry); the smallest distance does not depend on the
+    order. sqrt is monotone and correctly rounded, so the smallest root is the root of the smallest square:
+    distances to the ends and to segments are compared squared, one root per candidate.
     """
-    n = rad.shape[0]
     m = q.shape[0]
-    # The points by distance from the start: a path of length L (``length``) stays within L of the start, so
-    # a point farther than (the nearest distance so far) + L cannot be nearer; the loop stops there (1 um of
-    # slack covers the rounding of the arcs' geometry). The smallest distance does not depend on the order.
     dist0 = np.empty(m)
     for j in range(m):
         dist0[j] = math.sqrt(q[j, 0] * q[j, 0] + q[j, 1] * q[j, 1])
     order = np.argsort(dist0)
-    for i in range(n):
-        # sqrt is monotone and correctly rounded, so the smallest root is the root of the smallest square:
-        # the distances to the ends (and along a segment) are compared squared, one root per candidate
-        near = math.inf  # smallest squared distance to an end or a segment
-        best = 1e300  # smallest distance from a point inside the wedge
-        bound = 1e300  # min(best, sqrt(near))
+    qs, ds = np.empty((m, 2)), np.empty(m)  # the points in that order
+    for k in range(m):
+        qs[k, 0], qs[k, 1], ds[k] = q[order[k], 0], q[order[k], 1], dist0[order[k]]
+    for i in range(rad.shape[0]):
         reach = length[i] + 1e-6
         if curved[i]:
-            c_x, c_y, e_x, e_y, s = cx[i], cy[i], ex[i], ey[i], sg[i]
-            b_x, b_y = e_x - c_x, e_y - c_y
-            r_abs = abs(rad[i])
-            for k in range(m):
-                j = order[k]
-                if dist0[j] - reach > bound:
-                    break
-                qx, qy = q[j, 0], q[j, 1]
-                rx, ry = qx - c_x, qy - c_y
-                # inside the wedge: (0 - c) x (q - c) and (q - c) x (e - c) both on the turning side
-                w0 = s * (c_x * ry - c_y * rx) * -1.0
-                w1 = s * (rx * b_y - ry * b_x)
-                if w0 >= 0.0 and w1 >= 0.0:
-                    d = abs(math.sqrt(rx * rx + ry * ry) - r_abs)
-                    if d < best:
-                        best = d
-                        bound = min(bound, d)
-                else:
-                    dx, dy = qx - e_x, qy - e_y
-                    sq = min(dx * dx + dy * dy, qx * qx + qy * qy)
-                    if sq < near:
-                        near = sq
-                        bound = min(bound, math.sqrt(sq))
+            out[i] = _arc_min(cx[i], cy[i], ex[i], ey[i], sg[i], abs(rad[i]), reach, qs, ds)
         else:
-            u_x, u_y, ln = ux[i], uy[i], length[i]
-            for k in range(m):
-                j = order[k]
-                if dist0[j] - reach > bound:
-                    break
-                qx, qy = q[j, 0], q[j, 1]
-                t = min(max(qx * u_x + qy * u_y, 0.0), ln)
-                dx, dy = qx - t * u_x, qy - t * u_y
-                sq = dx * dx + dy * dy
-                if sq < near:
-                    near = sq
-                    bound = min(bound, math.sqrt(sq))
-        out[i] = min(math.sqrt(near), best)
+            out[i] = _segment_min(ux[i], uy[i], length[i], reach, qs, ds)
 
 
-arc_point_min: Any = (
-    _numba.njit(cache=True, nogil=True)(_arc_point_min_py) if _numba is not None else _arc_point_min_py
-)
+arc_point_min: Any = _jit(_arc_point_min_py)
