@@ -196,9 +196,11 @@ def build(out_dir: Path | None = None, verbose: bool = False) -> Path:
         warnings.simplefilter("ignore")  # numba.pycc is "pending deprecation" in numba 0.57-0.68
         from numba.pycc import CC
 
+    from iaco_dwa import _kernels
     from iaco_dwa.colony import walk
 
     walk.inline_helpers()
+    _kernels.jit_helpers()
     out_dir = HERE if out_dir is None else Path(out_dir)
     key = source_key()
     with tempfile.TemporaryDirectory(dir=out_dir, prefix=".aot-build-") as tmp:
