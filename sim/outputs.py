@@ -153,6 +153,19 @@ def open_video(
         rec.__enter__()
     except IacoDwaError as e:
         return None, str(e)
+    try:
+        _hook_video(rec, model, fps, physics_dt, physics, plan, overlay, size)
+    except BaseException:  # an interruption before the caller holds the recorder: no partial file stays
+        rec.discard()
+        raise
+    return rec, ""
+
+
+def _hook_video(
+    rec: Any, model: mujoco.MjModel, fps: float, physics_dt: float, physics: Any, plan: Any, overlay: Any,
+    size: tuple[int, int],
+) -> None:  # fmt: skip
+    """Give ``physics`` the frame hook that records into ``rec`` (see :func:`open_video`)."""
     paths = []
     if overlay is None and plan is not None and plan.success and len(plan.waypoints) > 1:
         paths = [np.asarray(plan.waypoints, dtype=float)]
@@ -171,7 +184,6 @@ def open_video(
 
         physics.hook = frame
     physics.hook_every = every
-    return rec, ""
 
 
 def end_text(outcome: str, contact: MovingContact | None) -> str:

@@ -300,8 +300,17 @@ class VideoRecorder:
             # imageio-ffmpeg does not look at ffmpeg's exit status: keep the process to check it in close()
             gen_frame = getattr(self._writer, "gi_frame", None)
             self._proc = gen_frame.f_locals.get("p") if gen_frame is not None else None
-        except Exception as e:
+        except BaseException as e:  # also Ctrl-C / SIGTERM while ffmpeg starts: no partial file stays
+            writer = getattr(self, "_writer", None)
+            if writer is not None:
+                try:
+                    writer.close()
+                except Exception:
+                    pass
             self._renderer.close()
+            self._tmp.unlink(missing_ok=True)
+            if not isinstance(e, Exception):
+                raise
             raise RenderError(f"{self.path}: cannot start the video encoder ({e})") from None
         self._closed = False
         self.info: VideoInfo | None = None
