@@ -8,6 +8,10 @@ Planners (default): ``iaco`` (the paper's IACO), ``iaco-bt`` (IACO whose ants ba
 instead of being dropped: the colony alone, a departure), ``iaco-ls`` (``iaco-bt`` plus a local search that
 shortens every ant's grid path before the pheromone update: a departure, ACO + local search), ``aco``,
 ``astar``, ``anyangle``. Compare ``iaco-ls`` with ``iaco-bt`` to see what the local search adds.
+``profile:NAME`` (not a default) plans as ``iaco-dwa``'s agent under robot profile ``NAME`` does (``profile:qbot``:
+the paper's IACO on the inflated grid with the A* fallback; :mod:`experiments.bench.profile_plan`). On 1 m cells
+the inflation by 0.175 m plus a margin below 0.325 m blocks no free cell, so A* on the inflated grid is
+``astar``.
 
 * ``grid_ratio``: length of the planner's grid path (``PlanResult.grid_length``) / the published optimum.
   A* must give exactly 1; the ant colonies 1 or more.
@@ -166,6 +170,7 @@ class VisibilityGraph:
 def _warm_up(planners: Sequence[str]) -> None:
     """Compile the colonies' numba back-end outside the timed calls."""
     colonies = [p for p in planners if p in ("iaco", "aco", "sim1", "iaco-bt", "iaco-ls")]
+    colonies += ["iaco"] if any(p.startswith("profile:") for p in planners) else []
     if colonies:
         g = GridMap(np.zeros((4, 4), dtype=bool), resolution=1.0, origin=(0.0, 0.0), name="warm-up")
         for p in colonies:
@@ -196,7 +201,9 @@ def run_movingai(
 
     Args:
         folder: MovingAI folder (default ``<benchmarks>/movingai``).
-        planners: Registered planner names (:data:`iaco_dwa.plan.PLANNERS`).
+        planners: Registered planner names (:data:`iaco_dwa.plan.PLANNERS`), or ``profile:NAME``: the global
+            planner of robot profile ``NAME`` (:mod:`experiments.bench.profile_plan`; its ``note`` names the
+            planner that found the path, the fallback's where it stepped in).
         seed: Seed of the ant colonies (the same for every problem).
         anyangle_max_free: Maps with more free cells get ``n/a`` any-angle rows [-].
         maps: Only these map stems (default: all).
@@ -206,9 +213,15 @@ def run_movingai(
         ParameterError: for an unknown planner.
         ScenarioError: for a missing or malformed folder.
     """
+    from experiments.bench.profile_plan import PREFIX, plan_with_profile, profile_config
+
+    profiles = {p: profile_config(p[len(PREFIX) :]) for p in planners if p.startswith(PREFIX)}
     for p in planners:
-        if p not in PLANNERS:
-            raise ParameterError(f"unknown planner {p!r} (known: {', '.join(sorted(PLANNERS))})")
+        if p not in PLANNERS and p not in profiles:
+            known = ", ".join(sorted(PLANNERS))
+            raise ParameterError(
+                f"unknown planner {p!r} (known: {known}, or profile:NAME for a robot profile)"
+            )
     base = Path(folder) if folder is not None else benchmarks_dir() / "movingai"
     _warm_up(planners)
     rows: list[MovingAIRow] = []
@@ -236,6 +249,12 @@ def run_movingai(
                     cells = vis.shortest(pr.start, pr.goal)
                     t = time.perf_counter() - t0 + vis.build_s / len(problems)
                     rows.append(_row(name, k, pr, planner, _anyangle_result(grid, cells, t), t))
+                    continue
+                if planner in profiles:  # the profile's own IACO with its margins and fallback
+                    t0 = time.perf_counter()
+                    res = plan_with_profile(grid, pr.start, pr.goal, profiles[planner], seed)
+                    note = f"by {res.planner}" if res.success else ""
+                    rows.append(_row(name, k, pr, planner, res, time.perf_counter() - t0, note))
                     continue
                 res = get_planner(planner)(grid, pr.start, pr.goal, None, seed)
                 rows.append(_row(name, k, pr, planner, res, res.runtime_s))
