@@ -15,6 +15,7 @@ What each fault does to the model (all in the MuJoCo model or data, so that the 
 | fault        | parameters                                | effect                                               |
 |--------------|-------------------------------------------|------------------------------------------------------|
 | range noise  | ``range_noise``, ``range_dropout``        | added to the ring's noise (in quadrature) and dropout |
+| phantom hits | ``range_spurious``                        | rays return a phantom range short of the truth (:mod:`sim.spurious`) |
 | dead sector  | ``dead_centre``, ``dead_width``, ``dead_from`` | rays within the sector (body frame) return nothing |
 | wheel slip   | ``slip_patches``, ``slip_friction``       | the wheels' sliding friction drops on floor patches   |
 | torque cut   | ``torque_cut_at``, ``torque_cut_factor``  | both motors' force limit drops to a fraction          |
@@ -74,6 +75,7 @@ class FaultParams:
     Attributes:
         range_noise: Extra Gaussian range noise, standard deviation [m].
         range_dropout: Extra probability that a ray returns nothing [-].
+        range_spurious: Probability that a ray returns a phantom hit short of the truth [-] (:mod:`sim.spurious`).
         dead_centre: Centre of the dead sector of the range ring, body frame [rad] (0 = straight ahead).
         dead_width: Angular width of the dead sector [rad] (0: none).
         dead_from: Time the sector dies [s].
@@ -91,6 +93,9 @@ class FaultParams:
 
     range_noise: float = limited(0.0, 0, 10, "m", "noise of 10 m hides every indoor obstacle")  # [m]
     range_dropout: float = limited(0.0, 0, 1, "-", "a probability; 1 would be a blind sensor", open_hi=True)
+    range_spurious: float = limited(
+        0.0, 0, 1, "-", "a probability; 1 would make every ray a phantom", open_hi=True
+    )
     dead_centre: float = limited(0.0, -WHOLE_TURN, WHOLE_TURN, "rad", WHY_DIRECTION)  # [rad]
     dead_width: float = limited(0.0, 0, WHOLE_TURN, "rad", "at most the whole ring")  # [rad]
     dead_from: float = limited(0.0, 0, math.inf, "s", WHY_AT)  # [s]
@@ -117,6 +122,7 @@ class FaultParams:
         for name in ("range_noise", "push_force", "dead_width", "dead_from"):
             check(name, finite(name) and getattr(self, name) >= 0, "a finite number >= 0")
         check("range_dropout", finite("range_dropout") and 0 <= self.range_dropout < 1, "in [0, 1)")
+        check("range_spurious", finite("range_spurious") and 0 <= self.range_spurious < 1, "in [0, 1)")
         check("dead_width", self.dead_width <= 2 * math.pi, "at most 2 pi rad")
         check("dead_centre", finite("dead_centre"), "a finite angle [rad]")
         check("push_direction", finite("push_direction"), "a finite angle [rad]")
@@ -170,6 +176,7 @@ class FaultSchedule:
 
     def scan_params(self, ring: RangeRingParams) -> RangeRingParams:
         """The range ring with the fault's noise and dropout (:meth:`FaultParams.scan_params`)."""
+        self._ring = ring  # its range limits bound the phantom hits
         return self.params.scan_params(ring)
 
     def add_to_spec(self, spec: mujoco.MjSpec) -> None:
@@ -208,6 +215,7 @@ class FaultSchedule:
         self._pushed = False
         self._stalled = False
         self._dead = False
+        self._rng = task.rng  # the episode's: phantom hits are drawn from it only when asked for
         self.events.clear()
 
     def _event(self, name: str, text: str) -> None:
@@ -258,8 +266,14 @@ class FaultSchedule:
                         f"around {math.degrees(p.dead_centre):.0f} deg")  # fmt: skip
 
     def filter_scan(self, scan: Scan) -> Scan:
-        """The scan with the dead sector's rays returning nothing (once the sector has died)."""
+        """The scan with phantom hits (``range_spurious``), then the dead sector's rays returning nothing (once
+        the sector has died)."""
         p = self.params
+        if p.range_spurious > 0:
+            from sim.spurious import add_spurious
+
+            ring = self._ring
+            scan = add_spurious(scan, p.range_spurious, ring.min_range, ring.max_range, self._rng)
         if p.dead_width <= 0 or scan.time + 1e-9 < p.dead_from:
             return scan
         off = np.abs((np.asarray(scan.angles) - p.dead_centre + math.pi) % (2 * math.pi) - math.pi)
