@@ -247,12 +247,23 @@ class AgentConfig:
             finds no path there (""): the colony can lose every ant in the dead ends of large maps where A*
             finds a path.
 
+    Sub-goals (:class:`iaco_dwa.hybrid.SubgoalTracker`):
+        aim_margin: The line of sight that lets the robot switch to the next key node and that places its
+            look-ahead aim point keeps the body plus this margin [m] from the map's obstacles (0: the body
+            alone). With the body alone the aim line grazed a carton's corner and the DWA, steering straight
+            for it, passed at its own collision radius (carton room: 0.028 m clearance; with 0.05 m: 0.062).
+
     Obstacle memory (:class:`sim.agents.memory.ObstacleMemory`):
         memory_s: How long scan hits are remembered [s]; 10 s: long enough to cover the 0.5 m blind zone
             while passing an obstacle, short enough that range noise (5 cm, 30 % dropout) does not silt up a
             passage with phantom hits (30 s: 0 of 10 noisy carton-room runs reached, 10 s: 10 of 10).
         memory_blind: Remembered hits this close to the robot [m] are kept whatever their age (the sensor's
             0.5 m blind zone plus 0.1 m): forgetting them made the DWA drive into walls it sat next to.
+        confirm_k: A hit enters the memory only once its cell of ``confirm_cell`` [m] or a neighbour held a hit
+            in ``confirm_k`` of the last ``confirm_n`` scans (1: every hit, the default;
+            :class:`sim.agents.confirm.HitConfirmation`): phantom returns are not seen twice in one place.
+        confirm_n: The scans that test looks at, this one included.
+        confirm_cell: The cell size [m] of that test.
 
     Standstill recovery (:class:`RecoveryConfig`, behaviour ``standstill_recovery``):
         recovery_after: Standing still this long [s] away from the goal starts a rotate-in-place recovery.
@@ -361,8 +372,12 @@ class AgentConfig:
     shortcut_slack: float = limited(0.5, 0, 1, "-", "a share of safety_margin")  # [-]
     door_margin: float = limited(0.0, 0, 5, "m", WHY_SIZE)  # [m]
     global_fallback: str = ""
+    aim_margin: float = limited(0.0, 0, 5, "m", WHY_SIZE)  # [m]
     memory_s: float = limited(10.0, 0, 3600, "s", WHY_TIME)  # [s]
     memory_blind: float = limited(0.6, 0, 100, "m", WHY_DISTANCE)  # [m]
+    confirm_k: int = limited(1, 1, 100, "-", "scans of 10 s at 10 Hz")
+    confirm_n: int = limited(1, 1, 100, "-", "scans of 10 s at 10 Hz")
+    confirm_cell: float = limited(0.1, 0, 5, "m", WHY_SIZE, open_lo=True)  # [m]
     recovery_after: float = limited(1.5, 0, math.inf, "s", "inf: never")  # [s]
     recovery_heading: float = limited(math.radians(15.0), 0, math.pi, "rad", WHY_ANGLE)  # [rad]
     recovery_target: str = "subgoal"
@@ -404,6 +419,16 @@ class AgentConfig:
         if not (math.isfinite(self.safety_margin) and self.safety_margin >= 0):
             raise ParameterError(f"safety_margin must be >= 0, got {self.safety_margin!r}")
         _check_nonneg(self.door_margin, "door_margin")
+        _check_nonneg(self.aim_margin, "aim_margin")
+        if not (
+            isinstance(self.confirm_k, int)
+            and isinstance(self.confirm_n, int)
+            and 1 <= self.confirm_k <= self.confirm_n
+        ):
+            raise ParameterError(
+                f"AgentConfig.confirm_k and confirm_n must be whole numbers with 1 <= confirm_k <= confirm_n, "
+                f"got {self.confirm_k!r} and {self.confirm_n!r}"
+            )
         if self.global_fallback not in ("", "astar", "iaco-bt", "iaco-ls", "anyangle"):
             raise ParameterError(
                 f"AgentConfig.global_fallback must be '', astar, iaco-bt, iaco-ls or anyangle, got {self.global_fallback!r}"

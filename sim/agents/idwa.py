@@ -84,7 +84,7 @@ class IdwaAgent:
         return IDWA(self.cfg.dwa)
 
     def _can_see(self, p: np.ndarray, g: np.ndarray) -> bool:
-        return self._route.grid.line_of_sight(p, g, clearance=self.cfg.robot_radius)
+        return self._route.grid.line_of_sight(p, g, clearance=self.cfg.robot_radius + self.cfg.aim_margin)
 
     def act(self, obs: Observation) -> Action:
         x, y, yaw = obs.pose

@@ -14,6 +14,7 @@ import numpy as np
 from iaco_dwa.dwa import DWAParams, MovingPoints, Obstacles
 from iaco_dwa.grid import GridMap
 from sim.agents.config import AgentConfig, PredictionConfig
+from sim.agents.confirm import HitConfirmation
 from sim.agents.memory import ObstacleMemory
 
 __all__ = ["Percept", "Perception"]
@@ -58,6 +59,9 @@ class Perception:
             self._predictor = MotionPredictor(horizon=self.config.horizon, max_extent=self.config.extent)
             self._mapped = grid.inflate(self.config.map_margin).occupancy
         self._memory = ObstacleMemory(keep_s=cfg.memory_s, blind=cfg.memory_blind)
+        self._confirm = (
+            None if cfg.confirm_k <= 1 else HitConfirmation(cfg.confirm_k, cfg.confirm_n, cfg.confirm_cell)
+        )
 
     def perceive(
         self, t: float, scan_points: np.ndarray, xy: tuple[float, float], subgoal: tuple[float, float]
@@ -65,7 +69,7 @@ class Perception:
         """The percept of the scan ``scan_points`` ``(N, 2)`` taken at ``t`` [s] from ``xy`` (world [m])."""
         if self._predictor is not None and self.config.mode == "velocity":
             return self._moving_percept(t, scan_points, xy, subgoal)
-        remembered = self._memory.update(t, scan_points, xy)
+        remembered = self._memory.update(t, self._confirmed(scan_points), xy)
         seen = remembered
         if self._predictor is not None:
             keep_out = self._robot_radius + 0.05
@@ -86,7 +90,7 @@ class Perception:
         hits, vel, is_moving = self._predictor.moving_points(t, pts[off], occl)
         keep = np.ones(len(pts), dtype=bool)
         keep[np.flatnonzero(off)[is_moving]] = False
-        remembered = self._memory.update(t, pts[keep], (x, y))
+        remembered = self._memory.update(t, self._confirmed(pts[keep]), (x, y))
         stop = self._stop_at_map(hits, vel)
         # at a wall a walker stops or turns back: check the candidates against both
         # (a point that meets no wall within the horizon needs no turning-back copy: it is the same)
@@ -111,6 +115,10 @@ class Perception:
         moving = MovingPoints(joined(0), joined(1), self.config.margin, joined(2), joined(3), joined(4),
                               joined(5))  # fmt: skip
         return Percept(Obstacles.from_points(remembered), remembered, moving, ~keep)
+
+    def _confirmed(self, pts: np.ndarray) -> np.ndarray:
+        """The hits that may enter the memory: all of them, or those :class:`HitConfirmation` confirms."""
+        return pts if self._confirm is None else self._confirm.filter(pts)
 
     def _on_map(self, pts: np.ndarray) -> np.ndarray:
         """``(N,)`` bool: which world points lie off the map or within ``predict_map_margin`` of its obstacles."""

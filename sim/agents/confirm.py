@@ -1,0 +1,63 @@
+"""Scan hits confirmed before they enter the obstacle memory (:class:`HitConfirmation`): k of the last n scans.
+
+A still obstacle is hit again by the next scans at nearly the same place (the robot moves a few centimetres
+per 0.1 s tick, range noise scatters the hits by a few centimetres); a phantom return (speckle, dust, a
+reflection: fault ``range_spurious``) lies anywhere along its ray and is not seen there again. A hit is
+passed on to the memory only if its cell of ``cell`` [m], or one of the 8 cells around it, held a hit in at
+least ``k`` of the last ``n`` scans (this one included). Off (``k = 1``) it passes every hit unchanged.
+
+The remembered hits need no such test again: the memory (:class:`sim.agents.memory.ObstacleMemory`) keeps
+them through the sensor's blind zone, and they were confirmed on their way in.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["HitConfirmation"]
+
+#: One int per cell (as the obstacle memory's keys: maps up to ~100 km at 0.1 m cells).
+_ROW = 1_000_003
+
+
+@dataclass
+class HitConfirmation:
+    """Pass on only the hits seen (about) where they are in ``k`` of the last ``n`` scans.
+
+    Attributes:
+        k: Scans of the last ``n`` that must have hit the cell or a neighbour [-] (1: off).
+        n: Scans looked at, this one included [-].
+        cell: Cell size of the test [m].
+    """
+
+    k: int = 1
+    n: int = 1
+    cell: float = 0.1  # [m]
+    _past: deque[np.ndarray] = field(default_factory=deque, init=False)
+
+    def __post_init__(self) -> None:
+        if not (1 <= self.k <= self.n):
+            raise ValueError(f"HitConfirmation needs 1 <= k <= n, got k={self.k}, n={self.n}")
+
+    def filter(self, points: np.ndarray) -> np.ndarray:
+        """The hits ``(N, 2)`` of this scan (world [m]) that are confirmed, in their order."""
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        if self.k <= 1:
+            return pts
+        ij = np.floor(pts / self.cell).astype(np.int64)
+        keys = ij[:, 0] * _ROW + ij[:, 1]
+        seen = np.ones(len(pts), dtype=np.int64)  # this scan
+        around = (ij[:, 0, None] + _DI[None, :]) * _ROW + (ij[:, 1, None] + _DJ[None, :])  # (N, 9)
+        for past in self._past:
+            seen += np.isin(around, past).any(axis=1)
+        self._past.append(np.unique(keys))
+        while len(self._past) > self.n - 1:
+            self._past.popleft()
+        return pts[seen >= self.k]
+
+
+_DI = np.array([-1, -1, -1, 0, 0, 0, 1, 1, 1], dtype=np.int64)
+_DJ = np.array([-1, 0, 1, -1, 0, 1, -1, 0, 1], dtype=np.int64)
