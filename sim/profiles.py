@@ -34,6 +34,13 @@ Profiles (:data:`PROFILES`):
     (``v_min = 0``), so ``"forward"`` changes nothing there; with the escape the 8 rooms worlds compared
     ran exactly as without it.
   * ``global_fallback`` ``"astar"``: not tuned (a guarantee: a path wherever A* finds one).
+  * ``aim_margin`` 0.05 m: the door margin, from the geometry (a 0.6 m door leaves 0.125 m beyond the body;
+    the aim line keeps 0.05 m of it); it fixed the carton room's 0.028 m clearance (0.062 m). Rooms 20/20 for
+    iaco-dwa and astar-dwa (astar-dwa 19/20 without), mean time 48.6 s instead of 41.9 s (the robot switches
+    key nodes later); BARN: see the README (issue 14, wave 3).
+  * ``confirm_k`` 3 of ``confirm_n`` 5 scans: chosen on the carton room's harsh noise (``bench noise``: 10 cm /
+    50 % dropout 15/20 -> 19/20; 1 % and 3 % phantom returns 0/20 -> 19/20 each; 5 cm / 30 % unchanged
+    20/20); on rooms it changed 10 of the 40 runs, all still reached.
 - ``paper``: the paper's IDWA as published (with the QBot's turn-rate limit of
   :data:`sim.agents.config.QBOT_DWA`): no overrides. Tables 1-6 use it.
 - ``barn``: what ``sim.scenarios.BARN_PARAMS`` held for the robot (wider plan margin, the turn on the spot).
@@ -129,7 +136,8 @@ _MOVING = Profile(
 
 _QBOT = Profile(
     "qbot",
-    "one profile for every static map: turn on the spot, door margin, deadlock escape, A* fallback",
+    "one profile for every static map: turn on the spot, door and aim margin, deadlock escape, A* fallback, "
+    "hits confirmed in 3 of 5 scans",
     {
         # plan: keep 0.15 m beyond the radius where the map allows (BARN's generator keeps 0.375 m), else
         # 0.05 m (a 0.6 m door is closed on the grid above 0.25 m clearance), else the radius alone; key-node
@@ -148,6 +156,13 @@ _QBOT = Profile(
         # never choose an admissible (0, 0) for more than 1 s away from the goal; reversing earns no score
         "dwa.deadlock_s": 1.0,
         "dwa.velocity_score": "forward",
+        # aim only along lines that keep the door margin beyond the body (the DWA steered straight for an aim
+        # point whose line grazed a carton's corner, and passed it at its own collision radius)
+        "agent.aim_margin": 0.05,
+        # remember a hit only once it was seen about there in 3 of the last 5 scans (0.3 s): a phantom return
+        # is not seen twice in one place; a still obstacle is
+        "agent.confirm_k": 3,
+        "agent.confirm_n": 5,
     },
 )
 
