@@ -81,3 +81,38 @@ def test_cli_bench_movingai(tmp_path, capsys) -> None:
     assert main(args) == 2  # results exist: refuse without --force
     assert main([*args, "--force"]) == 0
     assert main(["bench", "movingai", "--benchmarks", str(folder), "--planners", "nope"]) == 2
+
+
+def test_the_default_profile_plans_wherever_astar_does(benchmarks) -> None:
+    # issue 14: the profile's IACO loses every ant on 5 of lt_foundry_n's 20 problems; its A* fallback on the
+    # same inflated grid answers them (1 m cells: the 0.175 m radius plus a margin below 0.325 m blocks no cell)
+    from experiments.bench.movingai import run_movingai
+
+    rows = run_movingai(benchmarks / "movingai", ["iaco", "astar", "profile:qbot"], maps=["lt_foundry_n"])
+    by = {(r.planner, r.problem): r for r in rows}
+    problems = sorted({r.problem for r in rows})
+    assert all(by["astar", k].success for k in problems)
+    assert all(by["profile:qbot", k].success for k in problems)
+    lost = [k for k in problems if not by["iaco", k].success]
+    assert lost and {by["profile:qbot", k].note for k in lost} == {"by astar"}
+    assert {by["profile:qbot", k].note for k in problems if k not in lost} == {"by iaco"}
+
+
+def test_an_unknown_profile_planner_is_one_clear_error(tmp_path, capsys) -> None:
+    from experiments.cli import main
+
+    folder = tmp_path / "m"
+    folder.mkdir()
+    args = [
+        "bench",
+        "movingai",
+        "--benchmarks",
+        str(folder),
+        "--planners",
+        "profile:nope",
+        "--out",
+        str(tmp_path),
+    ]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "unknown profile 'nope'" in err and "Traceback" not in err
