@@ -37,10 +37,11 @@ Profiles (:data:`PROFILES`):
   * ``aim_margin`` 0.05 m: the door margin, from the geometry (a 0.6 m door leaves 0.125 m beyond the body;
     the aim line keeps 0.05 m of it); it fixed the carton room's 0.028 m clearance (0.062 m). Rooms 20/20 for
     iaco-dwa and astar-dwa (astar-dwa 19/20 without), mean time 48.6 s instead of 41.9 s (the robot switches
-    key nodes later); BARN: see the README (issue 14, wave 3).
+    key nodes later); BARN seeds 0 and 1: astar-dwa 50/50, iaco-dwa 49/50 (world 120 stuck, reached before;
+    the aim margin alone or the confirmation alone does it), no collision.
   * ``confirm_k`` 3 of ``confirm_n`` 5 scans: chosen on the carton room's harsh noise (``bench noise``: 10 cm /
     50 % dropout 15/20 -> 19/20; 1 % and 3 % phantom returns 0/20 -> 19/20 each; 5 cm / 30 % unchanged
-    20/20); on rooms it changed 10 of the 40 runs, all still reached.
+    20/20); on rooms it changed 10 of the 40 runs, all still reached; on BARN see the line above.
 - ``paper``: the paper's IDWA as published (with the QBot's turn-rate limit of
   :data:`sim.agents.config.QBOT_DWA`): no overrides. Tables 1-6 use it.
 - ``barn``: what ``sim.scenarios.BARN_PARAMS`` held for the robot (wider plan margin, the turn on the spot).
