@@ -41,7 +41,9 @@ Profiles (:data:`PROFILES`):
     the aim margin alone or the confirmation alone does it), no collision.
   * ``confirm_k`` 3 of ``confirm_n`` 5 scans: chosen on the carton room's harsh noise (``bench noise``: 10 cm /
     50 % dropout 15/20 -> 19/20; 1 % and 3 % phantom returns 0/20 -> 19/20 each; 5 cm / 30 % unchanged
-    20/20); on rooms it changed 10 of the 40 runs, all still reached; on BARN see the line above.
+    20/20; measured without the aim margin); ``bench noise`` with the whole profile, confirmation off -> on:
+    10 cm / 50 % 12 -> 16/20, 1 % phantoms 0 -> 20/20, 3 % 0 -> 17/20, 10 cm / 50 % + 2 % 0 -> 19/20, no
+    collision; on rooms it changed 10 of the 40 runs, all still reached; on BARN see the line above.
 - ``paper``: the paper's IDWA as published (with the QBot's turn-rate limit of
   :data:`sim.agents.config.QBOT_DWA`): no overrides. Tables 1-6 use it.
 - ``barn``: what ``sim.scenarios.BARN_PARAMS`` held for the robot (wider plan margin, the turn on the spot).

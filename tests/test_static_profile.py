@@ -41,7 +41,7 @@ def test_the_aim_line_keeps_the_margin_round_a_carton() -> None:
 
 def test_phantom_returns_are_filtered_out_of_the_memory() -> None:
     # 1 % of the rays return a phantom hit short of the truth: remembered for 10 s, they silt up the carton
-    # room (20 of 20 seeds stuck); confirmed in 3 of 5 scans first, the robot gets through (19 of 20)
+    # room (bench noise: 20 of 20 seeds stuck); confirmed in 3 of 5 scans first, the robot gets through (20 of 20)
     s = get_scenario("carton_room")
     spurious = {**s.params, "fault.range_spurious": 0.01}
     r = run_episode(s.with_(params=spurious, time_limit=40.0))
