@@ -6,6 +6,7 @@
 
 from __future__ import annotations
 
+import signal
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -148,17 +149,36 @@ def open_video(
         from sim.cameras import top_view_size
 
         size = top_view_size(extent)
+    # Ctrl-C / SIGTERM / SIGHUP are held while ffmpeg starts (a signal inside its fork was lost: the run ended
+    # 0, not 130) and handled once the recorder exists; an interruption before the caller holds the recorder
+    # discards it, so no partial file stays.
+    rec = None
     try:
-        rec = VideoRecorder(model, path, camera=camera, fps=fps, width=size[0], height=size[1], extent=extent)
-        rec.__enter__()
-    except IacoDwaError as e:
-        return None, str(e)
-    try:
+        mask = _hold_stop_signals()
+        try:
+            rec = VideoRecorder(
+                model, path, camera=camera, fps=fps, width=size[0], height=size[1], extent=extent
+            )
+            rec.__enter__()
+        except IacoDwaError as e:
+            return None, str(e)
+        finally:
+            if mask is not None:
+                signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # a held signal is handled from here on
         _hook_video(rec, model, fps, physics_dt, physics, plan, overlay, size)
-    except BaseException:  # an interruption before the caller holds the recorder: no partial file stays
-        rec.discard()
+    except BaseException:
+        if rec is not None:
+            rec.discard()
         raise
     return rec, ""
+
+
+def _hold_stop_signals() -> set[int | signal.Signals] | None:
+    """Block SIGINT, SIGTERM and SIGHUP in this thread; return the old mask (None where it cannot be done)."""
+    try:
+        return signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM, signal.SIGHUP})
+    except (AttributeError, OSError, ValueError):  # no pthread_sigmask (Windows)
+        return None
 
 
 def _hook_video(
