@@ -45,7 +45,9 @@ __all__ = [
 ]
 
 #: The name of every behaviour an IDWA agent reports in :attr:`sim.agents.Action.behaviour`.
-BEHAVIOURS = ("follow_subgoals", "slow_for_occlusion", "turn_on_spot", "standstill_recovery", "replan")
+BEHAVIOURS = (
+    "follow_subgoals", "keep_side", "slow_for_occlusion", "turn_on_spot", "standstill_recovery", "replan",
+)  # fmt: skip
 
 
 @dataclass(frozen=True)

@@ -11,12 +11,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from iaco_dwa.dwa import DWAParams
 from iaco_dwa.errors import ParameterError
 from iaco_dwa.follower import FollowerParams
 from iaco_dwa.hybrid import SubgoalParams
+if TYPE_CHECKING:
+    from sim.agents.passing import PassingConfig
 from iaco_dwa.limits import (
     SPEED,
     WHY_ANGLE,
@@ -326,6 +328,13 @@ class AgentConfig:
             0.2 m/s^2, cannot get out of it (corridor_crossing at 0.5 m/s, walker starting at 9.5 s: the
             robot passed 0.75 m from the standing walker and was hit).
 
+    Keep to a side of walkers coming head-on (:class:`sim.agents.passing.PassingConfig`, behaviour
+    ``keep_side``; needs ``predict_mode = "velocity"``):
+        pass_side: ``"off"``, or the side to pass them on, ``"right"`` or ``"left"`` (the other where that
+            side's lane is not free on the grid).
+        pass_gap: Room [m] between the robot's body and the walker's outermost hit (plus ``predict_margin``)
+            when passing.
+
     Slow for occlusions (:class:`OcclusionConfig`, behaviour ``slow_for_occlusion``):
         occlusion_reaction: Occlusion-aware speed (the "phantom obstacle"; 0: off): where the scan jumps by
             more than ``occlusion_jump`` [m] between adjacent rays, something may stand hidden behind the
@@ -391,6 +400,8 @@ class AgentConfig:
     phantom_radius: float = limited(0.2, 0, 10, "m", WHY_SIZE)  # [m]
     occlusion_by_movers: bool = True
     standing_berth: float = limited(0.0, 0, 10, "m", WHY_SIZE)  # [m]
+    pass_side: str = "off"
+    pass_gap: float = limited(0.15, 0, 5, "m", WHY_SIZE)  # [m]
 
     def __post_init__(self) -> None:
         self.groups()  # every behaviour's group validates its own fields
@@ -413,7 +424,7 @@ class AgentConfig:
     def groups(self) -> tuple[object, ...]:
         """Every behaviour's config group, built (and so validated) from the flat fields."""
         return (self.sharp_turn_config, self.prediction_config, self.occlusion_config, self.replan_config,
-                self.recovery_config)  # fmt: skip
+                self.recovery_config, self.passing_config)  # fmt: skip
 
     @property
     def sharp_turn_config(self) -> SharpTurnConfig:
@@ -433,6 +444,14 @@ class AgentConfig:
             self.predict_s, self.predict_mode, self.predict_margin, self.predict_map_margin,
             self.predict_occlusion, self.standing_berth, self.predict_extent,
         )  # fmt: skip
+
+    @property
+    def passing_config(self) -> PassingConfig:
+        """Keeping to a side of walkers coming head-on (``pass_side``, ``pass_gap``; the aim lies beyond the
+        DWA's rollouts, ``dwa.v_max * dwa.horizon``)."""
+        from sim.agents.passing import PassingConfig
+
+        return PassingConfig(self.pass_side, self.pass_gap, self.dwa.v_max * self.dwa.horizon, self.robot_radius)
 
     @property
     def occlusion_config(self) -> OcclusionConfig:

@@ -24,6 +24,7 @@ from sim.agents.behaviours import (
 )
 from sim.agents.config import AgentConfig
 from sim.agents.observation import Action, Observation
+from sim.agents.passing import KeepSide
 from sim.agents.perception import Perception
 from sim.agents.planning import plan_global, route_waypoints
 
@@ -70,6 +71,8 @@ class IdwaAgent:
         self.plan = None if algo is None else plan_global(algo, grid, start[:2], goal, cfg, rng)
         self._route = Route(grid, self.plan, SubgoalTracker(route_waypoints(self.plan, start, goal), sub))
         self._follow = FollowSubgoals(self._idwa)
+        free = lambda p, q: grid.line_of_sight(p, q, clearance=cfg.robot_radius)  # noqa: E731
+        self._passing = KeepSide(cfg.passing_config, free)
         self._occlusion = OcclusionSlowdown.from_config(cfg)
         planner = None if algo is None else (lambda g, xy: plan_global(algo, g, xy, self._goal, cfg, rng))
         self._replan = Replan(cfg.replan_config, cfg.robot_radius, planner, self._goal, cfg.dwa.w_max)
@@ -99,6 +102,8 @@ class IdwaAgent:
         tracker = self._route.tracker
         state = RobotState(x, y, yaw, obs.velocity[0], obs.velocity[1])
         aim = tracker.target((x, y), can_see=self._can_see)
+        if percept is not None:
+            aim = self._passing.aim(obs.t, state, aim, percept.moving)
         tick = Tick(obs.t, state, aim, upd.subgoal, None if percept is None else percept.moving)
         v_cap = math.inf if percept is None else self._occlusion.cap(obs, percept.mover_hits)
         obstacles = self._truth if percept is None else percept.obstacles
@@ -112,7 +117,8 @@ class IdwaAgent:
         """The command of the behaviour that drives this tick: the IDWA's, unless one takes it over."""
         d = step.decision
         slowed = v_cap < math.inf and self._occlusion.binds(tick.state, v_cap)
-        cmd = Command(float(d.v), float(d.w), self._occlusion.name if slowed else self._follow.name)
+        follow = self._passing.name if self._passing.side else self._follow.name
+        cmd = Command(float(d.v), float(d.w), self._occlusion.name if slowed else follow)
         for b in self._overrides:
             cmd = b.drive(tick, cmd) or cmd
         return cmd

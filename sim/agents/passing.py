@@ -1,0 +1,153 @@
+"""Passing people head-on: keep to a side that leaves room (:class:`KeepSide`; not part of the paper).
+
+A walker coming towards the robot down its way does not yield (people do, a scripted walker does not), and the
+DWA alone reacts only when the walker's predicted line enters its 3 s horizon: at 0.5 + 0.35 m/s that is
+2.5 m, too late for a robot whose turn rate Eq (10) ties to its speed to get a body width aside, so it braked
+in the walker's line and was run into. People choose a side early and keep to it. :class:`KeepSide` does
+that with what the robot senses only (the tracked moving hits of the scan, :class:`iaco_dwa.dwa.MovingPoints`,
+and the planning grid), never the scenario:
+
+1. the *head-on* hits: moving (at least :data:`MIN_SPEED`), within 45 deg of straight against the robot's
+   way to its aim point (the same cone as :class:`sim.agents.perception.Perception`'s past-horizon rule),
+   and ahead of the robot;
+2. where they are across the robot's way, and the *lane* beside them: the robot's centre ``robot_radius + gap`` beyond their outermost hit, on the side
+   ``prefer`` (keep right, as people do in most countries), or on the other side when the preferred lane is
+   not free on the grid (the side with room);
+3. the DWA's aim point is moved onto that lane, ``max(reach, distance to the walker)`` ahead, until the walker
+   has passed; the DWA's moving-obstacle check (:func:`iaco_dwa.dwa.moving_clearance`) still refuses every
+   path that meets it, and slows the robot when the lane cannot be reached in time.
+
+The side, once chosen, is kept while a head-on walker is ahead (no switching sides in front of someone).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from iaco_dwa.dwa import MovingPoints, RobotState
+from iaco_dwa.errors import ParameterError
+
+__all__ = ["MIN_SPEED", "KeepSide", "PassingConfig"]
+
+#: Hits slower than this [m/s] are not walkers for the side choice: the tracker's velocity noise on still
+#: things stays below it, the slowest walk (0.2 m/s in the robust bench) above it.
+MIN_SPEED = 0.1
+#: The head-on cone [rad]: a walker's velocity within this of straight against the robot's way.
+HEAD_ON = math.radians(45.0)
+
+
+@dataclass(frozen=True)
+class PassingConfig:
+    """Keep to a side of walkers coming head-on (:class:`KeepSide`).
+
+    Attributes:
+        side: ``"off"``, or the preferred side ``"right"`` / ``"left"`` (``agent.pass_side``).
+        gap: Room [m] kept between the robot's body and the walker's outermost hit when passing
+            (``agent.pass_gap``).
+        reach: How far ahead [m] the moved aim point lies: beyond the DWA's rollouts (``dwa.v_max`` times
+            ``dwa.horizon``), whose heading critic otherwise rates slow paths best (an aim 1 m ahead made the
+            robot stop and turn on the spot in front of the walker).
+        robot_radius: The robot's body radius [m] (``agent.robot_radius``).
+        hold: The side is kept this long [s] after the last head-on hit (the tracker loses a walker for a scan
+            or two while the robot turns).
+    """
+
+    side: str = "off"
+    gap: float = 0.15  # [m]
+    reach: float = 1.5  # [m]
+    robot_radius: float = 0.175  # [m]
+    hold: float = 1.0  # [s]
+
+    def __post_init__(self) -> None:
+        if self.side not in ("off", "right", "left"):
+            raise ParameterError(f"AgentConfig.pass_side must be 'off', 'right' or 'left', got {self.side!r}")
+        for name, value in (("pass_gap", self.gap), ("reach", self.reach), ("hold", self.hold)):
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+                raise ParameterError(f"AgentConfig.{name} must be a finite number >= 0 m, got {value!r}")
+
+
+@dataclass
+class KeepSide:
+    """Move the aim point onto a lane beside walkers coming head-on (module docstring).
+
+    Attributes:
+        config: The parameters.
+        free: ``free(p, q)``: can the robot's disc slide from world point ``p`` to ``q`` on the planning grid.
+        side: The side kept now: +1 left, -1 right, 0 none.
+    """
+
+    config: PassingConfig
+    free: Callable[[np.ndarray, np.ndarray], bool]
+    side: int = 0
+    name: str = "keep_side"
+    _seen: float = -math.inf  # [s] the last tick with a head-on hit
+
+    def aim(
+        self, t: float, state: RobotState, aim: tuple[float, float], moving: MovingPoints | None
+    ) -> tuple[float, float]:
+        """The aim point at time ``t`` [s]: ``aim`` moved onto the lane beside the head-on walkers, or ``aim``."""
+        if self.config.side == "off":
+            return aim
+        r = np.array([state.x, state.y])
+        to_aim = np.asarray(aim, dtype=float) - r
+        d_aim = float(np.hypot(*to_aim))
+        lane = None if d_aim < 1e-9 else self._lane(r, to_aim / d_aim, moving)
+        if lane is not None:
+            self._seen = t
+        elif t - self._seen > self.config.hold:
+            self.side = 0
+        if lane is None:
+            return aim
+        e, n, ahead, offset = lane
+        # on the lane halfway to the walker (about where they would meet), never nearer than ``reach``
+        p = r + e * max(self.config.reach, min(0.5 * ahead, d_aim)) + n * offset
+        return float(p[0]), float(p[1])
+
+    def _lane(
+        self, r: np.ndarray, e: np.ndarray, moving: MovingPoints | None
+    ) -> tuple[np.ndarray, np.ndarray, float, float] | None:
+        """``(e, n, ahead, offset)``: the way's direction, its left normal, how far ahead [m] the nearest
+        head-on hit is and the lateral offset [m] of the lane from the robot (0 where the robot already clears it); None when no walker comes head-on (the side is
+        then released)."""
+        if moving is None or not len(moving.points):
+            return None
+        pts, vel = np.asarray(moving.points, dtype=float), np.asarray(moving.velocities, dtype=float)
+        speed = np.hypot(vel[:, 0], vel[:, 1])
+        n = np.array([-e[1], e[0]])
+        along, across = (pts - r) @ e, (pts - r) @ n
+        towards = -(vel @ e)
+        mine = (speed >= MIN_SPEED) & (towards >= math.cos(HEAD_ON) * speed) & (along > 0.0)
+        if moving.turn_back is not None:
+            mine &= ~np.asarray(moving.turn_back, dtype=bool)  # the copies turning back at a wall
+        if not mine.any():
+            return None  # (the side is released after ``hold``)
+        # across the way as they are now: their drift until the meeting is left to the DWA's check (each hit's
+        # velocity is the tracker's estimate, and its sideways part over a long time to meet swung the lane by
+        # metres from one scan to the next)
+        lateral = across[mine]
+        half = self.config.robot_radius + self.config.gap + float(moving.radius)
+        lanes = {-1: float(lateral.min()) - half, 1: float(lateral.max()) + half}
+        ahead = float(along[mine].min())
+        if self.side == 0:
+            self.side = self._choose(r, e, n, ahead, lanes)
+        if self.side == 0:
+            return None
+        offset = lanes[self.side]
+        # already beyond the lane: keep straight on (never pull the robot back towards the walker)
+        offset = min(offset, 0.0) if self.side < 0 else max(offset, 0.0)
+        return e, n, ahead, offset
+
+    def _choose(self, r: np.ndarray, e: np.ndarray, n: np.ndarray, ahead: float, lanes: dict[int, float]) -> int:
+        """The side to keep: the preferred one if its lane is free on the grid up to where they meet, else the
+        other if its lane is, else none (0: the DWA slows or stops as without this part)."""
+        first = -1 if self.config.side == "right" else 1
+        for side in (first, -first):
+            reach = max(self.config.reach, ahead)
+            p = r + e * reach + n * lanes[side]
+            if self.free(r, p):
+                return side
+        return 0
