@@ -4,6 +4,7 @@ A scenario asks for them through the parameter group ``moving``::
 
     "moving.obstacles" = [[x0, y0, x1, y1, speed, radius, t0], ...]   # world [m], [m/s], [m], [s]
     "moving.pingpong" = true                                           # back and forth instead of once
+    "moving.start_delay" = 4.0                                         # every t0 this much later [s]
 
 Each obstacle stands at ``(x0, y0)`` until ``t0``, then moves towards ``(x1, y1)`` at ``speed``; it stops
 there, or with ``pingpong`` turns back and forth for ever. A speed of 0 parks it at ``(x0, y0)``: an obstacle
@@ -62,6 +63,8 @@ class MovingParams:
             cylinder radius [m], start time [s].
         pingpong: Move back and forth between the ends instead of stopping at ``(x1, y1)``.
         height: Cylinder height [m].
+        start_delay: Added to every scripted obstacle's ``t0`` [s]: the same scene with the walkers setting
+            off later (``iaco-dwa run corridor_headon --set moving.start_delay=4``).
         keyframed: Movers on time-stamped waypoints (:class:`sim.keyframes.KeyframedMover`, or tables
             ``{waypoints = [[t s, x m, y m], ...], radius, loop, interpolation}``), after ``obstacles``.
     """
@@ -69,6 +72,7 @@ class MovingParams:
     obstacles: tuple[tuple[float, ...], ...] = ()  # [m, m, m, m, m/s, m, s]
     pingpong: bool = False
     height: float = limited(1.0, 0, 10, "m", "taller than any indoor ceiling", open_lo=True)  # [m]
+    start_delay: float = limited(0.0, 0, 3600, "s", "an hour's wait is no scene")  # [s]
     keyframed: tuple[KeyframedMover, ...] = ()
 
     def __post_init__(self) -> None:
@@ -118,7 +122,7 @@ def _scripted_at(params: MovingParams, t: float) -> np.ndarray:
     out = np.zeros((len(params.obstacles), 2))
     for k, (x0, y0, x1, y1, v, _, t0) in enumerate(params.obstacles):
         length = math.hypot(x1 - x0, y1 - y0)
-        s = max(0.0, t - t0) * v
+        s = max(0.0, t - t0 - params.start_delay) * v
         if length <= 0:
             s = 0.0
         elif params.pingpong:
@@ -175,7 +179,7 @@ class MovingObstacles:
             return
         self._d.mocap_pos[self._mocap, :2] = positions_at(self.params, t)
         for k, (x0, y0, x1, y1, v, _, t0) in enumerate(self.params.obstacles):
-            started = v > 0 and t >= t0
+            started = v > 0 and t >= t0 + self.params.start_delay
             if started and not self._moving[k]:
                 self._moving[k] = True
                 self.events.append((t, "moving_start", f"obstacle {k} moves from ({x0:.2f}, {y0:.2f}) "

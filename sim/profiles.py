@@ -124,6 +124,9 @@ _MOVING = Profile(
         # away from people standing, who may start to walk (crossing and overtaking collisions)
         "dwa.moving_rest": 2.0,
         "agent.standing_berth": 0.9,
+        # pass walkers coming head-on on the right, or on the left where the right is not free
+        # (sim.agents.passing.KeepSide; issue 19)
+        "agent.pass_side": "right",
     },
 )
 

@@ -180,6 +180,29 @@ def test_corridor_head_on_the_robot_yields_and_arrives() -> None:
     assert abs(r.trajectory[t_pass, 2] - 1.0) > 0.2 + 0.175
 
 
+@pytest.mark.parametrize(
+    ("name", "speed", "delay"), [("corridor_headon", 0.35, 4.0), ("carton_headon", 0.2, 6.0)]
+)
+def test_head_on_walker_setting_off_later_is_passed_on_a_side(name: str, speed: float, delay: float) -> None:
+    # the walker sets off later, so it meets the robot mid-way: without keeping to a side the robot drove on
+    # in the walker's line, braked late and was run into (issue 19; corridor 0.35 m/s, 4 s: hit at 11.2 s)
+    s = moving_scenario(name, speed).with_(params={**moving_scenario(name, speed).params,
+                                                   "moving.start_delay": delay})  # fmt: skip
+    r_old = run_episode(s.with_(params={**s.params, "agent.pass_side": "off"}))
+    assert r_old.outcome == "collision"
+    r = run_episode(s)
+    assert r.outcome == "reached" and r.collisions == 0 and r.behaviours.get("keep_side", 0) > 0
+    gap = _gap_to_movers(s, r)
+    assert gap.min() > 0.0
+
+
+def test_start_delay_shifts_every_walker() -> None:
+    p = MovingParams(((0.0, 0.0, 4.0, 0.0, 0.5, 0.2, 1.0),), start_delay=2.0)
+    assert positions_at(p, 3.0)[0, 0] == 0.0 and positions_at(p, 4.0)[0, 0] == pytest.approx(0.5)
+    with pytest.raises(ParameterError):
+        MovingParams(start_delay=-1.0)
+
+
 #: What the moving scenes had before the check past the horizon and the berth from people standing.
 NO_REST = {"dwa.moving_rest": 0.0, "agent.standing_berth": 0.0}
 

@@ -8,7 +8,9 @@
 2. Moving obstacles (sim/moving.py): the crossing and overtaking scenarios of the carton room and the
    corridor with the obstacle at 0.2, 0.35 and 0.5 m/s, 5 seeds each (seed k also starts every obstacle
    0.5 k s later): collision rate and rate reached; the
-   head-on scenarios the same way, for the record; the squeeze scenario (no way out) once. A collision where
+   head-on scenarios the same way, and again with the walker setting off 2.5 s and 5 s later
+   (``moving.start_delay``: the robot meets it further down the corridor, where it stood in the walker's line
+   before :class:`sim.agents.passing.KeepSide`); the squeeze scenario (no way out) once. A collision where
    the robot was not closing in (stood still, backed away or moved across) while the (scripted, never
    yielding) obstacle ran into it is counted as a collision all the same, and also in the column "of them
    robot not closing in" (:func:`sim.moving.moving_contact`).
@@ -34,6 +36,8 @@ RUNS = 20
 FAULT_LIMIT = 40.0  # [s]
 SPEEDS = (0.2, 0.35, 0.5)  # [m/s]
 MOVING_SEEDS = 5
+#: Head-on walkers also set off this much later [s] (``moving.start_delay``, on top of the seeds' 0.5 s steps).
+HEADON_DELAYS = (2.5, 5.0)
 
 FAULTS: dict[str, Any] = {
     "none": lambda k: {},
@@ -64,19 +68,21 @@ def _fault_run(job: tuple[str, int]) -> dict[str, Any]:
     return {"fault": name, "seed": seed, "outcome": r.outcome, "time": r.time, "wall": r.wall_time}
 
 
-def _moving_run(job: tuple[str, float, int]) -> dict[str, Any]:
+def _moving_run(job: tuple[str, float, int] | tuple[str, float, int, float]) -> dict[str, Any]:
     from sim.episode import run_episode
     from sim.scenarios import moving_scenario
 
-    name, speed, seed = job
+    name, speed, seed = job[:3]
+    delay = float(job[3]) if len(job) > 3 else 0.0
     s = moving_scenario(name, speed)
     # the obstacles are scripted, the planner nearly deterministic: seeds shift the obstacles' start times
     obs = [[*o[:6], o[6] + 0.5 * seed] for o in s.params.get("moving.obstacles", ())]
-    s = s.with_(params={**s.params, "moving.obstacles": obs})
+    extra = {"moving.start_delay": delay} if delay else {}
+    s = s.with_(params={**s.params, "moving.obstacles": obs, **extra})
     r = run_episode(s, seed=seed)
     still = r.contact is not None and r.contact.robot_not_closing  # who moved into whom, from the episode
-    return {"scenario": name, "speed": speed, "seed": seed, "outcome": r.outcome, "time": r.time,
-            "limit": s.time_limit, "wall": r.wall_time, "still_hit": still}  # fmt: skip
+    return {"scenario": name, "speed": speed, "delay": delay, "seed": seed, "outcome": r.outcome,
+            "time": r.time, "limit": s.time_limit, "wall": r.wall_time, "still_hit": still}  # fmt: skip
 
 
 def _summarise(rows: list[dict[str, Any]], key: tuple[str, ...], limit: float | None) -> list[dict[str, Any]]:
@@ -111,9 +117,13 @@ def main(out: Path) -> None:
     moving_names = ["carton_crossing", "carton_overtaking", "corridor_crossing", "corridor_overtaking",
                     "carton_headon", "corridor_headon"]  # fmt: skip
     seed0 = int(os.environ.get("IACO_DWA_ROBUST_SEED0", "0"))
-    moving_jobs = [
+    moving_jobs: list[tuple[str, float, int] | tuple[str, float, int, float]] = [
         (n, v, k) for n in moving_names for v in SPEEDS for k in range(seed0, seed0 + MOVING_SEEDS)
     ]
+    moving_jobs += [
+        (n, v, k, d) for n in ("carton_headon", "corridor_headon") for d in HEADON_DELAYS for v in SPEEDS
+        for k in range(seed0, seed0 + MOVING_SEEDS)
+    ]  # fmt: skip
     moving_jobs += [("corridor_squeeze", 0.5, 0)]
     with ctx.Pool(2) as pool:
         fault_rows = pool.map(_fault_run, fault_jobs, chunksize=4)
@@ -126,14 +136,15 @@ def main(out: Path) -> None:
         Column("limit", "limit [s]", ".0f"), Column("within", "all within limit"),
     ]  # fmt: skip
     mcols = [
-        Column("scenario"), Column("speed", "obstacle [m/s]", ".2f"), Column("runs"), Column("reached"),
+        Column("scenario"), Column("speed", "obstacle [m/s]", ".2f"), Column("delay", "start delay [s]", ".1f"),
+        Column("runs"), Column("reached"),
         Column("collisions"), Column("still_hit", "of them robot not closing in"), Column("other"),
         Column("mean_time", "mean time reached [s]", ".1f"),
         Column("max_time", "longest [s]", ".1f"), Column("limit", "limit [s]", ".0f"),
         Column("within", "all within limit"),
     ]  # fmt: skip
     ftab = _summarise(fault_rows, ("fault",), FAULT_LIMIT)
-    mtab = _summarise(moving_rows, ("scenario", "speed"), None)
+    mtab = _summarise(moving_rows, ("scenario", "delay", "speed"), None)
     target = [r for r in mtab if r["scenario"].endswith(("crossing", "overtaking"))]
     n_target = sum(r["runs"] for r in target)
     n_coll = sum(int(r["collisions"].split("/")[0]) for r in target)

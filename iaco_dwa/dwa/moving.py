@@ -54,7 +54,7 @@ def moving_clearance(
     Args:
         state: Start pose.
         v, w: ``(N,)`` commands [m/s], [rad/s].
-        params: ``horizon``, ``moving_step``, ``accel_v``, ``robot_radius`` and ``moving_rest`` (the check
+        params: ``horizon``, ``moving_step``, ``accel_v``, ``mover_radius`` and ``moving_rest`` (the check
             goes on this long past the horizon for the points of ``moving.rest_check``, the robot standing
             where its path ended).
         moving: The moving obstacles (each stops at its ``stop_after``, or turns back with ``turn_back``).
@@ -81,7 +81,7 @@ def moving_clearance(
     robot, vmax = _robot_path(state, v, w, t, params.accel_v, braking)
     robot_speed = np.repeat(vmax[:, None], k, axis=1)  # (N, K) the path's top speed in each interval
     every = np.ones(len(moving), dtype=bool)
-    gap = _moving_gaps(robot, robot_speed, t, h, moving, params.robot_radius, every)  # (N, M, K)
+    gap = _moving_gaps(robot, robot_speed, t, h, moving, params.mover_radius, every)  # (N, M, K)
     clearance = gap.min(axis=(1, 2))
     hit = np.asarray(np.asarray(gap <= 0.0).any(axis=1))  # (N, K)
     by_point = gap.min(axis=2) if with_berth else None  # (N, M)
@@ -89,7 +89,7 @@ def moving_clearance(
     if k_rest and rest.any():
         # past the horizon the robot stands where its path ended while the obstacles go on
         t = h * np.arange(k + k_rest + 1)
-        g_r = _moving_gaps(robot[:, -1:], np.zeros((n, k_rest)), t[k:], h, moving, params.robot_radius, rest)
+        g_r = _moving_gaps(robot[:, -1:], np.zeros((n, k_rest)), t[k:], h, moving, params.mover_radius, rest)
         clearance, hit = _with_rest(clearance, hit, by_point, g_r, rest)
     first = np.where(hit.any(axis=1), t[np.argmax(hit, axis=1)], math.inf)
     if by_point is not None:

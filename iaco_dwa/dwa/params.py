@@ -72,6 +72,10 @@ class DWAParams:
     # path ended (0: off; not part of the paper): a path that ends in a walker's way is refused although the
     # walker gets there only after the horizon
     moving_rest: float = limited(0.0, 0, 60, "s", WHY_HORIZON)
+    # [m] radius of the robot disc against moving obstacles (0: robot_radius; not part of the paper): a moving
+    # point carries its own radius (MovingPoints.radius, the tracker's margin for its error), so the extra margin
+    # of robot_radius against still hits need not be counted twice
+    moving_radius: float = limited(0.0, 0, 5, "m", WHY_SIZE)
     # [m/s] MovingPoints.berth is kept only while a candidate that keeps it is this fast
     berth_speed: float = limited(0.1, 0, SPEED, "m/s", WHY_SPEED)
     # [s] deadlock escape (not part of the paper; 0: off, the paper's IDWA): after choosing the admissible
@@ -85,7 +89,14 @@ class DWAParams:
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
                 raise ParameterError(f"DWAParams.{name} must be a positive finite number, got {v!r}")
-        for name in ("robot_radius", "clearance_cap", "moving_rest", "berth_speed", "deadlock_s"):
+        for name in (
+            "robot_radius",
+            "clearance_cap",
+            "moving_rest",
+            "berth_speed",
+            "deadlock_s",
+            "moving_radius",
+        ):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
                 raise ParameterError(f"DWAParams.{name} must be a finite number >= 0, got {v!r}")
@@ -120,6 +131,11 @@ class DWAParams:
             )
         check_limits(self)
         check_dwa_work(self)
+
+    @property
+    def mover_radius(self) -> float:
+        """The robot's radius [m] against moving obstacles: ``moving_radius``, or ``robot_radius`` if 0."""
+        return self.moving_radius if self.moving_radius > 0 else self.robot_radius
 
     @property
     def steps(self) -> int:

@@ -17,6 +17,7 @@ from iaco_dwa.dwa import DWAParams
 from iaco_dwa.errors import ParameterError
 from iaco_dwa.follower import FollowerParams
 from iaco_dwa.hybrid import SubgoalParams
+
 if TYPE_CHECKING:
     from sim.agents.passing import PassingConfig
 from iaco_dwa.limits import (
@@ -451,7 +452,9 @@ class AgentConfig:
         DWA's rollouts, ``dwa.v_max * dwa.horizon``)."""
         from sim.agents.passing import PassingConfig
 
-        return PassingConfig(self.pass_side, self.pass_gap, self.dwa.v_max * self.dwa.horizon, self.robot_radius)
+        return PassingConfig(
+            self.pass_side, self.pass_gap, self.dwa.v_max * self.dwa.horizon, self.robot_radius
+        )
 
     @property
     def occlusion_config(self) -> OcclusionConfig:

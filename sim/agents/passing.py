@@ -141,7 +141,9 @@ class KeepSide:
         offset = min(offset, 0.0) if self.side < 0 else max(offset, 0.0)
         return e, n, ahead, offset
 
-    def _choose(self, r: np.ndarray, e: np.ndarray, n: np.ndarray, ahead: float, lanes: dict[int, float]) -> int:
+    def _choose(
+        self, r: np.ndarray, e: np.ndarray, n: np.ndarray, ahead: float, lanes: dict[int, float]
+    ) -> int:
         """The side to keep: the preferred one if its lane is free on the grid up to where they meet, else the
         other if its lane is, else none (0: the DWA slows or stops as without this part)."""
         first = -1 if self.config.side == "right" else 1
