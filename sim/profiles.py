@@ -38,7 +38,9 @@ Profiles (:data:`PROFILES`):
   :data:`sim.agents.config.QBOT_DWA`): no overrides. Tables 1-6 use it.
 - ``barn``: what ``sim.scenarios.BARN_PARAMS`` held for the robot (wider plan margin, the turn on the spot).
 - ``moving``: what ``sim.scenarios.MOVING_PARAMS`` held for the robot (short memory, movers tracked by
-  velocity, occlusion-aware speed, reversing).
+  velocity, occlusion-aware speed, reversing), and walkers coming head-on passed on the right
+  (``agent.pass_side``, issue 19: corridor head-on at 0.2/0.35/0.5 m/s with the walker setting off 0-7.5 s late,
+  48 runs: 10 collisions before, 0 after; carton room 5 before, 0 after).
 """
 
 from __future__ import annotations

@@ -3,7 +3,8 @@
 At every tick the agent (:class:`sim.agents.idwa.IdwaAgent`) perceives, then:
 
 1. :class:`FollowSubgoals` (the paper's hybrid, 3.3) gets the IDWA's command towards the aim point on the
-   sub-goal path, its speed capped by :class:`OcclusionSlowdown` (``slow_for_occlusion`` when the cap cut the
+   sub-goal path (moved onto a lane beside walkers coming head-on by :class:`sim.agents.passing.KeepSide`:
+   ``keep_side``), its speed capped by :class:`OcclusionSlowdown` (``slow_for_occlusion`` when the cap cut the
    dynamic window, else ``follow_subgoals``);
 2. the overriding behaviours, in this order, may each take the command over (the last that does drives):
    :class:`SharpTurn` (``turn_on_spot``), :class:`StandstillRecovery` (``standstill_recovery``) and
