@@ -10,14 +10,17 @@ and the planning grid), never the scenario:
 1. the *head-on* hits: moving (at least :data:`MIN_SPEED`), within 45 deg of straight against the robot's
    way to its aim point (the same cone as :class:`sim.agents.perception.Perception`'s past-horizon rule),
    and ahead of the robot;
-2. where they are across the robot's way, and the *lane* beside them: the robot's centre ``robot_radius + gap`` beyond their outermost hit, on the side
-   ``prefer`` (keep right, as people do in most countries), or on the other side when the preferred lane is
-   not free on the grid (the side with room);
-3. the DWA's aim point is moved onto that lane, ``max(reach, distance to the walker)`` ahead, until the walker
-   has passed; the DWA's moving-obstacle check (:func:`iaco_dwa.dwa.moving_clearance`) still refuses every
-   path that meets it, and slows the robot when the lane cannot be reached in time.
+2. the *lane* beside them, across the robot's way as they are now: the robot's centre
+   ``robot_radius + gap + MovingPoints.radius`` beyond their outermost hit, on the preferred ``side`` (keep
+   right, as people do in most countries), or on the other side when the preferred lane is not free on the
+   grid (the side with room);
+3. the DWA's aim point is moved onto that lane, halfway to the nearest head-on hit (about where they would
+   meet at equal speeds) but never nearer than ``reach`` (beyond the DWA's rollouts), until the walker has
+   passed; the DWA's moving-obstacle check (:func:`iaco_dwa.dwa.moving_clearance`) still refuses every path
+   that meets it, and slows the robot when the lane cannot be reached in time.
 
-The side, once chosen, is kept while a head-on walker is ahead (no switching sides in front of someone).
+The side, once chosen, is kept while a head-on walker is ahead and ``hold`` after the last head-on hit (no
+switching sides in front of someone).
 """
 
 from __future__ import annotations
@@ -144,8 +147,9 @@ class KeepSide:
     def _choose(
         self, r: np.ndarray, e: np.ndarray, n: np.ndarray, ahead: float, lanes: dict[int, float]
     ) -> int:
-        """The side to keep: the preferred one if its lane is free on the grid up to where they meet, else the
-        other if its lane is, else none (0: the DWA slows or stops as without this part)."""
+        """The side to keep: the preferred one if the robot's disc can slide from where it is to its lane point
+        ``max(reach, ahead)`` ahead on the grid, else the other if it can, else none (0: the DWA slows or stops
+        as without this part)."""
         first = -1 if self.config.side == "right" else 1
         for side in (first, -first):
             reach = max(self.config.reach, ahead)
