@@ -48,7 +48,9 @@ Profiles (:data:`PROFILES`):
   :data:`sim.agents.config.QBOT_DWA`): no overrides. Tables 1-6 use it.
 - ``barn``: what ``sim.scenarios.BARN_PARAMS`` held for the robot (wider plan margin, the turn on the spot).
 - ``moving``: what ``sim.scenarios.MOVING_PARAMS`` held for the robot (short memory, movers tracked by
-  velocity, occlusion-aware speed, reversing).
+  velocity, occlusion-aware speed, reversing), and walkers coming head-on passed on the right
+  (``agent.pass_side``, issue 19: corridor head-on at 0.2/0.35/0.5 m/s with the walker setting off 0-7.5 s late,
+  48 runs: 10 collisions before, 0 after; carton room 5 before, 0 after).
 """
 
 from __future__ import annotations
@@ -134,6 +136,9 @@ _MOVING = Profile(
         # away from people standing, who may start to walk (crossing and overtaking collisions)
         "dwa.moving_rest": 2.0,
         "agent.standing_berth": 0.9,
+        # pass walkers coming head-on on the right, or on the left where the right is not free
+        # (sim.agents.passing.KeepSide; issue 19)
+        "agent.pass_side": "right",
     },
 )
 
