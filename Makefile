@@ -6,6 +6,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 KERNELS := $(VENV)/.kernels-compiled
+NATIVE  := $(VENV)/.native-compiled
 export MUJOCO_GL ?= egl
 
 .PHONY: all setup sysdeps demo test lint typecheck pytest bench mutate clean
@@ -26,7 +27,13 @@ $(KERNELS): $(STAMP) iaco_dwa/aot.py iaco_dwa/_kernels.py iaco_dwa/colony/walk.p
 	@if $(BIN)/python -m iaco_dwa.aot; then touch $(KERNELS); \
 	else echo "warning: could not compile the kernels ahead of time (numba's JIT compiles them instead)"; fi
 
-setup: sysdeps $(STAMP) $(KERNELS)
+# The native control callback in C (sim/_native.c, built by sim/native_c.py: cc -O2 -ffp-contract=off against
+# the MuJoCo wheel's headers): a physics tick imports no numba. Without it numba's cfunc of the same code runs.
+$(NATIVE): $(STAMP) sim/_native.c sim/native_c.py
+	@if $(BIN)/python -m sim.native_c; then touch $(NATIVE); \
+	else echo "warning: could not compile sim/_native.c (the physics tick runs numba's cfunc instead)"; fi
+
+setup: sysdeps $(STAMP) $(KERNELS) $(NATIVE)
 
 # Offscreen GL: EGL (Mesa, on the CPU) by default, OSMesa when asked. Installed where we can (root + apt);
 # without them the simulator still runs, only video is unavailable.
@@ -70,4 +77,4 @@ mutate: setup $(MUTATE_STAMP)
 	$(BIN)/python -m experiments.mutation $(MUTATE_ARGS)
 
 clean:
-	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis iaco_dwa/_aot_kernels*.so
+	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis iaco_dwa/_aot_kernels*.so sim/_native*.so

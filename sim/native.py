@@ -7,23 +7,26 @@ the wheel speeds in ``qvel``, writes the torques to ``ctrl``), ``mj_step``, then
 floor plane). MuJoCo calls ``mjcb_control(m, d)`` inside every ``mj_step`` after the position and velocity
 stages (collision done: ``d->contact`` holds the contacts of the step's start state, the same contacts that
 ``d.contact`` holds after the step) and before actuation, i.e. where the Python PID reads ``qvel`` and writes
-``ctrl``. :func:`_control` is a numba ``cfunc`` installed there: it does the PID with the same IEEE double
-operations in the same order (no fastmath), and the contact test of the same step; a contact found in step
-``k`` gets its time from the start of step ``k + 1`` (or from ``d.time`` after the call), which is
-``d.time`` after step ``k``, exactly what the Python loop records as ``first_contact``. So both loops give
-bit-identical trajectories (``tests/test_native.py``; the behaviour fingerprint is unchanged).
+``ctrl``. The callback installed there does the PID with the same IEEE double operations in the same order
+(no fast-math, no fused multiply-add), and the contact test of the same step; a contact found in step ``k``
+gets its time from the start of step ``k + 1`` (or from ``d.time`` after the call), which is ``d.time`` after
+step ``k``, exactly what the Python loop records as ``first_contact``. So both loops give bit-identical
+trajectories (``tests/test_native.py``; the behaviour fingerprint is unchanged).
+
+Two builds of the callback (:func:`backend` chooses once a process, :data:`BACKENDS` in order of preference):
+``c``, ``sim/_native.c`` compiled by ``make setup`` (:mod:`sim.native_c`; loaded with ctypes, no numba; it
+reads ``mjData`` through MuJoCo's own headers) when it is built from this tree's source for this MuJoCo; else
+``numba``, a ``cfunc`` of the same code (:mod:`sim._native_numba`; importing numba and loading the cached
+cfunc costs ~0.6 s of CPU; it reads ``ncon``, ``contact`` and ``time`` at the offsets of MuJoCo 4.0.1's
+``mjdata.h``, :data:`LAYOUT`); else none, and the Python loop runs (:func:`native_problem` says why).
+:func:`layout_problem` checks the chosen build's offsets against the bindings on a scratch model once a
+process, and the Python loop runs where they do not match.
 
 State lives in a table of slots (:data:`CAPACITY` rows of :data:`WORDS` 8-byte words), one per live
 :class:`NativeStepper`, keyed by the ``mjData`` address: the callback is process-global, so it acts only on a
 data whose slot is marked active, i.e. inside the ``mj_step`` calls of :meth:`NativeStepper.tick`; it is
 installed for a tick and removed after it (reference-counted across threads), and never replaces a callback
 someone else installed (the Python loop runs then).
-The table's address reaches the cached ``cfunc`` through a linker symbol (``llvmlite.binding.add_symbol``),
-so the compiled code can be cached on disk and the table still be this process's.
-
-The callback reads ``ncon``, ``contact`` and ``time`` from the ``mjData`` struct at the offsets of MuJoCo
-4.0.1's ``mjdata.h`` (:data:`LAYOUT`); :func:`layout_problem` checks them against the bindings on a scratch model
-once a process, and the Python loop runs where they do not match (another MuJoCo version).
 """
 
 from __future__ import annotations
@@ -34,23 +37,25 @@ import weakref
 from dataclasses import dataclass
 from typing import Any
 
-import llvmlite.binding as llvm
 import mujoco
 import numpy as np
-from llvmlite import ir
-from numba import cfunc, njit, types
-from numba.extending import intrinsic
 
 __all__ = [
+    "BACKENDS",
     "CAPACITY",
     "LAYOUT",
     "WORDS",
+    "Backend",
     "Layout",
     "NativeStepper",
+    "backend",
+    "check_layout",
     "free_slots",
     "installed",
     "layout_problem",
+    "make_backend",
     "native_problem",
+    "use_backend",
 ]
 
 
@@ -77,9 +82,8 @@ class Layout:
     contact_geom: int = 564
 
 
+#: The offsets the numba build reads at (MuJoCo 4.0.1); the C build takes them from MuJoCo's headers.
 LAYOUT = Layout()
-_NCON, _TIME, _CONTACT = LAYOUT.ncon, LAYOUT.time, LAYOUT.contact
-_CSIZE, _CGEOM = LAYOUT.contact_size, LAYOUT.contact_geom
 
 #: Live steppers at most (one slot each); a physics beyond them runs the Python loop.
 CAPACITY = 256
@@ -95,185 +99,129 @@ KP, KI, KD, DT = 26, 27, 28, 29
 # 3 a contact held and FOUND_TIME is d.time after that step.
 OFF, CHECKING, PENDING, FOUND = 0, 1, 2, 3
 
-_SYMBOL = "iaco_dwa_sim_native_slots_v1"
 _TABLE = np.zeros((CAPACITY, WORDS), dtype=np.float64)
 _INTS = _TABLE.view(np.int64)
-llvm.add_symbol(_SYMBOL, _TABLE.ctypes.data)  # before the cfunc is compiled or loaded from its cache
 
 
-# -- raw memory access for the callback (LLVM loads and stores at an integer address)
-def _intrinsic(fn: Any) -> Any:
-    """``numba.extending.intrinsic`` (typed ``Any``: its call signature is the typing function's, not the call's)."""
-    return intrinsic(fn)
+# -- the builds of the callback
+#: The builds in order of preference (see the module docstring).
+BACKENDS = ("c", "numba")
+_WORD_NAMES = ("CAPACITY", "WORDS", "DATA", "ACTIVE", "PID", "CHECK", "FOUND_TIME", "CALLS", "DOF", "ACT",
+               "HAS_LAST", "QVEL", "CTRL", "KIND", "NGEOM", "TARGET", "INTEGRAL", "LAST", "LO", "HI", "KP", "KI",
+               "KD", "DT", "OFF", "CHECKING", "PENDING", "FOUND")  # fmt: skip
+_CONTROL_TYPE = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)
 
 
-def _pointer(builder: Any, addr: Any, ty: Any) -> Any:
-    return builder.inttoptr(addr, ty.as_pointer())
+@dataclass(frozen=True)
+class Backend:
+    """One build of the callback.
+
+    Attributes:
+        name: ``c`` or ``numba``.
+        callback: The ``mjcb_control`` function as a ctypes function pointer.
+        layout: The ``mjData``/``mjContact`` offsets it reads with (checked by :func:`layout_problem`).
+    """
+
+    name: str
+    callback: Any
+    layout: Layout
 
 
-@_intrinsic
-def _table(typingctx: Any) -> Any:
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        gv = builder.module.globals.get(_SYMBOL)
-        if gv is None:
-            gv = ir.GlobalVariable(builder.module, ir.IntType(64), name=_SYMBOL)
-            gv.linkage = "external"
-        return builder.ptrtoint(gv, ir.IntType(64))
+def _c_backend() -> tuple[Backend | None, str]:
+    from sim import native_c
 
-    return types.int64(), codegen
-
-
-@_intrinsic
-def _ld_f64(typingctx: Any, addr: Any) -> Any:
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        return builder.load(_pointer(builder, args[0], ir.DoubleType()))
-
-    return types.float64(types.int64), codegen
+    lib, why = native_c.load()
+    if lib is None:
+        return None, f"the C callback is not used: {why}"
+    words = (ctypes.c_int64 * 64)()
+    n = lib.iaco_dwa_native_words(words, 64)
+    if list(words[:n]) != [globals()[k] for k in _WORD_NAMES]:
+        return None, "the C callback's slot words differ from sim/native.py's (run make setup)"
+    off = (ctypes.c_int64 * 7)()
+    lib.iaco_dwa_native_offsets(off)
+    lib.iaco_dwa_native_init(ctypes.c_void_p(_TABLE.ctypes.data))
+    callback = _CONTROL_TYPE(("iaco_dwa_native_control", lib))
+    return Backend("c", callback, Layout(*off)), ""
 
 
-@_intrinsic
-def _st_f64(typingctx: Any, addr: Any, value: Any) -> Any:
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        builder.store(args[1], _pointer(builder, args[0], ir.DoubleType()))
-        return context.get_dummy_value()
-
-    return types.none(types.int64, types.float64), codegen
-
-
-@_intrinsic
-def _ld_i64(typingctx: Any, addr: Any) -> Any:
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        return builder.load(_pointer(builder, args[0], ir.IntType(64)))
-
-    return types.int64(types.int64), codegen
+def _numba_backend() -> tuple[Backend | None, str]:
+    try:
+        from sim._native_numba import CALLBACK
+    except ModuleNotFoundError as e:  # numba is a dependency, but the planners run without it too
+        return None, f"the numba callback needs numba ({e})"
+    return Backend("numba", CALLBACK, LAYOUT), ""
 
 
-@_intrinsic
-def _st_i64(typingctx: Any, addr: Any, value: Any) -> Any:
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        builder.store(args[1], _pointer(builder, args[0], ir.IntType(64)))
-        return context.get_dummy_value()
-
-    return types.none(types.int64, types.int64), codegen
+_MAKERS = {"c": _c_backend, "numba": _numba_backend}
+_BACKEND: list[Backend | None] = []
+_NO_BACKEND: list[str] = []
 
 
-@_intrinsic
-def _ld_i32(typingctx: Any, addr: Any) -> Any:
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        return builder.sext(builder.load(_pointer(builder, args[0], ir.IntType(32))), ir.IntType(64))
-
-    return types.int64(types.int64), codegen
+def make_backend(name: str) -> tuple[Backend | None, str]:
+    """The build ``name`` of :data:`BACKENDS` (made anew), or ``(None, why)`` where it is unavailable."""
+    return _MAKERS[name]()
 
 
-@_intrinsic
-def _ld_i8(typingctx: Any, addr: Any) -> Any:
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        return builder.sext(builder.load(_pointer(builder, args[0], ir.IntType(8))), ir.IntType(64))
-
-    return types.int64(types.int64), codegen
-
-
-# -- the callback
-@njit(cache=True, error_model="numpy")
-def _pid(row: int) -> None:  # pragma: no cover - runs natively
-    """:meth:`sim.control.WheelPID.update` on the slot at ``row``: the same operations in the same order."""
-    qvel, ctrl = _ld_i64(row + 8 * QVEL), _ld_i64(row + 8 * CTRL)
-    dt = _ld_f64(row + 8 * DT)
-    kp, ki, kd = _ld_f64(row + 8 * KP), _ld_f64(row + 8 * KI), _ld_f64(row + 8 * KD)
-    for k in range(2):
-        speed = _ld_f64(qvel + 8 * _ld_i64(row + 8 * (DOF + k)))
-        err = _ld_f64(row + 8 * (TARGET + k)) - speed
-        rate = 0.0
-        if _ld_i64(row + 8 * (HAS_LAST + k)) != 0:
-            rate = (speed - _ld_f64(row + 8 * (LAST + k))) / dt
-        _st_f64(row + 8 * (LAST + k), speed)
-        _st_i64(row + 8 * (HAS_LAST + k), 1)
-        lo, hi = _ld_f64(row + 8 * (LO + k)), _ld_f64(row + 8 * (HI + k))
-        integral = _ld_f64(row + 8 * (INTEGRAL + k))
-        candidate = integral + ki * err * dt
-        raw = kp * err + candidate - kd * rate
-        u = hi if raw > hi else lo if raw < lo else raw
-        if raw == u or (err > 0.0) != (raw > u):
-            integral = candidate
-        _st_f64(row + 8 * (INTEGRAL + k), hi if integral > hi else lo if integral < lo else integral)
-        _st_f64(ctrl + 8 * _ld_i64(row + 8 * (ACT + k)), u)
+def backend() -> Backend | None:
+    """The build in use: the first of :data:`BACKENDS` that is available (chosen once a process), or None."""
+    if not _BACKEND:
+        chosen = None
+        for name in BACKENDS:
+            chosen, why = make_backend(name)
+            if chosen is not None:
+                break
+            _NO_BACKEND.append(why)
+        _BACKEND.append(chosen)
+    return _BACKEND[0]
 
 
-@njit(cache=True, error_model="numpy")
-def _touching(row: int, d: int) -> bool:  # pragma: no cover - runs natively
-    """:meth:`sim.robot.QBot.touching_obstacle` on ``d``'s current contacts (geom kinds: 1 robot, 2 floor,
-    0 anything else; a negative id counts from the end, as a Python index does)."""
-    ncon = _ld_i32(d + _NCON)
-    if ncon == 0:
-        return False
-    con, kind, ngeom = _ld_i64(d + _CONTACT), _ld_i64(row + 8 * KIND), _ld_i64(row + 8 * NGEOM)
-    for i in range(ncon):
-        at = con + i * _CSIZE + _CGEOM
-        a, b = _ld_i32(at), _ld_i32(at + 4)
-        ka = _ld_i8(kind + (a + ngeom if a < 0 else a))
-        kb = _ld_i8(kind + (b + ngeom if b < 0 else b))
-        if (ka == 1 and kb == 0) or (kb == 1 and ka == 0):
-            return True
-    return False
-
-
-@cfunc(types.void(types.int64, types.int64), cache=True, error_model="numpy")
-def _control(m: int, d: int) -> None:  # pragma: no cover - runs natively
-    """``mjcb_control``: the PID and the contact check of the active slot of ``d`` (nothing for any other data)."""
-    base = _table()
-    row = 0
-    for s in range(CAPACITY):
-        if _ld_i64(base + 8 * (s * WORDS + DATA)) == d:
-            row = base + 8 * s * WORDS
-            break
-    if row == 0 or _ld_i64(row + 8 * ACTIVE) == 0:
-        return
-    _st_i64(row + 8 * CALLS, _ld_i64(row + 8 * CALLS) + 1)
-    if _ld_i64(row + 8 * PID) != 0:
-        _pid(row)
-    check = _ld_i64(row + 8 * CHECK)
-    if check == PENDING:  # the contact held in the previous step: this step starts at d.time after it
-        _st_f64(row + 8 * FOUND_TIME, _ld_f64(d + _TIME))
-        _st_i64(row + 8 * CHECK, FOUND)
-    elif check == CHECKING and _touching(row, d):
-        _st_i64(row + 8 * CHECK, PENDING)
-
-
-_CALLBACK = _control.ctypes
+def use_backend(chosen: Backend | None) -> None:
+    """Use ``chosen`` from now on (tests and benchmarks compare the builds; not while a tick runs)."""
+    with _LOCK:
+        if _USERS:
+            raise RuntimeError("the native callback is installed: a tick is running")
+        _BACKEND[:] = [chosen]
+        _NO_BACKEND[:] = [] if chosen is not None else ["no native callback is chosen"]
+        _LAYOUT_PROBLEM.clear()
 
 
 # -- installing the process-global callback
 _LOCK = threading.Lock()
 _USERS = 0
+_INSTALLED: Any = None
 
 
 def _install() -> bool:
     """Install the callback (or count one more user of it); False if another callback is installed."""
-    global _USERS
+    global _USERS, _INSTALLED
     with _LOCK:
         if _USERS == 0:
-            if mujoco.get_mjcb_control() is not None:
+            chosen = backend()
+            if chosen is None or mujoco.get_mjcb_control() is not None:
                 return False
-            mujoco.set_mjcb_control(_CALLBACK)
+            _INSTALLED = chosen.callback
+            mujoco.set_mjcb_control(_INSTALLED)
         _USERS += 1
         return True
 
 
 def _uninstall() -> None:
     """One user less; the last one removes the callback (if it is still ours)."""
-    global _USERS
+    global _USERS, _INSTALLED
     with _LOCK:
         _USERS -= 1
-        if _USERS == 0 and mujoco.get_mjcb_control() is _CALLBACK:
-            mujoco.set_mjcb_control(None)
+        if _USERS == 0:
+            if _INSTALLED is not None and mujoco.get_mjcb_control() is _INSTALLED:
+                mujoco.set_mjcb_control(None)
+            _INSTALLED = None
 
 
 def installed() -> bool:
     """True while the native callback is MuJoCo's ``mjcb_control`` (i.e. while a native step runs)."""
-    return mujoco.get_mjcb_control() is _CALLBACK
+    return _INSTALLED is not None and mujoco.get_mjcb_control() is _INSTALLED
 
 
-_LAYOUT_PROBLEM: str | None = None
+_LAYOUT_PROBLEM: list[str] = []
 _SCRATCH = """<mujoco><worldbody><geom type="plane" size="1 1 .1"/>
 <body pos="0 0 .05"><joint name="j" type="slide" axis="0 0 1"/><geom size=".1"/></body></worldbody>
 <actuator><motor joint="j"/></actuator></mujoco>"""
@@ -283,32 +231,41 @@ def _peek(addr: int, ctype: Any) -> Any:
     return ctype.from_address(addr).value
 
 
+def check_layout(layout: Layout) -> str:
+    """Why ``layout`` does not fit this MuJoCo ("" if it does): on a scratch model with one contact, against the
+    bindings' own ``ncon``, ``time``, ``qvel``, ``ctrl`` and ``contact`` views."""
+    m = mujoco.MjModel.from_xml_string(_SCRATCH)
+    d = mujoco.MjData(m)
+    d.time = 1.25
+    mujoco.mj_forward(m, d)
+    a, c = d._address, d.contact
+    checks = {
+        "ncon": d.ncon == 1 and _peek(a + layout.ncon, ctypes.c_int) == 1,
+        "time": _peek(a + layout.time, ctypes.c_double) == 1.25,
+        "qvel": _peek(a + layout.qvel, ctypes.c_void_p) == d.qvel.ctypes.data,
+        "ctrl": _peek(a + layout.ctrl, ctypes.c_void_p) == d.ctrl.ctypes.data,
+        "contact": _peek(a + layout.contact, ctypes.c_void_p) == c.dist.ctypes.data,
+        "mjContact": c.geom.strides[0] == layout.contact_size
+        and c.geom.ctypes.data - c.dist.ctypes.data == layout.contact_geom,
+    }
+    bad = [k for k, ok in checks.items() if not ok]
+    return (
+        f"the mjData layout of MuJoCo {mujoco.__version__} differs from the callback's ({', '.join(bad)})"
+        if bad
+        else ""
+    )
+
+
 def layout_problem() -> str:
-    """Why :data:`LAYOUT` does not fit this MuJoCo ("" if it does): checked once, on a scratch model with one
-    contact, against the bindings' own ``ncon``, ``time``, ``qvel``, ``ctrl`` and ``contact`` views."""
-    global _LAYOUT_PROBLEM
-    if _LAYOUT_PROBLEM is None:
-        m = mujoco.MjModel.from_xml_string(_SCRATCH)
-        d = mujoco.MjData(m)
-        d.time = 1.25
-        mujoco.mj_forward(m, d)
-        a, c = d._address, d.contact
-        checks = {
-            "ncon": d.ncon == 1 and _peek(a + LAYOUT.ncon, ctypes.c_int) == 1,
-            "time": _peek(a + LAYOUT.time, ctypes.c_double) == 1.25,
-            "qvel": _peek(a + LAYOUT.qvel, ctypes.c_void_p) == d.qvel.ctypes.data,
-            "ctrl": _peek(a + LAYOUT.ctrl, ctypes.c_void_p) == d.ctrl.ctypes.data,
-            "contact": _peek(a + LAYOUT.contact, ctypes.c_void_p) == c.dist.ctypes.data,
-            "mjContact": c.geom.strides[0] == LAYOUT.contact_size
-            and c.geom.ctypes.data - c.dist.ctypes.data == LAYOUT.contact_geom,
-        }
-        bad = [k for k, ok in checks.items() if not ok]
-        _LAYOUT_PROBLEM = (
-            f"the mjData layout of MuJoCo {mujoco.__version__} differs from 4.0.1's ({', '.join(bad)})"
-            if bad
-            else ""
-        )
-    return _LAYOUT_PROBLEM
+    """Why the offsets of the build in use (:func:`backend`) do not fit this MuJoCo ("" if they do, or if there
+    is no build): :func:`check_layout`, once a process. Not while another callback is installed (compiling the
+    scratch model would run it; the tick then runs in the Python loop anyway, :meth:`NativeStepper.tick`)."""
+    if not _LAYOUT_PROBLEM:
+        if mujoco.get_mjcb_control() is not None:
+            return ""
+        chosen = backend()
+        _LAYOUT_PROBLEM.append("" if chosen is None else check_layout(chosen.layout))
+    return _LAYOUT_PROBLEM[0]
 
 
 _RK4, _NO_ACTUATION = int(mujoco.mjtIntegrator.mjINT_RK4), int(mujoco.mjtDisableBit.mjDSBL_ACTUATION)
@@ -321,6 +278,8 @@ def native_problem(model: mujoco.MjModel) -> str:
         return "the RK4 integrator runs the control callback four times a step"
     if opt.disableflags & _NO_ACTUATION:
         return "actuation is disabled (MuJoCo then skips the control callback)"
+    if backend() is None:
+        return "no native callback: " + "; ".join(_NO_BACKEND)
     return layout_problem()
 
 
@@ -363,6 +322,12 @@ class NativeStepper:
         self._kind_of: Any = None
         self._kind = np.zeros(0, dtype=np.int8)
         self._finalizer = weakref.finalize(self, _release, self.slot)
+
+    @property
+    def backend(self) -> str:
+        """The name of the build of the callback that runs this stepper's ticks (of :data:`BACKENDS`)."""
+        chosen = backend()
+        return "" if chosen is None else chosen.name
 
     def model_problem(self) -> str:
         """:func:`native_problem` of this stepper's model."""

@@ -129,6 +129,9 @@ class NavigationPhysics(dm_mujoco.Physics):
     stepping: str = ""
     #: Why the last ``step`` ran in the Python loop ("" if it ran natively).
     python_reason: str = ""
+    #: The build of the native callback that ran the last ``step`` (``c`` or ``numba``, see
+    #: :mod:`sim.native`; "" if it ran in the Python loop).
+    native_backend: str = ""
     _stepper: Any = None
 
     def __init__(self, data: Any) -> None:
@@ -145,6 +148,7 @@ class NavigationPhysics(dm_mujoco.Physics):
                 elif not stepper.tick(self, nstep):
                     why = "another mjcb_control callback is installed"
             self.python_reason = why
+            self.native_backend = "" if why else stepper.backend
             if why:
                 self._python_step(nstep)
 
@@ -179,10 +183,8 @@ class NavigationPhysics(dm_mujoco.Physics):
         stepper = self._stepper
         if stepper is not None and stepper.data is self.data.ptr:
             return stepper.model_problem()
-        try:
-            from sim.native import native_problem
-        except ModuleNotFoundError as e:  # numba is a dependency, but the planners run without it too
-            return f"the native loop needs numba ({e})"
+        from sim.native import native_problem
+
         return native_problem(self.model.ptr)
 
     def _native_stepper(self) -> Any:

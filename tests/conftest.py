@@ -33,9 +33,28 @@ def benchmarks() -> Path:
 
 
 @pytest.fixture(scope="session")
-def compiled_kernels() -> object:
+def compiled_native() -> object:
+    """The C build of the native control callback (:mod:`sim.native_c`), compiled into the package first if it
+    is not built from this tree's source (``make setup`` builds it; a build here takes ~1 s)."""
+    from sim import native_c
+
+    lib, why = native_c.load()
+    if lib is None:
+        assert os.environ.get(native_c.ENV, "1") != "0", (
+            f"the tests need the C callback: unset {native_c.ENV}"
+        )
+        native_c.build()
+        native_c._loaded.clear()
+        lib, why = native_c.load()
+    assert lib is not None, f"the C callback was built but does not load: {why}"
+    return lib
+
+
+@pytest.fixture(scope="session")
+def compiled_kernels(compiled_native: object) -> object:
     """The ahead-of-time compiled kernels of :mod:`iaco_dwa.aot`, built into the package first if they are not
-    (``make setup`` builds them; a build here takes ~10-20 s)."""
+    (``make setup`` builds them; a build here takes ~10-20 s), and the C control callback (``compiled_native``)
+    that ``make setup`` builds beside them."""
     import importlib
 
     from iaco_dwa import aot

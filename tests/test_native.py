@@ -1,5 +1,6 @@
 """The native physics loop (sim/native.py): the same steps as the Python loop bit for bit, the contact check of
-every physics step, and MuJoCo's process-global control callback set only while a native tick runs."""
+every physics step, and MuJoCo's process-global control callback set only while a native tick runs. Every test
+runs with each build of the callback (the C library of sim/_native.c and numba's cfunc)."""
 
 from __future__ import annotations
 
@@ -16,6 +17,19 @@ from sim import native
 from sim.scenarios import get_scenario
 from sim.sensors import RangeRingParams, Scan
 from sim.task import STEPPING_ENV
+
+
+@pytest.fixture(autouse=True, params=native.BACKENDS)
+def build(request: pytest.FixtureRequest) -> Any:
+    """The build of the callback the test runs with (the C library is compiled first if it is not built)."""
+    if request.param == "c":
+        request.getfixturevalue("compiled_native")
+    chosen, why = native.make_backend(request.param)
+    assert chosen is not None, why
+    old = native.backend()
+    native.use_backend(chosen)
+    yield chosen
+    native.use_backend(old)
 
 
 def _world(stepping: str, scenario: str = "carton_room") -> Any:
@@ -46,6 +60,7 @@ def test_native_and_python_loops_step_identically_into_a_carton() -> None:
     native_rows, nat = _drive("native", (0.5, 0.0), 60)
     python_rows, py = _drive("python", (0.5, 0.0), 60)
     assert nat.physics.python_reason == "" and py.physics.python_reason == "stepping is 'python'"
+    assert nat.physics.native_backend == native.backend().name and py.physics.native_backend == ""
     assert nat.task.outcome == py.task.outcome == "collision"
     assert nat.physics.first_contact is not None
     assert nat.physics.first_contact == py.physics.first_contact  # the same physics step, bit for bit
@@ -199,8 +214,10 @@ def test_where_the_python_loop_runs_instead(monkeypatch: pytest.MonkeyPatch) -> 
         episode.build_world(get_scenario("carton_room"), 0)
 
 
-def test_the_struct_offsets_match_this_mujoco() -> None:
-    assert native.layout_problem() == ""
+def test_the_struct_offsets_match_this_mujoco(build: native.Backend) -> None:
+    assert native.layout_problem() == "" and native.check_layout(native.LAYOUT) == ""
+    # MuJoCo 4.0.1's headers (the C build) give the numba build's offsets
+    assert build.layout == native.LAYOUT
     w = _world("native")
     d = w.physics.data.ptr
     assert d.ncon > 0  # the wheels and casters on the floor
@@ -210,7 +227,7 @@ def test_the_struct_offsets_match_this_mujoco() -> None:
     )
 
 
-def test_the_native_pid_is_the_python_pid_bit_for_bit() -> None:
+def test_the_native_pid_is_the_python_pid_bit_for_bit(build: native.Backend) -> None:
     # random states, gains with a derivative term, saturating and not: one callback against one update
     from sim.control import PIDGains, WheelPID
     from sim.scene import load_carton_room
@@ -232,7 +249,7 @@ def test_the_native_pid_is_the_python_pid_bit_for_bit() -> None:
         pid.load_native_state(integral, last)
         stepper._load_pid(pid)
         stepper._ints[native.ACTIVE] = 1
-        native._CALLBACK(m._address, d_nat._address)  # what MuJoCo calls inside mj_step
+        build.callback(m._address, d_nat._address)  # what MuJoCo calls inside mj_step
         stepper._ints[native.ACTIVE] = 0
         stepper._save_pid(pid)
         nat_state = pid.native_state()[1:]

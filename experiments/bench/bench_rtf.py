@@ -14,7 +14,8 @@ Run: ``python -m experiments.bench rtf`` (writes ``runs/bench/rtf.md``; part of 
   rest of ``env.step`` (scan, task, observation) and the agent's ``act``; what is left of the loop (trace,
   clearance, progress) is the remainder. The timers add a little (a ``perf_counter`` pair per call).
 - **The physics alone**: ``NavigationPhysics.step`` a tick in each loop against raw ``mj_step``, from the
-  episode's start state, and the native callback alone (50 calls from a compiled loop), in CPU time.
+  episode's start state, and the native callback alone (50 calls from a compiled loop; its C and its numba
+  build), in CPU time.
 - **Start-up**: whole-process wall time of ``iaco-dwa --help``, ``iaco-dwa plan`` on the classic 20x20 map
   and ``iaco-dwa run carton_room --quiet`` (medians of a few runs), next to ``python -c pass`` of the same
   run as the baseline of the interpreter itself.
@@ -113,6 +114,7 @@ def _episode(loop: str = "native", capture: dict[str, Any] | None = None) -> Any
                 mujoco.mj_copyData(capture["data"], self.model.ptr, self.data.ptr)
             old(self, nstep)
             capture.setdefault("python_reason", self.python_reason)
+            capture.setdefault("native_backend", self.native_backend)
 
         NavigationPhysics.step = first  # type: ignore[method-assign]
         try:
@@ -242,9 +244,12 @@ def physics_ladder(model: Any, start: Any, ticks: int = 200) -> dict[str, float]
     return best
 
 
-def callback_cost(calls: int = 1_000_000) -> float:
+def callback_cost(calls: int = 1_000_000, build: str = "c") -> float:
     """CPU microseconds of 50 calls of the native callback alone (the PID and the contact check of one tick,
-    :mod:`sim.native`), called from a compiled loop on the carton room's data while driving (best of 3)."""
+    :mod:`sim.native`; ``build``: ``c`` or ``numba``, of ``native.BACKENDS``), called from a compiled loop on the
+    carton room's data while driving (best of 3); NaN where that build is unavailable."""
+    import ctypes
+
     from numba import njit
 
     from sim import native
@@ -257,7 +262,10 @@ def callback_cost(calls: int = 1_000_000) -> float:
     for _ in range(10):
         w.physics.step(50)
     m, d, stepper = w.physics.model.ptr, w.physics.data.ptr, w.physics._stepper
-    callback = native._CALLBACK
+    chosen, _ = native.make_backend(build)
+    if chosen is None:
+        return math.nan
+    callback = ctypes.cast(chosen.callback, ctypes.CFUNCTYPE(None, ctypes.c_int64, ctypes.c_int64))
 
     @njit
     def run(m_at: int, d_at: int, n: int) -> None:  # pragma: no cover - compiled
@@ -358,12 +366,15 @@ def main(out: Path) -> None:
     model, start = capture["model"], capture["data"]
     if capture["python_reason"]:
         print(f"rtf: the native loop did not run: {capture['python_reason']}", file=sys.stderr)
+    else:
+        print(f"rtf: the native loop runs the {capture['native_backend']} build of the callback")
     rows, rtf_cols = _rtf_rows(model, start, round(warm.time / float(model.opt.timestep)))
     split_rows, res = _split_rows()
     split_cols = [Column("part"), Column("native", "native loop [ms]", ".3f"), Column("python", "Python loop [ms]", ".3f")]  # fmt: skip
 
     ladder = physics_ladder(model, start)
-    ladder["the native callback alone (50 calls)"] = callback_cost() * 1e-3
+    for build in ("c", "numba"):
+        ladder[f"the native callback alone (50 calls, {build} build)"] = callback_cost(build=build) * 1e-3
     ladder_rows = [{"loop": k, "ms_per_tick": v} for k, v in ladder.items()]
     ladder_cols = [Column("loop"), Column("ms_per_tick", "CPU ms per 0.1 s tick", ".4f")]
 
