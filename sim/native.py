@@ -61,13 +61,14 @@ __all__ = [
 
 @dataclass(frozen=True)
 class Layout:
-    """Byte offsets in MuJoCo's structs that the callback reads (``mjdata.h`` of MuJoCo 4.0.1, by ``offsetof``).
+    """Byte offsets in MuJoCo's structs that a build of the callback reads (by ``offsetof``; the defaults are
+    ``mjdata.h`` of MuJoCo 4.0.1, the numba build's; the C build reports those of the headers it was built with).
 
     Attributes:
         ncon: ``offsetof(mjData, ncon)`` [B] (int).
         time: ``offsetof(mjData, time)`` [B] (double).
-        qvel: ``offsetof(mjData, qvel)`` [B] (pointer; only checked: the callback gets the address from Python).
-        ctrl: ``offsetof(mjData, ctrl)`` [B] (pointer; only checked, likewise).
+        qvel: ``offsetof(mjData, qvel)`` [B] (pointer; the numba build gets the address from Python).
+        ctrl: ``offsetof(mjData, ctrl)`` [B] (pointer; likewise).
         contact: ``offsetof(mjData, contact)`` [B] (pointer to the contact array).
         contact_size: ``sizeof(mjContact)`` [B].
         contact_geom: ``offsetof(mjContact, geom)`` [B] (two ints).
@@ -155,6 +156,7 @@ def _numba_backend() -> tuple[Backend | None, str]:
 _MAKERS = {"c": _c_backend, "numba": _numba_backend}
 _BACKEND: list[Backend | None] = []
 _NO_BACKEND: list[str] = []
+_CHOOSING = threading.Lock()
 
 
 def make_backend(name: str) -> tuple[Backend | None, str]:
@@ -165,13 +167,15 @@ def make_backend(name: str) -> tuple[Backend | None, str]:
 def backend() -> Backend | None:
     """The build in use: the first of :data:`BACKENDS` that is available (chosen once a process), or None."""
     if not _BACKEND:
-        chosen = None
-        for name in BACKENDS:
-            chosen, why = make_backend(name)
-            if chosen is not None:
-                break
-            _NO_BACKEND.append(why)
-        _BACKEND.append(chosen)
+        with _CHOOSING:
+            if not _BACKEND:
+                chosen = None
+                for name in BACKENDS:
+                    chosen, why = make_backend(name)
+                    if chosen is not None:
+                        break
+                    _NO_BACKEND.append(why)
+                _BACKEND.append(chosen)
     return _BACKEND[0]
 
 
