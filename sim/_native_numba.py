@@ -1,6 +1,7 @@
 """The numba ``cfunc`` of the native control callback (the fallback of :mod:`sim.native` where the C library,
 ``sim/_native.c``, is not built): the same code, imported only when used, since numba's import and the loading
-of the cached cfunc cost about 0.6 s of CPU.
+of the cached cfunc cost ~0.45 s of CPU a process (``iaco-dwa run carton_room --quiet``: 1.44 s against the C
+build's 0.97 s user CPU, medians of 5).
 
 The slot table's address reaches the cached ``cfunc`` through a linker symbol (``llvmlite.binding.add_symbol``),
 so the compiled code can be cached on disk and the table still be this process's. It reads ``ncon``,

@@ -17,8 +17,8 @@ Two builds of the callback (:func:`backend` chooses once a process, :data:`BACKE
 ``c``, ``sim/_native.c`` compiled by ``make setup`` (:mod:`sim.native_c`; loaded with ctypes, no numba; it
 reads ``mjData`` through MuJoCo's own headers) when it is built from this tree's source for this MuJoCo; else
 ``numba``, a ``cfunc`` of the same code (:mod:`sim._native_numba`; importing numba and loading the cached
-cfunc costs ~0.6 s of CPU; it reads ``ncon``, ``contact`` and ``time`` at the offsets of MuJoCo 4.0.1's
-``mjdata.h``, :data:`LAYOUT`); else none, and the Python loop runs (:func:`native_problem` says why).
+cfunc cost ~0.45 s of CPU a process; it reads ``ncon``, ``contact`` and ``time`` at the offsets of MuJoCo
+4.0.1's ``mjdata.h``, :data:`LAYOUT`); else none, and the Python loop runs (:func:`native_problem` says why).
 :func:`layout_problem` checks the chosen build's offsets against the bindings on a scratch model once a
 process, and the Python loop runs where they do not match.
 
