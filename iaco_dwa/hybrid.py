@@ -132,13 +132,42 @@ class SubgoalTracker:
             return pts[k] + min(max(t, 0.0), 1.0) * (pts[k + 1] - pts[k])
 
         if s > first and can_see is not None and not can_see(p, point(s)):
-            # bisect for the furthest visible point between the sub-goal (assumed visible) and s
+            if not can_see(p, pts[1]):
+                return self._back_on_leg(p, can_see, step)
+            # bisect for the furthest visible point between the sub-goal (visible) and s
             lo, hi = first, s
             while hi - lo > step:
                 mid = 0.5 * (lo + hi)
                 lo, hi = (mid, hi) if can_see(p, point(mid)) else (lo, mid)
             s = lo
+        elif s <= first and can_see is not None and not can_see(p, pts[1]):
+            return self._back_on_leg(p, can_see, step)
         q = point(s) if s > first else self.subgoals[self.index]
+        return (float(q[0]), float(q[1]))
+
+    def _back_on_leg(
+        self, p: np.ndarray, can_see: Callable[[np.ndarray, np.ndarray], bool], step: float
+    ) -> tuple[float, float]:
+        """The aim when the current sub-goal is out of sight (the robot was pushed off its leg, e.g. round an
+        obstacle the plan did not know): the furthest visible point of the leg from the previous key node to
+        the sub-goal, searched from the robot's foot on the leg forwards (never back along it), so the robot
+        returns to the plan instead of steering at a point behind an obstacle; the sub-goal itself if that
+        foot is out of sight too (nothing better is known)."""
+        wp = np.asarray(self.waypoints, dtype=float).reshape(-1, 2)
+        cur = self.subgoals[self.index]
+        if wp.shape[0] < 2:
+            return (float(cur[0]), float(cur[1]))
+        a = wp[self.index]
+        ln = float(np.hypot(*(cur - a)))
+        # never back along the leg: from the robot's foot on it towards the sub-goal
+        lo = min(max(float((p - a) @ (cur - a)) / (ln * ln), 0.0), 1.0) if ln > 0 else 1.0
+        if not can_see(p, a + lo * (cur - a)):
+            return (float(cur[0]), float(cur[1]))
+        hi = 1.0  # fractions of the leg: lo (visible) .. cur (not)
+        while (hi - lo) * ln > step:
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if can_see(p, a + mid * (cur - a)) else (lo, mid)
+        q = a + lo * (cur - a)
         return (float(q[0]), float(q[1]))
 
     def remaining(self, xy: tuple[float, float] | np.ndarray) -> float:

@@ -76,3 +76,25 @@ def test_target_looks_ahead_but_not_round_a_hidden_corner() -> None:
     assert tr.target((1.0, 0.0), can_see=hidden) == pytest.approx((2.0, 0.0))
     off = SubgoalTracker(PATH, SubgoalParams(lookahead=0.0))
     assert off.target((0.0, 0.0)) == (2.0, 0.0)
+
+
+def test_a_subgoal_out_of_sight_pulls_the_aim_back_onto_its_leg() -> None:
+    """Pushed off the first leg to (1, -1), behind a wall along y = -0.5 for x in [1.3, 3] that hides (2, 0): the
+    aim is the furthest visible point of the leg from the robot's foot on it forwards (not the hidden key
+    node, which the robot would steer at through the wall; not a point behind the foot)."""
+    tr = SubgoalTracker(PATH, SubgoalParams(switch_radius=0.3, goal_tolerance=0.1, lookahead=1.5))
+
+    def sees(p: np.ndarray, g: np.ndarray) -> bool:  # the segment p-g does not cross y = -0.5 at x >= 1.3
+        if (p[1] + 0.5) * (g[1] + 0.5) >= 0:
+            return True
+        t = (-0.5 - p[1]) / (g[1] - p[1])
+        return float(p[0] + t * (g[0] - p[0])) < 1.3
+
+    aim = tr.target((1.0, -1.0), can_see=sees)
+    assert aim[1] == 0.0 and 1.0 <= aim[0] < 2.0  # on the leg, ahead of the foot (1, 0), short of (2, 0)
+    assert sees(np.array([1.0, -1.0]), np.array(aim))
+    assert aim[0] == pytest.approx(1.6, abs=0.1)  # the line to (1.6, 0) passes x = 1.3 at y = -0.5
+    # the foot itself out of sight: nothing better is known than the sub-goal
+    assert tr.target((1.0, -1.0), can_see=lambda p, g: False) == (2.0, 0.0)
+    # in sight: the look-ahead as before (1.5 m along robot -> (2, 0) -> (2, 2))
+    assert tr.target((1.0, -1.0), can_see=lambda p, g: True) == tr.target((1.0, -1.0))
