@@ -39,12 +39,17 @@ class SubgoalParams:
         pass_by: Also switch when the robot has gone past an intermediate sub-goal (see module docstring).
         lookahead: Distance [m] along the sub-goal path to the point the local planner aims at (see
             :meth:`SubgoalTracker.target`); 0 aims at the current sub-goal itself, as the paper reads.
+        reacquire: When the current sub-goal is out of sight, aim at the furthest visible point of its leg
+            (:meth:`SubgoalTracker.target`), not at the sub-goal behind the obstacle; off as the paper reads.
+            Only for a route that is a global plan (the agents turn it off on the straight line of a planner
+            without one: there is no plan to return to).
     """
 
     switch_radius: float = limited(0.4, 0, 100, "m", WHY_DISTANCE, open_lo=True)  # [m]
     goal_tolerance: float = limited(0.2, 0, 100, "m", WHY_DISTANCE, open_lo=True)  # [m]
     pass_by: bool = True
     lookahead: float = limited(1.5, 0, 100, "m", WHY_DISTANCE)  # [m]
+    reacquire: bool = False
 
     def __post_init__(self) -> None:
         for name in ("switch_radius", "goal_tolerance"):
@@ -132,7 +137,7 @@ class SubgoalTracker:
             return pts[k] + min(max(t, 0.0), 1.0) * (pts[k + 1] - pts[k])
 
         if s > first and can_see is not None and not can_see(p, point(s)):
-            if not can_see(p, pts[1]):
+            if self.params.reacquire and not can_see(p, pts[1]):
                 return self._back_on_leg(p, can_see, step)
             # bisect for the furthest visible point between the sub-goal (visible) and s
             lo, hi = first, s
@@ -140,7 +145,7 @@ class SubgoalTracker:
                 mid = 0.5 * (lo + hi)
                 lo, hi = (mid, hi) if can_see(p, point(mid)) else (lo, mid)
             s = lo
-        elif s <= first and can_see is not None and not can_see(p, pts[1]):
+        elif s <= first and self.params.reacquire and can_see is not None and not can_see(p, pts[1]):
             return self._back_on_leg(p, can_see, step)
         q = point(s) if s > first else self.subgoals[self.index]
         return (float(q[0]), float(q[1]))

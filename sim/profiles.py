@@ -139,6 +139,8 @@ _MOVING = Profile(
         # pass walkers coming head-on on the right, or on the left where the right is not free
         # (sim.agents.passing.KeepSide; issue 19)
         "agent.pass_side": "right",
+        # as qbot: a sub-goal out of sight pulls the aim back onto its leg
+        "subgoal.reacquire": True,
     },
 )
 
@@ -171,6 +173,9 @@ _QBOT = Profile(
         # is not seen twice in one place; a still obstacle is
         "agent.confirm_k": 3,
         "agent.confirm_n": 5,
+        # a sub-goal out of sight (the robot pushed off its leg) pulls the aim back onto the leg (BARN world 120
+        # crept into a pocket steering at the goal behind a box)
+        "subgoal.reacquire": True,
     },
 )
 

@@ -82,7 +82,9 @@ def test_a_subgoal_out_of_sight_pulls_the_aim_back_onto_its_leg() -> None:
     """Pushed off the first leg to (1, -1), behind a wall along y = -0.5 for x in [1.3, 3] that hides (2, 0): the
     aim is the furthest visible point of the leg from the robot's foot on it forwards (not the hidden key
     node, which the robot would steer at through the wall; not a point behind the foot)."""
-    tr = SubgoalTracker(PATH, SubgoalParams(switch_radius=0.3, goal_tolerance=0.1, lookahead=1.5))
+    tr = SubgoalTracker(
+        PATH, SubgoalParams(switch_radius=0.3, goal_tolerance=0.1, lookahead=1.5, reacquire=True)
+    )
 
     def sees(p: np.ndarray, g: np.ndarray) -> bool:  # the segment p-g does not cross y = -0.5 at x >= 1.3
         if (p[1] + 0.5) * (g[1] + 0.5) >= 0:
@@ -98,3 +100,6 @@ def test_a_subgoal_out_of_sight_pulls_the_aim_back_onto_its_leg() -> None:
     assert tr.target((1.0, -1.0), can_see=lambda p, g: False) == (2.0, 0.0)
     # in sight: the look-ahead as before (1.5 m along robot -> (2, 0) -> (2, 2))
     assert tr.target((1.0, -1.0), can_see=lambda p, g: True) == tr.target((1.0, -1.0))
+    # off (the paper's reading): the hidden sub-goal itself
+    paper = SubgoalTracker(PATH, SubgoalParams(switch_radius=0.3, goal_tolerance=0.1, lookahead=1.5))
+    assert paper.target((1.0, -1.0), can_see=sees) == (2.0, 0.0)

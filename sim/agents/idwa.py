@@ -67,8 +67,9 @@ class IdwaAgent:
         self._goal = (float(goal[0]), float(goal[1]))
         self._perception = Perception(cfg, grid)
         self._idwa = self._local_planner()
-        sub = replace(cfg.subgoal, goal_tolerance=goal_tolerance)
         self.plan = None if algo is None else plan_global(algo, grid, start[:2], goal, cfg, rng)
+        planned = self.plan is not None and self.plan.success  # else the route is the straight line
+        sub = replace(cfg.subgoal, goal_tolerance=goal_tolerance, reacquire=cfg.subgoal.reacquire and planned)
         self._route = Route(grid, self.plan, SubgoalTracker(route_waypoints(self.plan, start, goal), sub))
         self._follow = FollowSubgoals(self._idwa)
         free = lambda p, q: grid.line_of_sight(p, q, clearance=cfg.robot_radius)  # noqa: E731
