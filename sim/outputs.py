@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 import signal
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -150,21 +151,19 @@ def open_video(
 
         size = top_view_size(extent)
     # Ctrl-C / SIGTERM / SIGHUP are held while ffmpeg starts (a signal inside its fork was lost: the run ended
-    # 0, not 130) and handled once the recorder exists; an interruption before the caller holds the recorder
-    # discards it, so no partial file stays.
+    # 0, not 130) and raised again once the recorder exists; an interruption before the caller holds the
+    # recorder discards it, so no partial file stays.
     rec = None
     try:
-        mask = _hold_stop_signals()
+        held = _HeldSignals()
         try:
-            rec = VideoRecorder(
-                model, path, camera=camera, fps=fps, width=size[0], height=size[1], extent=extent
-            )
-            rec.__enter__()
+            with held:
+                rec = VideoRecorder(
+                    model, path, camera=camera, fps=fps, width=size[0], height=size[1], extent=extent
+                )
+                rec.__enter__()
         except IacoDwaError as e:
             return None, str(e)
-        finally:
-            if mask is not None:
-                signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # a held signal is handled from here on
         _hook_video(rec, model, fps, physics_dt, physics, plan, overlay, size)
     except BaseException:
         if rec is not None:
@@ -173,12 +172,29 @@ def open_video(
     return rec, ""
 
 
-def _hold_stop_signals() -> set[int | signal.Signals] | None:
-    """Block SIGINT, SIGTERM and SIGHUP in this thread; return the old mask (None where it cannot be done)."""
-    try:
-        return signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM, signal.SIGHUP})
-    except (AttributeError, OSError, ValueError):  # no pthread_sigmask (Windows)
-        return None
+class _HeldSignals:
+    """While inside, SIGINT, SIGTERM and SIGHUP only are noted; on leaving, the handlers are restored and a noted
+    signal is raised again, so the handler the process had acts on it then. Python runs signal handlers in the
+    main thread only, so elsewhere this holds nothing (and blocking the signal in one thread would not help: any
+    other thread may take it)."""
+
+    SIGNALS = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n))
+
+    def __init__(self) -> None:
+        self.noted: list[int] = []
+        self._old: dict[int, Any] = {}
+
+    def __enter__(self) -> None:
+        if threading.current_thread() is not threading.main_thread():
+            return
+        for sig in self.SIGNALS:
+            self._old[sig] = signal.signal(sig, lambda signum, frame: self.noted.append(signum))
+
+    def __exit__(self, *exc: object) -> None:
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        for sig in dict.fromkeys(self.noted):
+            signal.raise_signal(sig)
 
 
 def _hook_video(

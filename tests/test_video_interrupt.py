@@ -11,7 +11,6 @@ import pytest
 from sim.render import probe_gl
 
 
-@pytest.mark.skipif(not hasattr(signal, "pthread_sigmask"), reason="no pthread_sigmask")
 def test_ctrl_c_while_the_video_starts_leaves_no_partial_file(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
