@@ -126,7 +126,7 @@ def run_and_report(
     from sim.episode import run_episode
 
     name = planner or scenario.planner
-    bar = tqdm(total=scenario.time_limit, unit="sim s", desc=f"{scenario.name} [{name}]", disable=quiet, mininterval=0.5,
+    bar = tqdm(total=scenario.time_limit, unit="sim s", desc=f"{scenario.name} [{name}]", disable=True if quiet else None, mininterval=0.5,
                bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.0f} sim s [{elapsed}]")  # fmt: skip
 
     def progress(t: float, limit: float) -> None:

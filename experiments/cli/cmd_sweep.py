@@ -49,7 +49,13 @@ def run(args: argparse.Namespace) -> int:
     with Ledger(ledger) as led:
         remaining = len(pending(cfg, led))
     total = len({e.hash for e in cfg.episodes})
-    bar = tqdm(total=total, initial=total - remaining, unit="episode", desc=cfg.name, disable=args.quiet)
+    bar = tqdm(
+        total=total,
+        initial=total - remaining,
+        unit="episode",
+        desc=cfg.name,
+        disable=True if args.quiet else None,
+    )
     counts = {"done": total - remaining, "failed": 0}
 
     def on_row(row: dict[str, Any]) -> None:
