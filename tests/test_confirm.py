@@ -106,3 +106,26 @@ def test_spurious_parameter_is_checked() -> None:
     assert FaultParams(range_spurious=0.01).any
     assert replace(FaultParams(), range_spurious=0.0) == FaultParams()
     assert math.isclose(FaultParams(range_spurious=0.25).range_spurious, 0.25)
+
+
+def test_the_block_search_equals_the_neighbour_membership_test() -> None:
+    """The confirmation keeps each past scan as its cells' 3 x 3 blocks and searches them once a scan; the
+    same hits must pass as with the direct test (any of a hit's 9 neighbour cells in a past scan)."""
+    import numpy as np
+
+    from sim.agents.confirm import _DI, _DJ, _ROW, HitConfirmation
+
+    rng = np.random.default_rng(7)
+    for k, n in ((2, 3), (3, 5), (4, 4)):
+        conf = HitConfirmation(k, n, 0.1)
+        past: list[np.ndarray] = []
+        for _ in range(40):
+            pts = rng.uniform(-1.0, 1.0, size=(int(rng.integers(0, 60)), 2))
+            ij = np.floor(pts / 0.1).astype(np.int64)
+            around = (ij[:, 0, None] + _DI[None, :]) * _ROW + (ij[:, 1, None] + _DJ[None, :])
+            seen = np.ones(len(pts), dtype=np.int64)
+            for p in past[max(0, len(past) - (n - 1)) :] if n > 1 else []:
+                seen += np.isin(around, p).any(axis=1)
+            want = pts[seen >= k]
+            assert np.array_equal(conf.filter(pts), want)
+            past.append(np.unique(ij[:, 0] * _ROW + ij[:, 1]))

@@ -50,10 +50,13 @@ class HitConfirmation:
         ij = np.floor(pts / self.cell).astype(np.int64)
         keys = ij[:, 0] * _ROW + ij[:, 1]
         seen = np.ones(len(pts), dtype=np.int64)  # this scan
-        around = (ij[:, 0, None] + _DI[None, :]) * _ROW + (ij[:, 1, None] + _DJ[None, :])  # (N, 9)
-        for past in self._past:
-            seen += np.isin(around, past).any(axis=1)
-        self._past.append(np.unique(keys))
+        for near in self._past:  # each past scan's cells and their 8 neighbours, sorted
+            if len(near):
+                pos = np.minimum(np.searchsorted(near, keys), len(near) - 1)
+                seen += near[pos] == keys
+        # a cell is next to a past hit exactly when that hit's 3 x 3 block holds the cell, so each scan is kept as
+        # its blocks once (one sorted search a past scan instead of 9 membership tests a hit)
+        self._past.append(np.unique((keys[:, None] + _AROUND[None, :]).ravel()))
         while len(self._past) > self.n - 1:
             self._past.popleft()
         return pts[seen >= self.k]
@@ -61,3 +64,5 @@ class HitConfirmation:
 
 _DI = np.array([-1, -1, -1, 0, 0, 0, 1, 1, 1], dtype=np.int64)
 _DJ = np.array([-1, 0, 1, -1, 0, 1, -1, 0, 1], dtype=np.int64)
+#: The keys' offsets to a cell's 3 x 3 block (key = i * _ROW + j, so (i + di) * _ROW + (j + dj) = key + this).
+_AROUND = _DI * _ROW + _DJ
