@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from iaco_dwa.aot import Kernel
+from iaco_dwa.aot import Kernel, njit_globals
 
 __all__ = ["HAVE_NUMBA", "arc_point_min", "reach", "segment_box_min"]
 
@@ -163,14 +163,8 @@ def jit_helpers() -> None:
     """Make the helpers of :func:`_arc_point_min_py` numba functions, before it is compiled (JIT or ahead of
     time): the compiled loop finds them by name among this module's globals, so they are replaced there, once;
     before that they are the plain loops and this module imports no numba."""
-    if not HAVE_NUMBA:
-        return
-    import numba
-
-    g = globals()
-    for name, fn in zip(_HELPERS, (_arc_min_py, _segment_min_py), strict=True):
-        if not hasattr(g[name], "py_func"):  # not yet a numba function
-            g[name] = numba.njit(cache=True, nogil=True)(fn)
+    if HAVE_NUMBA:
+        njit_globals(globals(), _HELPERS)
 
 
 def _jit_arc_point_min() -> Callable[..., Any]:

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["KERNELS", "SOURCES", "Kernel", "build", "load", "source_key"]
+__all__ = ["KERNELS", "SOURCES", "Kernel", "build", "load", "njit_globals", "source_key"]
 
 HERE = Path(__file__).resolve().parent
 MODULE = "_aot_kernels"
@@ -120,6 +120,17 @@ def _checks(args: tuple[str, ...]) -> tuple[tuple[int, Any, int], ...]:
         elif "[" in a:
             out.append((i, _DTYPES[a[:2]], a.count(":")))
     return tuple(out)
+
+
+def njit_globals(g: dict[str, Any], names: tuple[str, ...], **options: Any) -> None:
+    """Replace the plain functions ``names`` among a module's globals ``g`` by numba functions (``cache=True,
+    nogil=True`` and ``options``), once: a kernel compiled later (JIT or ahead of time) finds its helpers by
+    name among those globals, and before that the module imports no numba."""
+    import numba
+
+    for name in names:
+        if not hasattr(g[name], "py_func"):  # not yet a numba function
+            g[name] = numba.njit(cache=True, nogil=True, **options)(g[name])
 
 
 class Kernel:

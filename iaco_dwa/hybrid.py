@@ -97,6 +97,7 @@ class SubgoalTracker:
         wp = np.asarray(self.waypoints, dtype=float).reshape(-1, 2)
         if wp.shape[0] == 0 or not np.isfinite(wp).all():
             raise ParameterError("a sub-goal path needs at least one finite waypoint")
+        self._route = wp  # the start and the key nodes: subgoal i's leg starts at _route[i]
         # sub-goals: every key node after the start (a one-point path is its own goal)
         self.subgoals = wp[1:] if wp.shape[0] > 1 else wp
         self.index = 0
@@ -158,7 +159,7 @@ class SubgoalTracker:
         the sub-goal, searched from the robot's foot on the leg forwards (never back along it), so the robot
         returns to the plan instead of steering at a point behind an obstacle; the sub-goal itself if that
         foot is out of sight too (nothing better is known)."""
-        wp = np.asarray(self.waypoints, dtype=float).reshape(-1, 2)
+        wp = self._route
         cur = self.subgoals[self.index]
         if wp.shape[0] < 2:
             return (float(cur[0]), float(cur[1]))

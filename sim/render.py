@@ -301,14 +301,7 @@ class VideoRecorder:
             gen_frame = getattr(self._writer, "gi_frame", None)
             self._proc = gen_frame.f_locals.get("p") if gen_frame is not None else None
         except BaseException as e:  # also Ctrl-C / SIGTERM while ffmpeg starts: no partial file stays
-            writer = getattr(self, "_writer", None)
-            if writer is not None:
-                try:
-                    writer.close()
-                except Exception:
-                    pass
-            self._renderer.close()
-            self._tmp.unlink(missing_ok=True)
+            self._abandon()
             if not isinstance(e, Exception):
                 raise
             raise RenderError(f"{self.path}: cannot start the video encoder ({e})") from None
@@ -384,8 +377,14 @@ class VideoRecorder:
         if self._closed:
             return
         self._closed = True
+        self._abandon()
+
+    def _abandon(self) -> None:
+        """Close ffmpeg (if it was started) and the renderer, and remove the partial file."""
         try:
-            self._writer.close()
+            writer = getattr(self, "_writer", None)
+            if writer is not None:
+                writer.close()
         except Exception:
             pass
         finally:

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from iaco_dwa.aot import Kernel
+from iaco_dwa.aot import Kernel, njit_globals
 from iaco_dwa.colony.params import HAVE_NUMBA
 
 __all__: list[str] = []  # private to the colony; iaco_dwa.aco re-exports what tests use
@@ -145,12 +145,7 @@ def inline_helpers() -> None:
     (``inline="always"``: the compiled walk is the one loop it was before the helpers were split out). The
     compiled walk finds them by name among this module's globals, so they are replaced there, once; before
     that they are plain functions and this module imports no numba."""
-    import numba
-
-    g = globals()
-    for name in _HELPERS:
-        if not hasattr(g[name], "py_func"):  # not yet a numba function
-            g[name] = numba.njit(inline="always", cache=True, nogil=True)(g[name])
+    njit_globals(globals(), _HELPERS, inline="always")
 
 
 def _njit(fn: Any) -> Any:
