@@ -22,7 +22,7 @@ import numpy as np
 
 from iaco_dwa.aot import Kernel, njit_globals
 
-__all__ = ["HAVE_NUMBA", "arc_point_min", "reach", "segment_box_min"]
+__all__ = ["HAVE_NUMBA", "arc_point_min", "memory_keep", "reach", "segment_box_min"]
 
 HAVE_NUMBA = importlib.util.find_spec("numba") is not None
 
@@ -252,3 +252,47 @@ def _reach_scipy() -> Callable[..., None]:
 
 
 reach = Kernel("reach", _reach_scipy)
+
+
+def _memory_keep_py(
+    new: np.ndarray, old: np.ndarray, old_t: np.ndarray, t: float, rx: float, ry: float, since: float,
+    blind: float, keep_range: float, voxel: float, out: np.ndarray, out_t: np.ndarray,
+) -> int:  # fmt: skip
+    """The obstacle memory's update (:meth:`sim.agents.memory.ObstacleMemory.update`) in one loop: of the points
+    ``new`` (seen at ``t``) followed by ``old`` (seen at ``old_t``), those seen at ``since`` or later or within
+    ``blind`` of the robot ``(rx, ry)``, and within ``keep_range`` of it, the first of each ``voxel`` cell,
+    in their order, written to ``out`` ``(K, 2)`` and ``out_t`` ``(K,)``; returns ``K``. The same float
+    operations as the numpy code (``hypot``, ``floor`` of a quotient), the same keys, the same stable sort."""
+    n_new = new.shape[0]
+    n = n_new + old.shape[0]
+    idx = np.empty(n, dtype=np.int64)
+    keys = np.empty(n, dtype=np.int64)
+    m = 0
+    for i in range(n):
+        if i < n_new:
+            x, y, ti = new[i, 0], new[i, 1], t
+        else:
+            x, y, ti = old[i - n_new, 0], old[i - n_new, 1], old_t[i - n_new]
+        dist = math.hypot(x - rx, y - ry)
+        if (ti >= since or dist <= blind) and dist <= keep_range:
+            idx[m] = i
+            keys[m] = np.int64(math.floor(x / voxel)) * 1_000_003 + np.int64(math.floor(y / voxel))
+            m += 1
+    order = np.argsort(keys[:m], kind="mergesort")  # stable: the first of equal keys is the first kept
+    first = np.empty(m, dtype=np.int64)
+    k = 0
+    for j in range(m):
+        if j == 0 or keys[order[j]] != keys[order[j - 1]]:
+            first[k] = idx[order[j]]
+            k += 1
+    first = np.sort(first[:k])
+    for j in range(k):
+        i = first[j]
+        if i < n_new:
+            out[j, 0], out[j, 1], out_t[j] = new[i, 0], new[i, 1], t
+        else:
+            out[j, 0], out[j, 1], out_t[j] = old[i - n_new, 0], old[i - n_new, 1], old_t[i - n_new]
+    return k
+
+
+memory_keep = Kernel("memory_keep", _jit(_memory_keep_py))

@@ -74,6 +74,12 @@ KERNELS: dict[str, tuple[str, str, str, tuple[str, ...]]] = {
         "void",
         ("b1[:]", *("f8[:]",) * 9, "f8[:,:]", "f8[:]"),
     ),
+    "memory_keep": (
+        "iaco_dwa._kernels",
+        "_memory_keep_py",
+        "i8",
+        ("f8[:,:]", "f8[:,:]", "f8[:]", *("f8",) * 7, "f8[:,:]", "f8[:]"),
+    ),
 }
 
 _DTYPES = {

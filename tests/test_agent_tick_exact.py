@@ -17,6 +17,7 @@ from iaco_dwa._kernels import _arc_point_min_py, arc_point_min
 from iaco_dwa.dwa import Obstacles, RobotState
 from iaco_dwa.dwa.obstacles import BRUTE_FORCE_POINTS
 from iaco_dwa.dwa.trajectories import _arc_geometry
+from sim.agents.confirm import _sorted_unique
 from sim.agents.memory import ObstacleMemory
 
 
@@ -39,8 +40,14 @@ def _reference_update(mem: dict[str, np.ndarray], m: ObstacleMemory, t: float, p
     return pts
 
 
+@pytest.mark.parametrize("compiled", [True, False])
 @pytest.mark.parametrize("seed", range(6))
-def test_memory_equals_the_unique_rebuild_on_random_scans(seed: int) -> None:
+def test_memory_equals_the_unique_rebuild_on_random_scans(
+    seed: int, compiled: bool, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import sim.agents.memory
+
+    monkeypatch.setattr(sim.agents.memory, "HAVE_NUMBA", compiled and sim.agents.memory.HAVE_NUMBA)
     rng = np.random.default_rng(seed)
     m = ObstacleMemory(keep_s=float(rng.uniform(0.3, 3.0)), blind=0.6)
     ref = {"pts": np.zeros((0, 2)), "t": np.zeros(0)}
@@ -61,6 +68,15 @@ def test_memory_equals_the_unique_rebuild_on_random_scans(seed: int) -> None:
         want = _reference_update(ref, m, t, pts, (float(xy[0]), float(xy[1])))
         assert got.shape == want.shape and np.array_equal(got, want), f"tick {k}"
         assert np.array_equal(m._t, ref["t"])
+
+
+def test_sorted_unique_is_nps_unique() -> None:
+    rng = np.random.default_rng(8)
+    for n in (0, 1, 2, 3, 50, 1620):
+        for _ in range(20):
+            keys = rng.integers(-40, 40, n).astype(np.int64) * 1_000_003 + rng.integers(-40, 40, n)
+            got, want = _sorted_unique(keys), np.unique(keys)
+            assert got.dtype == want.dtype and np.array_equal(got, want)
 
 
 def test_nearest_distance_without_a_tree_is_the_trees_number() -> None:

@@ -73,6 +73,22 @@ def test_compiled_clearance_kernels_equal_the_jit(compiled_kernels: Any) -> None
     assert np.array_equal(out_a, out_b)
 
 
+def test_compiled_memory_kernel_equals_the_jit(compiled_kernels: Any) -> None:
+    from iaco_dwa._kernels import memory_keep
+
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        new = np.round(rng.uniform(-4, 4, (int(rng.integers(0, 200)), 2)), 2)
+        old = np.round(rng.uniform(-4, 4, (int(rng.integers(0, 300)), 2)), 2)
+        old_t = rng.uniform(0, 10, len(old))
+        xy = rng.uniform(-1, 1, 2)
+        args = (new, old, old_t, 10.0, float(xy[0]), float(xy[1]), 8.0, 0.6, 4.0, 0.05)
+        n = len(new) + len(old)
+        a, b = (np.empty((n, 2)), np.empty(n)), (np.empty((n, 2)), np.empty(n))
+        ka, kb = compiled_kernels.memory_keep(*args, *a), memory_keep.jit()(*args, *b)
+        assert ka == kb and np.array_equal(a[0][:ka], b[0][:kb]) and np.array_equal(a[1][:ka], b[1][:kb])
+
+
 def test_compiled_reach_equals_scipys_search(compiled_kernels: Any) -> None:
     rng = np.random.default_rng(2)
     for trial in range(5):

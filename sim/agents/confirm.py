@@ -56,10 +56,22 @@ class HitConfirmation:
                 seen += near[pos] == keys
         # a cell is next to a past hit exactly when that hit's 3 x 3 block holds the cell, so each scan is kept as
         # its blocks once (one sorted search a past scan instead of 9 membership tests a hit)
-        self._past.append(np.unique((keys[:, None] + _AROUND[None, :]).ravel()))
+        self._past.append(_sorted_unique((keys[:, None] + _AROUND[None, :]).ravel()))
         while len(self._past) > self.n - 1:
             self._past.popleft()
         return pts[seen >= self.k]
+
+
+def _sorted_unique(keys: np.ndarray) -> np.ndarray:
+    """The distinct values of ``keys`` ``(K,)`` int, sorted: ``np.unique(keys)`` by one sort (numpy's unique
+    hashes integers first, 4x slower on the ~1600 keys of a scan's blocks)."""
+    ordered = np.sort(keys)
+    if len(ordered) < 2:
+        return ordered
+    starts = np.empty(len(ordered), dtype=bool)
+    starts[0] = True
+    np.not_equal(ordered[1:], ordered[:-1], out=starts[1:])
+    return ordered[starts]
 
 
 _DI = np.array([-1, -1, -1, 0, 0, 0, 1, 1, 1], dtype=np.int64)

@@ -6,6 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from iaco_dwa._kernels import HAVE_NUMBA, memory_keep
+
 __all__ = ["ObstacleMemory"]
 
 
@@ -29,6 +31,8 @@ class ObstacleMemory:
     def update(self, t: float, points: np.ndarray, robot_xy: tuple[float, float]) -> np.ndarray:
         """Add a scan's hits at time ``t`` [s]; return the remembered points ``(K, 2)``."""
         new = np.asarray(points, dtype=float).reshape(-1, 2)
+        if HAVE_NUMBA:  # the same points by one compiled loop (iaco_dwa._kernels.memory_keep)
+            return self._update_compiled(float(t), new, (float(robot_xy[0]), float(robot_xy[1])))
         pts = np.concatenate([new, self._pts])
         ts = np.concatenate([np.full(len(new), t), self._t])
         dist = np.hypot(pts[:, 0] - robot_xy[0], pts[:, 1] - robot_xy[1])
@@ -40,6 +44,16 @@ class ObstacleMemory:
         pts, ts = pts[kept], ts[kept]
         self._pts, self._t = pts, ts
         return pts
+
+    def _update_compiled(self, t: float, new: np.ndarray, robot_xy: tuple[float, float]) -> np.ndarray:
+        """:meth:`update` by :func:`iaco_dwa._kernels.memory_keep`: the same points and times, in one call."""
+        n = len(new) + len(self._pts)
+        out, out_t = np.empty((n, 2)), np.empty(n)
+        new = np.ascontiguousarray(new)
+        k = memory_keep(new, self._pts, self._t, t, robot_xy[0], robot_xy[1], t - self.keep_s,
+                        float(self.blind), float(self.keep_range), float(self.voxel), out, out_t)  # fmt: skip
+        self._pts, self._t = out[:k], out_t[:k]
+        return self._pts
 
 
 def _first_per_key(keys: np.ndarray) -> np.ndarray:
