@@ -22,7 +22,15 @@ import numpy as np
 
 from iaco_dwa.aot import Kernel, njit_globals
 
-__all__ = ["HAVE_NUMBA", "arc_point_min", "memory_keep", "reach", "segment_box_min"]
+__all__ = [
+    "HAVE_NUMBA",
+    "arc_clearance",
+    "arc_geometry",
+    "arc_point_min",
+    "memory_keep",
+    "reach",
+    "segment_box_min",
+]
 
 HAVE_NUMBA = importlib.util.find_spec("numba") is not None
 
@@ -155,8 +163,9 @@ def _segment_min_py(
 
 _arc_min = _arc_min_py
 _segment_min = _segment_min_py
-#: The helpers of :func:`_arc_point_min_py`, made numba functions by :func:`jit_helpers`.
-_HELPERS = ("_arc_min", "_segment_min")
+#: The helpers of :func:`_arc_point_min_py` and :func:`_arc_clearance_py`, made numba functions by
+#: :func:`jit_helpers` (``_path_min`` and ``_points_min``, defined below, call the ones before them).
+_HELPERS = ("_arc_min", "_segment_min", "_path_min", "_points_min")
 
 
 def jit_helpers() -> None:
@@ -167,9 +176,14 @@ def jit_helpers() -> None:
         njit_globals(globals(), _HELPERS)
 
 
-def _jit_arc_point_min() -> Callable[..., Any]:
-    jit_helpers()
-    return _jit(_arc_point_min_py)()
+def _with_helpers(fn: Callable[..., Any]) -> Callable[[], Callable[..., Any]]:
+    """The fallback of a kernel that calls the helpers of :data:`_HELPERS`: they are made numba functions first."""
+
+    def make() -> Callable[..., Any]:
+        jit_helpers()
+        return _jit(fn)()
+
+    return make
 
 
 def _arc_point_min_py(
@@ -198,6 +212,14 @@ def _arc_point_min_py(
     order. sqrt is monotone and correctly rounded, so the smallest root is the root of the smallest square:
     distances to the ends and to segments are compared squared, one root per candidate.
     """
+    _points_min(curved, rad, cx, cy, ex, ey, sg, ux, uy, length, q, out)
+
+
+def _points_min(
+    curved: np.ndarray, rad: np.ndarray, cx: np.ndarray, cy: np.ndarray, ex: np.ndarray, ey: np.ndarray,
+    sg: np.ndarray, ux: np.ndarray, uy: np.ndarray, length: np.ndarray, q: np.ndarray, out: np.ndarray,
+) -> None:  # fmt: skip
+    """The loop of :func:`_arc_point_min_py` (a helper: :func:`_arc_clearance_py` calls it too)."""
     m = q.shape[0]
     dist0 = np.empty(m)
     for j in range(m):
@@ -207,14 +229,92 @@ def _arc_point_min_py(
     for k in range(m):
         qs[k, 0], qs[k, 1], ds[k] = q[order[k], 0], q[order[k], 1], dist0[order[k]]
     for i in range(rad.shape[0]):
-        reach = length[i] + 1e-6
-        if curved[i]:
-            out[i] = _arc_min(cx[i], cy[i], ex[i], ey[i], sg[i], abs(rad[i]), reach, qs, ds)
+        out[i] = _path_min(
+            curved[i], rad[i], cx[i], cy[i], ex[i], ey[i], sg[i], ux[i], uy[i], length[i], qs, ds
+        )
+
+
+def _path_min(
+    curved: bool, rad: float, cx: float, cy: float, ex: float, ey: float, sg: float, ux: float, uy: float,
+    length: float, qs: np.ndarray, ds: np.ndarray,
+) -> float:  # fmt: skip
+    """One candidate of :func:`_arc_point_min_py`: its arc's (or segment's) smallest distance to the points
+    ``qs`` sorted by their distance ``ds`` from the start."""
+    reach = length + 1e-6
+    if curved:
+        return _arc_min(cx, cy, ex, ey, sg, abs(rad), reach, qs, ds)
+    return _segment_min(ux, uy, length, reach, qs, ds)
+
+
+arc_point_min = Kernel("arc_point_min", _with_helpers(_arc_point_min_py))
+
+
+def _arc_clearance_py(
+    points: np.ndarray, x0: float, y0: float, tan_half: np.ndarray, m: float, c0: float, s0: float,
+    curved: np.ndarray, rad: np.ndarray, cx: np.ndarray, cy: np.ndarray, ex: np.ndarray, ey: np.ndarray,
+    w: np.ndarray, v: np.ndarray, duration: float, radius: float, out: np.ndarray,
+) -> None:  # fmt: skip
+    """:meth:`iaco_dwa.dwa.obstacles.Obstacles._arc_distance` in one call: the broad phase of ``_near_arcs``
+    (the points ``points`` ``(M, 2)``, world, relative to ``(x0, y0)``, within ``m`` of the box around every
+    arc's triangle: its ends and its tangents' crossing at ``rad * tan_half`` along the start heading ``(c0,
+    s0)``), then :func:`_arc_point_min_py` on them, less the obstacles' ``radius``; ``out`` ``(N,)`` is ``inf``
+    everywhere when no point is near. The same float operations, in the same order, as the numpy code."""
+    n = v.shape[0]
+    lo_x, hi_x, lo_y, hi_y = 0.0, 0.0, 0.0, 0.0  # the start, (0, 0)
+    for i in range(n):
+        tl = rad[i] * tan_half[i] if curved[i] else 0.0
+        tx, ty = tl * c0, tl * s0
+        lo_x, hi_x = min(lo_x, ex[i], tx), max(hi_x, ex[i], tx)
+        lo_y, hi_y = min(lo_y, ey[i], ty), max(hi_y, ey[i], ty)
+    lo_x, hi_x, lo_y, hi_y = lo_x - m, hi_x + m, lo_y - m, hi_y + m
+    q = np.empty((points.shape[0], 2))
+    k = 0
+    for j in range(points.shape[0]):
+        rx, ry = points[j, 0] - x0, points[j, 1] - y0
+        if rx >= lo_x and rx <= hi_x and ry >= lo_y and ry <= hi_y:
+            q[k, 0], q[k, 1] = rx, ry
+            k += 1
+    if k == 0:
+        out[:] = math.inf
+        return
+    sg, ux, uy, length = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    for i in range(n):
+        sg[i] = -1.0 if w[i] < 0 else 1.0
+        vi = v[i]
+        sgn = 1.0 if vi > 0 else (-1.0 if vi < 0 else (0.0 if vi == 0 else vi))  # np.sign
+        ux[i], uy[i], length[i] = sgn * c0, sgn * s0, abs(vi) * duration
+    _points_min(curved, rad, cx, cy, ex, ey, sg, ux, uy, length, q[:k], out)
+    for i in range(n):
+        out[i] = out[i] - radius
+
+
+arc_clearance = Kernel("arc_clearance", _with_helpers(_arc_clearance_py))
+
+
+def _arc_geometry_py(
+    v: np.ndarray, w: np.ndarray, t: float, straight: float, x0: float, y0: float, yaw0: float, s0: float,
+    c0: float, curved: np.ndarray, geo: np.ndarray, end: np.ndarray,
+) -> None:  # fmt: skip
+    """:func:`iaco_dwa.dwa.trajectories._arc_geometry` and the end poses in one loop: ``curved`` ``(N,)`` (``|w|
+    >= straight``), ``geo`` ``(5, N)`` rows ``rad, cx, cy, ex, ey`` relative to the start, ``end`` ``(N, 3)``
+    world ``(x0 + ex, y0 + ey, yaw0 + w t)``; the start heading's sine and cosine are ``s0``, ``c0``. The same
+    float operations, in the same order, as the numpy code (sin and cos are the C library's in both)."""
+    for i in range(v.shape[0]):
+        vi, wi = v[i], w[i]
+        cur = abs(wi) >= straight
+        r = vi / wi if cur else 0.0
+        cx, cy = -r * s0, r * c0
+        yaw = yaw0 + wi * t
+        if cur:
+            ex, ey = cx + r * math.sin(yaw), cy - r * math.cos(yaw)
         else:
-            out[i] = _segment_min(ux[i], uy[i], length[i], reach, qs, ds)
+            ex, ey = vi * t * c0, vi * t * s0
+        curved[i] = cur
+        geo[0, i], geo[1, i], geo[2, i], geo[3, i], geo[4, i] = r, cx, cy, ex, ey
+        end[i, 0], end[i, 1], end[i, 2] = x0 + ex, y0 + ey, yaw
 
 
-arc_point_min = Kernel("arc_point_min", _jit_arc_point_min)
+arc_geometry = Kernel("arc_geometry", _jit(_arc_geometry_py))
 
 
 def _reach_py(nbr: np.ndarray, source: int, out: np.ndarray, queue: np.ndarray) -> None:

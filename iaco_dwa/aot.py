@@ -74,6 +74,18 @@ KERNELS: dict[str, tuple[str, str, str, tuple[str, ...]]] = {
         "void",
         ("b1[:]", *("f8[:]",) * 9, "f8[:,:]", "f8[:]"),
     ),
+    "arc_clearance": (
+        "iaco_dwa._kernels",
+        "_arc_clearance_py",
+        "void",
+        ("f8[:,:]", "f8", "f8", "f8[:]", *("f8",) * 3, "b1[:]", *("f8[:]",) * 7, "f8", "f8", "f8[:]"),
+    ),
+    "arc_geometry": (
+        "iaco_dwa._kernels",
+        "_arc_geometry_py",
+        "void",
+        ("f8[:]", "f8[:]", *("f8",) * 7, "b1[:]", "f8[:,:]", "f8[:,:]"),
+    ),
     "memory_keep": (
         "iaco_dwa._kernels",
         "_memory_keep_py",

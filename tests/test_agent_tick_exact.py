@@ -161,3 +161,79 @@ def test_wrap_angle_float_is_wrap_angle_to_the_bit() -> None:
     want = wrap_angle(xs)
     got = np.array([wrap_angle_float(x) for x in xs.tolist()])
     assert np.array_equal(got, want) and np.array_equal(np.signbit(got), np.signbit(want))
+
+
+def _numpy_geometry(state: RobotState, v: np.ndarray, w: np.ndarray, t: float) -> tuple[np.ndarray, ...]:
+    """``_arc_geometry`` and the end poses as they were written in numpy."""
+    s0, c0 = math.sin(state.yaw), math.cos(state.yaw)
+    curved = np.abs(w) >= 1e-6
+    rad = np.where(curved, v / np.where(curved, w, 1.0), 0.0)
+    cx, cy = -rad * s0, rad * c0
+    yaw = state.yaw + w * t
+    ex = np.where(curved, cx + rad * np.sin(yaw), v * t * c0)
+    ey = np.where(curved, cy - rad * np.cos(yaw), v * t * s0)
+    end = np.stack([state.x + ex, state.y + ey, state.yaw + w * t], axis=1)
+    return curved, rad, cx, cy, ex, ey, end
+
+
+def _random_window(rng: np.random.Generator, n: int) -> tuple[RobotState, np.ndarray, np.ndarray]:
+    state = RobotState(*rng.uniform(-20, 20, 2), float(rng.uniform(-math.pi, math.pi)))
+    v = np.round(rng.uniform(-0.2, 0.7, n), int(rng.integers(1, 4)))
+    w = rng.uniform(-1.0, 1.0, n)
+    w[: n // 8] = 0.0  # straight segments
+    w[n // 8 : n // 6] = rng.choice([1e-6, -1e-6, 5e-7])  # at the straight/curved split
+    return state, v, w
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_arc_geometry_equals_the_numpy_formulas(compiled: bool, monkeypatch: pytest.MonkeyPatch) -> None:
+    import iaco_dwa.dwa.trajectories as tr
+
+    monkeypatch.setattr(tr, "HAVE_NUMBA", compiled and tr.HAVE_NUMBA)
+    rng = np.random.default_rng(21)
+    for k in range(200):
+        state, v, w = _random_window(rng, int(rng.integers(1, 300)))
+        t = float(rng.choice([3.0, 2.5, 0.1]))
+        geo, end = tr._arc_geometry_end(state, v, w, t)
+        want = _numpy_geometry(state, v, w, t)
+        for got, ref in zip((*geo, end), want, strict=True):
+            assert got.dtype == ref.dtype and got.shape == ref.shape and np.array_equal(got, ref), k
+        assert all(np.array_equal(a, b) for a, b in zip(tr._arc_geometry(state, v, w, t), want, strict=False))
+
+
+def _numpy_arc_distance(obs: Obstacles, state: RobotState, v: np.ndarray, w: np.ndarray, duration: float,
+                        limit: float, geo: tuple[np.ndarray, ...]) -> np.ndarray:  # fmt: skip
+    """``Obstacles._arc_distance`` as it was: the numpy broad phase, then the compiled distances."""
+    out = np.full(v.shape, math.inf)
+    q = obs._near_arcs(state, w, duration, limit, geo)
+    if len(q) == 0:
+        return out
+    s0, c0 = math.sin(state.yaw), math.cos(state.yaw)
+    curved, rad, cx, cy, ex, ey = geo
+    sgn_v = np.sign(v)
+    res = np.empty(v.size)
+    _arc_point_min_py(curved, rad, cx, cy, ex, ey, np.where(w < 0, -1.0, 1.0), sgn_v * c0, sgn_v * s0,
+                      np.abs(v) * duration, np.ascontiguousarray(q), res)  # fmt: skip
+    return res - obs.radius
+
+
+def test_arc_clearance_kernel_equals_the_numpy_broad_phase() -> None:
+    rng = np.random.default_rng(9)
+    near_none = 0
+    for k in range(150):
+        state, v, w = _random_window(rng, int(rng.integers(1, 200)))
+        far = 12.0 if k % 10 == 0 else 0.0  # now and then nothing near the arcs
+        spread = rng.uniform(-1, 1, (int(rng.integers(1, 600)), 2)) * rng.uniform(0.3, 9)
+        pts = np.round(state_xy(state) + far + spread, 2)
+        obs = Obstacles.from_points(pts, float(rng.choice([0.0, 0.035])))
+        limit = float(rng.choice([0.35, 1.2, 0.05]))
+        geo = _arc_geometry(state, v, w, 3.0)
+        got = obs._arc_distance(state, v, w, 3.0, limit, geo)
+        want = _numpy_arc_distance(obs, state, v, w, 3.0, limit, geo)
+        near_none += bool(np.isinf(want).all())
+        assert np.array_equal(got, want), k
+    assert 0 < near_none < 150  # both branches: points near the arcs, and none near
+
+
+def state_xy(state: RobotState) -> np.ndarray:
+    return np.array([state.x, state.y])

@@ -89,6 +89,29 @@ def test_compiled_memory_kernel_equals_the_jit(compiled_kernels: Any) -> None:
         assert ka == kb and np.array_equal(a[0][:ka], b[0][:kb]) and np.array_equal(a[1][:ka], b[1][:kb])
 
 
+def test_compiled_arc_kernels_equal_the_jit(compiled_kernels: Any) -> None:
+    from iaco_dwa._kernels import arc_clearance, arc_geometry
+
+    rng = np.random.default_rng(6)
+    for _ in range(30):
+        n = int(rng.integers(1, 150))
+        v, w = rng.uniform(-0.2, 0.7, n), rng.uniform(-1, 1, n)
+        w[: n // 5] = 0.0
+        head = (3.0, 1e-6, *rng.uniform(-5, 5, 3), 0.6, 0.8)
+        geo_a = (np.empty(n, dtype=bool), np.empty((5, n)), np.empty((n, 3)))
+        geo_b = (np.empty(n, dtype=bool), np.empty((5, n)), np.empty((n, 3)))
+        compiled_kernels.arc_geometry(v, w, *head, *geo_a)
+        arc_geometry.jit()(v, w, *head, *geo_b)
+        assert all(np.array_equal(a, b) for a, b in zip(geo_a, geo_b, strict=True))
+        pts = rng.uniform(-4, 4, (int(rng.integers(1, 400)), 2))
+        curved, rows = geo_a[0], geo_a[1]
+        args = (pts, 0.1, -0.2, np.tan(1.5 * w), 0.4, 0.6, 0.8, curved, *rows, w, v, 3.0, 0.035)
+        out_a, out_b = np.empty(n), np.empty(n)
+        compiled_kernels.arc_clearance(*args, out_a)
+        arc_clearance.jit()(*args, out_b)
+        assert np.array_equal(out_a, out_b)
+
+
 def test_compiled_reach_equals_scipys_search(compiled_kernels: Any) -> None:
     rng = np.random.default_rng(2)
     for trial in range(5):

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import cKDTree
 
-from iaco_dwa._kernels import HAVE_NUMBA, arc_point_min
+from iaco_dwa._kernels import HAVE_NUMBA, arc_clearance, arc_point_min
 from iaco_dwa.dwa.params import RobotState
 from iaco_dwa.dwa.trajectories import _arc_geometry
 from iaco_dwa.errors import ParameterError
@@ -149,10 +149,17 @@ class Obstacles:
         out = np.full(v.shape, math.inf)
         if not len(self.points) or n == 0:
             return out
+        s0, c0 = math.sin(state.yaw), math.cos(state.yaw)
+        if HAVE_NUMBA and len(self.points) <= 4096:
+            # the broad phase and the distances in one compiled call (iaco_dwa._kernels.arc_clearance)
+            curved, rad, cx, cy, ex, ey = geo
+            arc_clearance(np.ascontiguousarray(self.points), float(state.x), float(state.y),
+                          np.tan(0.5 * w * duration), limit + self.radius, c0, s0, curved, rad, cx, cy, ex, ey,
+                          w, v, float(duration), float(self.radius), out)  # fmt: skip
+            return out
         q = self._near_arcs(state, w, duration, limit, geo)
         if len(q) == 0:
             return out
-        s0, c0 = math.sin(state.yaw), math.cos(state.yaw)
         if HAVE_NUMBA:
             curved, rad, cx, cy, ex, ey = geo
             # the same distances by a compiled loop over candidates x points (no per-call numpy overhead)

@@ -26,7 +26,7 @@ import numpy as np
 
 from iaco_dwa.dwa.obstacles import MovingPoints, Obstacles
 from iaco_dwa.dwa.params import DWAParams, DWAWeights, RobotState
-from iaco_dwa.dwa.trajectories import BrakingPaths, _arc_geometry, rollout
+from iaco_dwa.dwa.trajectories import BrakingPaths, _arc_geometry_end, rollout
 
 __all__ = [
     "Admissibility",
@@ -123,8 +123,7 @@ class Rollouts:
         state, p, v, w = inputs.state, inputs.params, candidates.v, candidates.w
         traj = [rollout(state, v, w, p)] if inputs.keep_trajectories else []
         horizon = p.steps * p.dt
-        geo = _arc_geometry(state, v, w, horizon)
-        end = np.stack([state.x + geo[4], state.y + geo[5], state.yaw + w * horizon], axis=1)
+        geo, end = _arc_geometry_end(state, v, w, horizon)
         return cls(inputs, candidates, horizon, geo, end, traj)
 
     @property

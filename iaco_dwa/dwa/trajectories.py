@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from iaco_dwa._kernels import HAVE_NUMBA, arc_geometry
 from iaco_dwa.dwa.params import DWAParams, RobotState
 
 __all__ = ["BrakingPaths", "braking_candidates", "candidates", "dynamic_window", "rollout"]
@@ -85,6 +86,8 @@ def _arc_geometry(state: RobotState, v: np.ndarray, w: np.ndarray, t: float) -> 
         ``(curved, rad, cx, cy, ex, ey)``, each ``(N,)``: True where ``|w|`` is not negligible, the signed
         turning radius ``v / w`` (0 on segments), the circle centre and the end point [m].
     """
+    if HAVE_NUMBA and np.ndim(v) == 1 and np.shape(v) == np.shape(w):
+        return _arc_geometry_end(state, v, w, t)[0]
     s0, c0 = math.sin(state.yaw), math.cos(state.yaw)
     curved = np.abs(w) >= _STRAIGHT
     rad = np.where(curved, v / np.where(curved, w, 1.0), 0.0)
@@ -93,6 +96,22 @@ def _arc_geometry(state: RobotState, v: np.ndarray, w: np.ndarray, t: float) -> 
     ex = np.where(curved, cx + rad * np.sin(yaw), v * t * c0)
     ey = np.where(curved, cy - rad * np.cos(yaw), v * t * s0)
     return curved, rad, cx, cy, ex, ey
+
+
+def _arc_geometry_end(
+    state: RobotState, v: np.ndarray, w: np.ndarray, t: float
+) -> tuple[tuple[np.ndarray, ...], np.ndarray]:
+    """:func:`_arc_geometry` and the ``(N, 3)`` world end poses ``(x + ex, y + ey, yaw + w t)``, by one compiled
+    loop (:func:`iaco_dwa._kernels.arc_geometry`, the same float operations) when numba is there."""
+    if not HAVE_NUMBA or np.ndim(v) != 1 or np.shape(v) != np.shape(w):
+        geo = _arc_geometry(state, v, w, t)
+        return geo, np.stack([state.x + geo[4], state.y + geo[5], state.yaw + w * t], axis=1)
+    v, w = np.ascontiguousarray(v, dtype=float), np.ascontiguousarray(w, dtype=float)
+    n = v.shape[0]
+    curved, rows, end = np.empty(n, dtype=bool), np.empty((5, n)), np.empty((n, 3))
+    arc_geometry(v, w, float(t), _STRAIGHT, float(state.x), float(state.y), float(state.yaw),
+                 math.sin(state.yaw), math.cos(state.yaw), curved, rows, end)  # fmt: skip
+    return (curved, rows[0], rows[1], rows[2], rows[3], rows[4]), end
 
 
 def _single_arc(state: RobotState, v: float, w: float, params: DWAParams) -> np.ndarray:
