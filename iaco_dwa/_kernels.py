@@ -28,6 +28,7 @@ __all__ = [
     "arc_geometry",
     "arc_point_min",
     "memory_keep",
+    "normalise",
     "reach",
     "segment_box_min",
 ]
@@ -396,3 +397,33 @@ def _memory_keep_py(
 
 
 memory_keep = Kernel("memory_keep", _jit(_memory_keep_py))
+
+
+def _normalise_py(raw: np.ndarray, mask: np.ndarray, by_sum: bool, out: np.ndarray) -> None:
+    """:func:`iaco_dwa.dwa.critics.normalise` of ``raw`` ``(K, N)``, ``K >= 2``, over the candidates ``mask``
+    into ``out`` (zeros on entry): each row's admissible values divided by their sum, or ``minmax`` (``by_sum``
+    False) scaled to [0, 1]; 0 where the sum is not positive or the row is flat.
+
+    The sum is numpy's of ``raw[:, mask]``: that copy is in Fortran order (advanced indexing on the second
+    axis), so numpy adds each row one value after the other, from 0 (not pairwise): so does this loop."""
+    idx = np.flatnonzero(mask)
+    m = idx.shape[0]
+    for k in range(raw.shape[0]):
+        if by_sum:
+            s = 0.0
+            for j in range(m):
+                s += raw[k, idx[j]]
+            if s > 0:
+                for j in range(m):
+                    out[k, idx[j]] = raw[k, idx[j]] / s
+        elif m > 0:
+            lo, hi = raw[k, idx[0]], raw[k, idx[0]]
+            for j in range(1, m):
+                x = raw[k, idx[j]]
+                lo, hi = min(lo, x), max(hi, x)
+            if hi > lo:
+                for j in range(m):
+                    out[k, idx[j]] = (raw[k, idx[j]] - lo) / (hi - lo)
+
+
+normalise = Kernel("normalise", _jit(_normalise_py))

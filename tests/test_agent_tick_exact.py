@@ -237,3 +237,33 @@ def test_arc_clearance_kernel_equals_the_numpy_broad_phase() -> None:
 
 def state_xy(state: RobotState) -> np.ndarray:
     return np.array([state.x, state.y])
+
+
+def _numpy_normalise(raw: np.ndarray, mask: np.ndarray, mode: str) -> np.ndarray:
+    """``critics.normalise`` as it was written in numpy."""
+    out = np.zeros_like(raw)
+    if not mask.any():
+        return out
+    r = raw[:, mask]
+    if mode == "sum":
+        s = r.sum(axis=1, keepdims=True)
+        out[:, mask] = np.divide(r, s, out=np.zeros_like(r), where=s > 0)
+    else:
+        lo, hi = r.min(axis=1, keepdims=True), r.max(axis=1, keepdims=True)
+        out[:, mask] = np.divide(r - lo, hi - lo, out=np.zeros_like(r), where=hi > lo)
+    return out
+
+
+@pytest.mark.parametrize("mode", ["sum", "minmax"])
+def test_normalise_equals_numpys_sums(mode: str) -> None:
+    from iaco_dwa.dwa.critics import normalise
+
+    rng = np.random.default_rng(13)
+    for k in range(3000):
+        n, rows = int(rng.integers(1, 600)), int(rng.integers(1, 5))
+        raw = np.stack([rng.random(n) * 3.14, np.minimum(rng.random(n), 0.7), rng.uniform(-0.2, 0.5, n).clip(0), rng.random(n)][:rows])  # fmt: skip
+        if k % 5 == 0:
+            raw[-1] = 0.0  # a row that sums to 0 / is flat
+        mask = rng.random(n) < rng.uniform(0, 1)
+        got, want = normalise(raw, mask, mode), _numpy_normalise(raw, mask, mode)
+        assert np.array_equal(got, want), k

@@ -112,6 +112,21 @@ def test_compiled_arc_kernels_equal_the_jit(compiled_kernels: Any) -> None:
         assert np.array_equal(out_a, out_b)
 
 
+def test_compiled_normalise_equals_the_jit(compiled_kernels: Any) -> None:
+    from iaco_dwa._kernels import normalise
+
+    rng = np.random.default_rng(7)
+    for _ in range(100):
+        n = int(rng.integers(1, 400))
+        raw = rng.random((3, n)) * rng.choice([1.0, 3.1])
+        mask = rng.random(n) < 0.7
+        for by_sum in (True, False):
+            a, b = np.zeros_like(raw), np.zeros_like(raw)
+            compiled_kernels.normalise(raw, mask, by_sum, a)
+            normalise.jit()(raw, mask, by_sum, b)
+            assert np.array_equal(a, b)
+
+
 def test_compiled_reach_equals_scipys_search(compiled_kernels: Any) -> None:
     rng = np.random.default_rng(2)
     for trial in range(5):

@@ -8,6 +8,9 @@ Run: ``python -m experiments.bench rtf`` (writes ``runs/bench/rtf.md``; part of 
   ``mj_step`` of *the same model* from the episode's own start state, measured in alternating blocks in one
   process, so that the ratio ``episode RTF / mj_step RTF`` shows a regression as a number on a shared, noisy
   machine (the issue's target: >= 0.6). Both loops give the same episode bit for bit.
+- **With the MCAP log** (the issue's target: >= 0.5 x raw ``mj_step``): the same episode in the native loop
+  writing its log (to a temporary file, as ``iaco-dwa run --log`` does), in the same alternating blocks, and
+  its per-tick split with the logging (:func:`sim.outputs.log_tick`) as a part of its own.
 - **Per-tick split** of each loop: one more episode with timers around ``mj_step``, the rest of
   ``NavigationPhysics.step``, the wheel PID (:meth:`sim.control.WheelPID.update`) and the per-step contact check
   (:meth:`sim.robot.QBot.touching_obstacle`) of the Python loop (inside ``mj_step`` in the native one), the
@@ -95,13 +98,16 @@ def _stepping(loop: str) -> Iterator[None]:
             os.environ[STEPPING_ENV] = old
 
 
-def _episode(loop: str = "native", capture: dict[str, Any] | None = None) -> Any:
-    """One carton-room episode in the ``loop``; with ``capture``, the model and a copy of the data at the first
-    physics step, and the loop that step ran in."""
+def _episode(loop: str = "native", capture: dict[str, Any] | None = None, log: bool = False) -> Any:
+    """One carton-room episode in the ``loop`` (with ``log``: writing its MCAP log to a temporary file); with
+    ``capture``, the model and a copy of the data at the first physics step, and the loop that step ran in."""
     from sim.episode import run_episode
     from sim.scenarios import get_scenario
     from sim.task import NavigationPhysics
 
+    if log:
+        with tempfile.TemporaryDirectory() as tmp, _stepping(loop):
+            return run_episode(get_scenario(SCENARIO), log=Path(tmp) / "episode.mcap")
     with _stepping(loop):
         if capture is None:
             return run_episode(get_scenario(SCENARIO))
@@ -138,16 +144,16 @@ class _BothClocks:
         return getattr(time, name)
 
 
-def _clocked_episode(loop: str) -> tuple[float, float]:
-    """Real-time factors of one episode in the ``loop``: against wall-clock and against CPU time (the
-    process's: on a shared, loaded machine it counts only what this process computed)."""
+def _clocked_episode(loop: str, log: bool = False) -> tuple[float, float]:
+    """Real-time factors of one episode in the ``loop`` (``log``: writing its log): against wall-clock and
+    against CPU time (the process's: on a shared, loaded machine it counts only what this process computed)."""
     import sim.episode
 
     clocks = _BothClocks()
     old = sim.episode.time
     sim.episode.time = clocks  # type: ignore[assignment]
     try:
-        res = _episode(loop)
+        res = _episode(loop, log=log)
     finally:
         sim.episode.time = old
     (w0, c0), (w1, c1) = clocks.marks[0], clocks.marks[-1]
@@ -166,8 +172,9 @@ def mj_step_rtf(model: Any, start: Any, steps: int) -> tuple[float, float]:
     return sim_time / (time.perf_counter() - t0), sim_time / (time.process_time() - c0)
 
 
-def tick_split(loop: str = "native") -> tuple[dict[str, float], Any]:
-    """Milliseconds per control tick of each part of an episode instrumented in the ``loop``, and its result.
+def tick_split(loop: str = "native", log: bool = False) -> tuple[dict[str, float], Any]:
+    """Milliseconds per control tick of each part of an episode instrumented in the ``loop``, and its result;
+    with ``log`` the episode writes its log, and ``log`` is the time in :func:`sim.outputs.log_tick` (else 0).
 
     ``native``: ``mj_step`` is one call a tick with the wheel PID and the contact check inside (MuJoCo's control
     callback, :mod:`sim.native`); ``step_rest`` is the rest of ``NavigationPhysics.step`` (the callback's state
@@ -176,12 +183,13 @@ def tick_split(loop: str = "native") -> tuple[dict[str, float], Any]:
     stands in for), ``step_rest`` the loop itself."""
     from dm_control.rl import control
 
+    import sim.episode
     from sim.agents.idwa import IdwaAgent
     from sim.control import WheelPID
     from sim.robot import QBot
     from sim.task import NavigationPhysics
 
-    names = ("mj_step", "pid", "contact", "physics", "env_step", "agent")
+    names = ("mj_step", "pid", "contact", "physics", "env_step", "agent", "log")
     parts = {k: _Timer() for k in names}
     with contextlib.ExitStack() as stack:
         stack.enter_context(_patched(mujoco, "mj_step", parts["mj_step"]))
@@ -191,7 +199,8 @@ def tick_split(loop: str = "native") -> tuple[dict[str, float], Any]:
         stack.enter_context(_patched(NavigationPhysics, "step", parts["physics"]))
         stack.enter_context(_patched(control.Environment, "step", parts["env_step"]))
         stack.enter_context(_patched(IdwaAgent, "act", parts["agent"]))
-        result = _episode(loop)
+        stack.enter_context(_patched(sim.episode, "log_tick", parts["log"]))
+        result = _episode(loop, log=log)
     ticks = max(parts["agent"].calls, 1)
     ms = {k: v.seconds * 1e3 / ticks for k, v in parts.items()}
     split = {
@@ -201,7 +210,8 @@ def tick_split(loop: str = "native") -> tuple[dict[str, float], Any]:
         "step_rest": ms["physics"] - ms["mj_step"] - ms["pid"] - ms["contact"],
         "scan_task_obs": ms["env_step"] - ms["physics"],
         "agent": ms["agent"],
-        "loop_rest": result.wall_time * 1e3 / ticks - ms["env_step"] - ms["agent"],
+        "log": ms["log"],
+        "loop_rest": result.wall_time * 1e3 / ticks - ms["env_step"] - ms["agent"] - ms["log"],
         "tick_total": result.wall_time * 1e3 / ticks,
     }
     return split, result
@@ -328,31 +338,37 @@ def cli_startup(runs: int = STARTUP_RUNS) -> list[dict[str, object]]:
 
 
 def _rtf_rows(model: Any, start: Any, steps: int) -> tuple[list[dict[str, object]], list[Column]]:
-    """The RTF table: ``BLOCKS`` alternating blocks of (native episode, Python episode, raw mj_step), median."""
+    """The RTF table: ``BLOCKS`` alternating blocks of (native episode, Python episode, native episode with
+    the log, raw mj_step), median."""
     rows: list[dict[str, object]] = []
     for b in range(BLOCKS):
         (nat, nat_cpu), (py, py_cpu) = _clocked_episode("native"), _clocked_episode("python")
+        logged, logged_cpu = _clocked_episode("native", log=True)
         raw, raw_cpu = mj_step_rtf(model, start, steps)
         rows.append({"block": b + 1, "native": nat, "python": py, "mj_step_rtf": raw, "ratio": nat / raw,
-                     "ratio_py": py / raw, "cpu": nat_cpu / raw_cpu, "cpu_py": py_cpu / raw_cpu})  # fmt: skip
-    keys = ("native", "python", "mj_step_rtf", "ratio", "ratio_py", "cpu", "cpu_py")
+                     "ratio_py": py / raw, "ratio_log": logged / raw, "cpu": nat_cpu / raw_cpu,
+                     "cpu_py": py_cpu / raw_cpu, "cpu_log": logged_cpu / raw_cpu})  # fmt: skip
+    keys = ("native", "python", "mj_step_rtf", "ratio", "ratio_py", "ratio_log", "cpu", "cpu_py", "cpu_log")
     med = {k: statistics.median(float(r[k]) for r in rows) for k in keys}  # type: ignore[arg-type]
     rows.append({"block": "median", **med})
     cols = [Column("block"), Column("native", "episode RTF, native loop", ".1f"),
             Column("python", "episode RTF, Python loop", ".1f"), Column("mj_step_rtf", "raw mj_step RTF", ".1f"),
             Column("ratio", "native / mj_step", ".3f"), Column("ratio_py", "Python / mj_step", ".3f"),
+            Column("ratio_log", "native + log / mj_step", ".3f"),
             Column("cpu", "native / mj_step, CPU time", ".3f"),
-            Column("cpu_py", "Python / mj_step, CPU time", ".3f")]  # fmt: skip
+            Column("cpu_py", "Python / mj_step, CPU time", ".3f"),
+            Column("cpu_log", "native + log / mj_step, CPU time", ".3f")]  # fmt: skip
     return rows, cols
 
 
 def _split_rows() -> tuple[list[dict[str, object]], Any]:
-    """The per-tick split of each loop: ``BLOCKS`` alternating instrumented episodes, the median of each part."""
-    runs: dict[str, list[dict[str, float]]] = {"native": [], "python": []}
+    """The per-tick split of each loop (and of the native one with the log): ``BLOCKS`` alternating instrumented
+    episodes, the median of each part."""
+    runs: dict[str, list[dict[str, float]]] = {"native": [], "python": [], "native_log": []}
     res = None
     for _ in range(BLOCKS):
-        for loop, got in runs.items():
-            split, res = tick_split(loop)
+        for key, got in runs.items():
+            split, res = tick_split(key.split("_")[0], log=key.endswith("_log"))
             got.append(split)
     rows = [{"part": k, **{loop: statistics.median(r[k] for r in got) for loop, got in runs.items()}}
             for k in runs["native"][0]]  # fmt: skip
@@ -370,7 +386,8 @@ def main(out: Path) -> None:
         print(f"rtf: the native loop runs the {capture['native_backend']} build of the callback")
     rows, rtf_cols = _rtf_rows(model, start, round(warm.time / float(model.opt.timestep)))
     split_rows, res = _split_rows()
-    split_cols = [Column("part"), Column("native", "native loop [ms]", ".3f"), Column("python", "Python loop [ms]", ".3f")]  # fmt: skip
+    split_cols = [Column("part"), Column("native", "native loop [ms]", ".3f"), Column("python", "Python loop [ms]", ".3f"),
+                  Column("native_log", "native loop, with the log [ms]", ".3f")]  # fmt: skip
 
     ladder = physics_ladder(model, start)
     for build in ("c", "numba"):

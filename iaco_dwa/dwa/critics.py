@@ -15,6 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from iaco_dwa._kernels import HAVE_NUMBA
+from iaco_dwa._kernels import normalise as kernel_normalise
 from iaco_dwa.dwa.params import DWAWeights, wrap_angle
 from iaco_dwa.dwa.parts import Admissibility, Critic, CriticContext, CriticScore, Evaluation, Rollouts
 
@@ -78,6 +80,16 @@ def normalise(raw: np.ndarray, mask: np.ndarray, mode: str) -> np.ndarray:
     """``delta`` of Eq (9): every row of ``raw`` ``(K, N)`` over the admissible candidates (0 for the others)."""
     out = np.zeros_like(raw)
     if not mask.any():
+        return out
+    if (
+        HAVE_NUMBA
+        and raw.ndim == 2
+        and raw.shape[0] >= 2
+        and raw.dtype == np.float64
+        and raw.flags.c_contiguous
+    ):
+        # the same numbers by one compiled loop (iaco_dwa._kernels.normalise: numpy's order of the sums)
+        kernel_normalise(raw, np.ascontiguousarray(mask, dtype=bool), mode == "sum", out)
         return out
     r = raw[:, mask]
     if mode == "sum":
