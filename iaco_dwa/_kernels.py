@@ -27,6 +27,7 @@ __all__ = [
     "arc_clearance",
     "arc_geometry",
     "arc_point_min",
+    "arcs",
     "memory_keep",
     "normalise",
     "reach",
@@ -427,3 +428,31 @@ def _normalise_py(raw: np.ndarray, mask: np.ndarray, by_sum: bool, out: np.ndarr
 
 
 normalise = Kernel("normalise", _jit(_normalise_py))
+
+
+def _arcs_py(
+    v: np.ndarray, w: np.ndarray, times: np.ndarray, straight: float, x0: float, y0: float, yaw0: float,
+    s0: float, c0: float, out: np.ndarray,
+) -> None:  # fmt: skip
+    """:func:`iaco_dwa.dwa.trajectories._arcs` (``times`` ``(1, K)``) and ``_arcs_at`` (``(N, K)``, each
+    candidate its own) in one loop: ``out`` ``(N, K, 3)`` world poses of the constant ``(v, w)`` arcs from
+    ``(x0, y0, yaw0)`` (heading sine and cosine ``s0``, ``c0``). The same float operations, in the same order,
+    as the numpy code (sin and cos are the C library's in both)."""
+    rows = times.shape[0]
+    for i in range(v.shape[0]):
+        vi, wi = v[i], w[i]
+        line = abs(wi) < straight
+        r = i if rows > 1 else 0
+        for k in range(times.shape[1]):
+            t = times[r, k]
+            yaw = yaw0 + wi * t
+            if line:
+                out[i, k, 0] = x0 + vi * t * c0
+                out[i, k, 1] = y0 + vi * t * s0
+            else:
+                out[i, k, 0] = x0 + vi / wi * (math.sin(yaw) - s0)
+                out[i, k, 1] = y0 - vi / wi * (math.cos(yaw) - c0)
+            out[i, k, 2] = yaw
+
+
+arcs = Kernel("arcs", _jit(_arcs_py))

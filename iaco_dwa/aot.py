@@ -86,6 +86,12 @@ KERNELS: dict[str, tuple[str, str, str, tuple[str, ...]]] = {
         "void",
         ("f8[:]", "f8[:]", *("f8",) * 7, "b1[:]", "f8[:,:]", "f8[:,:]"),
     ),
+    "arcs": (
+        "iaco_dwa._kernels",
+        "_arcs_py",
+        "void",
+        ("f8[:]", "f8[:]", "f8[:,:]", *("f8",) * 6, "f8[:,:,:]"),
+    ),
     "normalise": ("iaco_dwa._kernels", "_normalise_py", "void", ("f8[:,:]", "b1[:]", "b1", "f8[:,:]")),
     "memory_keep": (
         "iaco_dwa._kernels",

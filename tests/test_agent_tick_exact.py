@@ -267,3 +267,31 @@ def test_normalise_equals_numpys_sums(mode: str) -> None:
         mask = rng.random(n) < rng.uniform(0, 1)
         got, want = normalise(raw, mask, mode), _numpy_normalise(raw, mask, mode)
         assert np.array_equal(got, want), k
+
+
+def _numpy_arcs(state: RobotState, v: np.ndarray, w: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """``_arcs`` / ``_arcs_at`` as they were written in numpy (``times`` ``(K,)`` or ``(N, K)``)."""
+    v, w = np.asarray(v, dtype=float)[:, None], np.asarray(w, dtype=float)[:, None]
+    t = np.asarray(times, dtype=float)
+    t = t[None, :] if t.ndim == 1 else t
+    yaw = state.yaw + w * t
+    straight = np.abs(w) < 1e-6
+    w_safe = np.where(straight, 1.0, w)
+    s0, c0 = math.sin(state.yaw), math.cos(state.yaw)
+    x = np.where(straight, state.x + v * t * c0, state.x + v / w_safe * (np.sin(yaw) - s0))
+    y = np.where(straight, state.y + v * t * s0, state.y - v / w_safe * (np.cos(yaw) - c0))
+    return np.stack([x, y, yaw], axis=-1)
+
+
+def test_arcs_equal_the_numpy_formulas() -> None:
+    from iaco_dwa.dwa.trajectories import _arcs, _arcs_at
+
+    rng = np.random.default_rng(17)
+    for k in range(200):
+        state, v, w = _random_window(rng, int(rng.integers(1, 250)))
+        times = 0.05 * np.arange(int(rng.integers(1, 70)))
+        got, want = _arcs(state, v, w, times), _numpy_arcs(state, v, w, times)
+        assert got.shape == want.shape and np.array_equal(got, want), k
+        per = rng.uniform(0, 3, (len(v), int(rng.integers(1, 40))))
+        got, want = _arcs_at(state, v, w, per), _numpy_arcs(state, v, w, per)
+        assert got.shape == want.shape and np.array_equal(got, want), k

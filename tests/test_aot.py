@@ -3,6 +3,7 @@ bit for bit; a call they were not built for goes to the JIT; a module built from
 
 from __future__ import annotations
 
+import math
 import os
 import subprocess
 import sys
@@ -125,6 +126,20 @@ def test_compiled_normalise_equals_the_jit(compiled_kernels: Any) -> None:
             compiled_kernels.normalise(raw, mask, by_sum, a)
             normalise.jit()(raw, mask, by_sum, b)
             assert np.array_equal(a, b)
+
+
+def test_compiled_arcs_equal_the_jit(compiled_kernels: Any) -> None:
+    from iaco_dwa._kernels import arcs
+
+    rng = np.random.default_rng(8)
+    for rows in (1, 40):
+        v, w = rng.uniform(-0.2, 0.7, 40), rng.uniform(-1, 1, 40)
+        w[:6] = 0.0
+        times = rng.uniform(0, 3, (rows, 31))
+        a, b = np.empty((40, 31, 3)), np.empty((40, 31, 3))
+        compiled_kernels.arcs(v, w, times, 1e-6, 0.3, -1.2, 0.4, math.sin(0.4), math.cos(0.4), a)
+        arcs.jit()(v, w, times, 1e-6, 0.3, -1.2, 0.4, math.sin(0.4), math.cos(0.4), b)
+        assert np.array_equal(a, b)
 
 
 def test_compiled_reach_equals_scipys_search(compiled_kernels: Any) -> None:

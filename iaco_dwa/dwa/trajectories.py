@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from iaco_dwa._kernels import HAVE_NUMBA, arc_geometry
+from iaco_dwa._kernels import HAVE_NUMBA, arc_geometry, arcs
 from iaco_dwa.dwa.params import DWAParams, RobotState
 
 __all__ = ["BrakingPaths", "braking_candidates", "candidates", "dynamic_window", "rollout"]
@@ -132,8 +132,25 @@ def _single_arc(state: RobotState, v: float, w: float, params: DWAParams) -> np.
     return out
 
 
+def _arcs_compiled(state: RobotState, v: np.ndarray, w: np.ndarray, times: np.ndarray) -> np.ndarray | None:
+    """``_arcs`` (``times`` ``(K,)``) or ``_arcs_at`` (``(N, K)``) by one compiled loop
+    (:func:`iaco_dwa._kernels.arcs`, the same numbers), or None without numba or for other shapes."""
+    v, w = np.asarray(v, dtype=float), np.asarray(w, dtype=float)
+    t = np.asarray(times, dtype=float)
+    t2 = t[None, :] if t.ndim == 1 else t
+    if not HAVE_NUMBA or v.ndim != 1 or w.shape != v.shape or t2.ndim != 2 or t2.shape[0] not in (1, len(v)):
+        return None
+    out = np.empty((len(v), t2.shape[1], 3))
+    arcs(np.ascontiguousarray(v), np.ascontiguousarray(w), np.ascontiguousarray(t2), _STRAIGHT, float(state.x),
+         float(state.y), float(state.yaw), math.sin(state.yaw), math.cos(state.yaw), out)  # fmt: skip
+    return out
+
+
 def _arcs(state: RobotState, v: np.ndarray, w: np.ndarray, times: np.ndarray) -> np.ndarray:
     """``(N, len(times), 3)`` poses of constant ``(v, w)`` arcs at ``times`` [s]."""
+    fast = _arcs_compiled(state, v, w, times) if np.ndim(times) == 1 else None
+    if fast is not None:
+        return fast
     v = np.asarray(v, dtype=float)[:, None]
     w = np.asarray(w, dtype=float)[:, None]
     t = np.asarray(times, dtype=float)[None, :]
@@ -149,6 +166,9 @@ def _arcs(state: RobotState, v: np.ndarray, w: np.ndarray, times: np.ndarray) ->
 
 def _arcs_at(state: RobotState, v: np.ndarray, w: np.ndarray, times: np.ndarray) -> np.ndarray:
     """``(N, K, 3)`` poses of constant ``(v, w)`` arcs, candidate ``i`` at its own ``times[i]`` ``(N, K)`` [s]."""
+    fast = _arcs_compiled(state, v, w, times) if np.ndim(times) == 2 else None
+    if fast is not None:
+        return fast
     v = np.asarray(v, dtype=float)[:, None]
     w = np.asarray(w, dtype=float)[:, None]
     t = np.asarray(times, dtype=float)

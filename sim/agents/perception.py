@@ -53,6 +53,7 @@ class Perception:
         self._robot_radius = cfg.robot_radius
         self._grid = grid
         self._predictor: Any = None
+        self._no_movers: MovingPoints | None = None
         if self.config.horizon > 0:
             from sim.moving import MotionPredictor
 
@@ -100,21 +101,32 @@ class Perception:
         way = math.atan2(subgoal[1] - y, subgoal[0] - x)
         along = vel @ np.array([math.cos(way), math.sin(way)])
         not_head_on = along > -math.cos(math.radians(45.0)) * np.hypot(vel[:, 0], vel[:, 1])
-        # (points, velocities, stop_after, turn_back, berth, rest_check) of each part
-        parts = [(hits, vel, stop, False, 0.0, not_head_on),
-                 (hits[wall], vel[wall], stop[wall], True, 0.0, not_head_on[wall])]  # fmt: skip
-        if self.config.standing_berth > 0:
-            # whoever stands off the map may start to walk: keep a berth from them where we can
-            still = pts[off][self._predictor.standing]
-            parts.append((still, np.zeros_like(still), np.full(len(still), math.inf), False,
-                          self.config.standing_berth, True))  # fmt: skip
-
-        def joined(k: int) -> np.ndarray:
-            return np.concatenate([np.broadcast_to(q[k], (len(q[0]), *np.shape(q[k])[1:])) for q in parts])
-
-        moving = MovingPoints(joined(0), joined(1), self.config.margin, joined(2), joined(3), joined(4),
-                              joined(5))  # fmt: skip
+        # the parts: the hits as tracked, their turning-back copies at a wall, and (with a standing berth) the
+        # still clusters off the map: whoever stands there may start to walk, keep a berth from them
+        still = pts[off][self._predictor.standing] if self.config.standing_berth > 0 else np.zeros((0, 2))
+        moving = self._moving_points(hits, vel, stop, wall, not_head_on, still)
         return Percept(Obstacles.from_points(remembered), remembered, moving, ~keep)
+
+    def _moving_points(self, hits: np.ndarray, vel: np.ndarray, stop: np.ndarray, wall: np.ndarray,
+                       not_head_on: np.ndarray, still: np.ndarray) -> MovingPoints:  # fmt: skip
+        """The :class:`MovingPoints` of the parts (see :meth:`_moving_percept`): the hits (going on), their
+        copies that meet a wall (``wall``, turning back there), the still points (standing, with the berth);
+        the one empty set, made once, when there are none."""
+        n0, n1, n2 = len(hits), int(np.count_nonzero(wall)), len(still)
+        if n0 + n1 + n2 == 0:
+            if self._no_movers is None:
+                self._no_movers = MovingPoints(np.zeros((0, 2)), np.zeros((0, 2)), self.config.margin,
+                                               np.zeros(0), np.zeros(0, dtype=bool), np.zeros(0),
+                                               np.zeros(0, dtype=bool))  # fmt: skip
+            return self._no_movers
+        turn_back = np.zeros(n0 + n1 + n2, dtype=bool)
+        turn_back[n0 : n0 + n1] = True
+        berth = np.zeros(n0 + n1 + n2)
+        berth[n0 + n1 :] = self.config.standing_berth
+        return MovingPoints(np.concatenate([hits, hits[wall], still]),
+                            np.concatenate([vel, vel[wall], np.zeros_like(still)]), self.config.margin,
+                            np.concatenate([stop, stop[wall], np.full(n2, math.inf)]), turn_back, berth,
+                            np.concatenate([not_head_on, not_head_on[wall], np.ones(n2, dtype=bool)]))  # fmt: skip
 
     def _confirmed(self, pts: np.ndarray) -> np.ndarray:
         """The hits that may enter the memory: all of them, or those :class:`HitConfirmation` confirms."""
