@@ -29,6 +29,7 @@ __all__ = [
     "arc_point_min",
     "arcs",
     "memory_keep",
+    "moving_gap_mins",
     "normalise",
     "reach",
     "segment_box_min",
@@ -456,3 +457,50 @@ def _arcs_py(
 
 
 arcs = Kernel("arcs", _jit(_arcs_py))
+
+
+def _moving_gap_mins_py(
+    robot: np.ndarray, robot_speed: np.ndarray, t: np.ndarray, h: float, pts: np.ndarray, vel: np.ndarray,
+    stop: np.ndarray, back: np.ndarray, robot_radius: float, radius: float, clearance: np.ndarray,
+    hit: np.ndarray, by_point: np.ndarray,
+) -> None:  # fmt: skip
+    """What :func:`iaco_dwa.dwa.moving.moving_clearance` reads of ``_moving_gaps`` (the ``(N, M, K)`` gap
+    bounds between the robot paths ``robot`` ``(N, K+1 or 1, 2)`` and the points ``pts`` moving at ``vel``,
+    over the ``K`` intervals of ``t``), without the ``(N, M, K)`` arrays: ``clearance`` ``(N,)`` the smallest
+    gap of each path, ``hit`` ``(N, K)`` whether some point's gap is <= 0 in an interval, ``by_point`` ``(N,
+    M)`` each point's smallest gap. Each gap by the same float operations, in the same order, as the numpy
+    code (hypot is the C library's in both); the minima are exact."""
+    n, m, k = robot.shape[0], pts.shape[0], t.shape[0] - 1
+    standing_robot = robot.shape[1] == 1
+    ox, oy = np.empty((m, k + 1)), np.empty((m, k + 1))
+    u_speed = np.empty((m, k))
+    for p in range(m):
+        for j in range(k + 1):
+            tm = min(t[j], stop[p]) - (max(t[j] - stop[p], 0.0) if back[p] else 0.0)
+            ox[p, j], oy[p, j] = pts[p, 0] + vel[p, 0] * tm, pts[p, 1] + vel[p, 1] * tm
+        speed = math.hypot(vel[p, 0], vel[p, 1])
+        for j in range(k):
+            u_speed[p, j] = 0.0 if (not back[p] and t[j] >= stop[p] - 1e-12) else speed
+    d = np.empty(k + 1)
+    for i in range(n):
+        best = math.inf
+        for j in range(k):
+            hit[i, j] = False
+        for p in range(m):
+            for j in range(k + 1):
+                r = 0 if standing_robot else j
+                d[j] = math.hypot(robot[i, r, 0] - ox[p, j], robot[i, r, 1] - oy[p, j])
+            low_p = math.inf
+            for j in range(k):
+                low = 0.5 * (d[j] + d[j + 1] - (robot_speed[i, j] + u_speed[p, j]) * h)
+                low = min(low, min(d[j], d[j + 1]))
+                gap = low - robot_radius - radius
+                if gap <= 0.0:
+                    hit[i, j] = True
+                low_p = min(low_p, gap)
+            by_point[i, p] = low_p
+            best = min(best, low_p)
+        clearance[i] = best
+
+
+moving_gap_mins = Kernel("moving_gap_mins", _jit(_moving_gap_mins_py))

@@ -295,3 +295,38 @@ def test_arcs_equal_the_numpy_formulas() -> None:
         per = rng.uniform(0, 3, (len(v), int(rng.integers(1, 40))))
         got, want = _arcs_at(state, v, w, per), _numpy_arcs(state, v, w, per)
         assert got.shape == want.shape and np.array_equal(got, want), k
+
+
+@pytest.mark.parametrize("standing", [False, True])
+def test_moving_gap_minima_equal_the_numpy_gaps(standing: bool) -> None:
+    """``iaco_dwa._kernels.moving_gap_mins`` gives the minima ``moving_clearance`` takes of ``_moving_gaps``
+    (a kernel for that module to call: it is not wired in here)."""
+    from iaco_dwa._kernels import moving_gap_mins
+    from iaco_dwa.dwa.moving import _moving_gaps
+    from iaco_dwa.dwa.obstacles import MovingPoints
+
+    rng = np.random.default_rng(23)
+    hits = 0
+    for trial in range(60):
+        n, m, k = int(rng.integers(1, 60)), int(rng.integers(1, 30)), int(rng.integers(1, 40))
+        t = (3.0 / k) * np.arange(k + 1) + (3.0 if standing else 0.0)
+        robot = rng.uniform(-2, 2, (n, 1 if standing else k + 1, 2))
+        speed = np.zeros((n, k)) if standing else np.repeat(rng.uniform(0, 0.6, n)[:, None], k, axis=1)
+        stop = np.where(rng.random(m) < 0.5, rng.uniform(0, 6, m), math.inf)
+        stop[: m // 4] = t[rng.integers(0, k + 1, m // 4)]  # stops at a sample time
+        spread = 2.0 if trial % 2 else 12.0  # every other set mostly far from the paths
+        moving = MovingPoints(rng.uniform(-spread, spread, (m, 2)), rng.uniform(-0.8, 0.8, (m, 2)), 0.05, stop,
+                              rng.random(m) < 0.3)  # fmt: skip
+        which = rng.random(m) < 0.8
+        which[0] = True
+        gap = _moving_gaps(robot, speed, t, 3.0 / k, moving, 0.2, which)
+        sel = int(which.sum())
+        clearance, hit, by_point = np.empty(n), np.empty((n, k), dtype=bool), np.empty((n, sel))
+        moving_gap_mins(np.ascontiguousarray(robot), speed, t, 3.0 / k, np.ascontiguousarray(moving.points[which]),
+                        np.ascontiguousarray(moving.velocities[which]), np.ascontiguousarray(moving.stop_after[which]),
+                        np.ascontiguousarray(moving.turn_back[which]), 0.2, 0.05, clearance, hit, by_point)  # fmt: skip
+        assert np.array_equal(clearance, gap.min(axis=(1, 2))), trial
+        assert np.array_equal(hit, (gap <= 0.0).any(axis=1)), trial
+        assert np.array_equal(by_point, gap.min(axis=2)), trial
+        hits += int(hit.any())
+    assert 0 < hits < 60
