@@ -11,6 +11,9 @@ Run: ``python -m experiments.bench rtf`` (writes ``runs/bench/rtf.md``; part of 
 - **With the MCAP log** (the issue's target: >= 0.5 x raw ``mj_step``): the same episode in the native loop
   writing its log (to a temporary file, as ``iaco-dwa run --log`` does), in the same alternating blocks, and
   its per-tick split with the logging (:func:`sim.outputs.log_tick`) as a part of its own.
+- **The floor**: the same episode driven by an agent that replays the recorded commands (the same physics,
+  scans and ticks, no planning): the ratio no agent can beat in this loop (the issue's 0.6 target is out of
+  reach when even this stays below it).
 - **Per-tick split** of each loop: one more episode with timers around ``mj_step``, the rest of
   ``NavigationPhysics.step``, the wheel PID (:meth:`sim.control.WheelPID.update`) and the per-step contact check
   (:meth:`sim.robot.QBot.touching_obstacle`) of the Python loop (inside ``mj_step`` in the native one), the
@@ -96,6 +99,54 @@ def _stepping(loop: str) -> Iterator[None]:
             del os.environ[STEPPING_ENV]
         else:
             os.environ[STEPPING_ENV] = old
+
+
+class _Replay:
+    """The smallest agent: it sends the recorded commands ``(N, 2)`` of an episode, one a tick (then stops)."""
+
+    name = "replay"
+    plan = None
+
+    def __init__(self, commands: np.ndarray, goal: tuple[float, float]) -> None:
+        self._cmds = [(float(v), float(w)) for v, w in commands]
+        self._goal = goal
+        self._k = 0
+
+    def reset(self, grid: Any, start: Any, goal: Any, goal_tolerance: float, rng: Any, truth: Any) -> None:
+        self._k = 0
+
+    def act(self, obs: Any) -> Any:
+        from sim.agents import Action
+
+        v, w = self._cmds[self._k] if self._k < len(self._cmds) else (0.0, 0.0)
+        self._k += 1
+        return Action(v, w, self._goal)
+
+
+def _floor_rows(model: Any, start: Any, steps: int, commands: np.ndarray) -> list[dict[str, object]]:
+    """``BLOCKS`` alternating blocks of (the replayed episode, raw mj_step): RTF ratios, wall and CPU time."""
+    import sim.episode
+    from sim.episode import run_episode
+    from sim.scenarios import get_scenario
+
+    sc = get_scenario(SCENARIO)
+    rows: list[dict[str, object]] = []
+    for b in range(BLOCKS):
+        clocks = _BothClocks()
+        old = sim.episode.time
+        sim.episode.time = clocks  # type: ignore[assignment]
+        try:
+            res = run_episode(sc, agent=_Replay(commands, sc.goal))
+        finally:
+            sim.episode.time = old
+        (w0, c0), (w1, c1) = clocks.marks[0], clocks.marks[-1]
+        raw, raw_cpu = mj_step_rtf(model, start, steps)
+        rows.append({"block": b + 1, "replay": res.time / (w1 - w0), "mj_step_rtf": raw,
+                     "ratio": res.time / (w1 - w0) / raw, "cpu": res.time / (c1 - c0) / raw_cpu,
+                     "tick_ms": (c1 - c0) * 1e3 / max(len(commands), 1)})  # fmt: skip
+    keys = ("replay", "mj_step_rtf", "ratio", "cpu", "tick_ms")
+    rows.append({"block": "median", **{k: statistics.median(float(r[k]) for r in rows) for k in keys}})  # type: ignore[arg-type]
+    return rows
 
 
 def _episode(loop: str = "native", capture: dict[str, Any] | None = None, log: bool = False) -> Any:
@@ -385,6 +436,10 @@ def main(out: Path) -> None:
     else:
         print(f"rtf: the native loop runs the {capture['native_backend']} build of the callback")
     rows, rtf_cols = _rtf_rows(model, start, round(warm.time / float(model.opt.timestep)))
+    floor = _floor_rows(model, start, round(warm.time / float(model.opt.timestep)), warm.commands)
+    floor_cols = [Column("block"), Column("replay", "replayed episode RTF", ".1f"),
+                  Column("mj_step_rtf", "raw mj_step RTF", ".1f"), Column("ratio", "replay / mj_step", ".3f"),
+                  Column("cpu", "replay / mj_step, CPU time", ".3f"), Column("tick_ms", "CPU ms per tick", ".3f")]  # fmt: skip
     split_rows, res = _split_rows()
     split_cols = [Column("part"), Column("native", "native loop [ms]", ".3f"), Column("python", "Python loop [ms]", ".3f"),
                   Column("native_log", "native loop, with the log [ms]", ".3f")]  # fmt: skip
@@ -403,12 +458,14 @@ def main(out: Path) -> None:
     ]
 
     title_rtf = f"{SCENARIO}: episode RTF vs raw mj_step of the same model ({BLOCKS} alternating blocks)"
+    title_floor = f"{SCENARIO}: the floor, the episode's commands replayed by an agent that plans nothing ({BLOCKS} alternating blocks)"
     title_split = (
         f"{SCENARIO}: per-tick split (instrumented episodes, {res.time:.1f} s simulated, median of {BLOCKS})"
     )
     title_ladder = f"{SCENARIO}: the physics alone, from the episode's start state (driving straight, best of {BLOCKS}, CPU time)"
     title_startup = f"command-line start-up, whole process ({STARTUP_RUNS} runs each, alternating)"
     print(to_terminal(rows, rtf_cols, title=title_rtf))
+    print(to_terminal(floor, floor_cols, title=title_floor))
     print(to_terminal(split_rows, split_cols, title=title_split))
     print(to_terminal(ladder_rows, ladder_cols, title=title_ladder))
     print(to_terminal(startup, startup_cols, title=title_startup))
@@ -416,6 +473,7 @@ def main(out: Path) -> None:
         [
             "# Real-time factor, per-tick split, start-up (`python -m experiments.bench rtf`)",
             f"## {title_rtf}\n\n{to_markdown(rows, rtf_cols)}",
+            f"## {title_floor}\n\n{to_markdown(floor, floor_cols)}",
             f"## {title_split}\n\n{to_markdown(split_rows, split_cols)}",
             f"## {title_ladder}\n\n{to_markdown(ladder_rows, ladder_cols)}",
             f"## {title_startup}\n\n{to_markdown(startup, startup_cols)}",
