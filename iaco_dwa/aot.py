@@ -112,6 +112,12 @@ KERNELS: dict[str, tuple[str, str, str, tuple[str, ...]]] = {
             "f8[:,:]",
         ),
     ),
+    "confirm_count": (
+        "iaco_dwa._kernels",
+        "_confirm_count_py",
+        "void",
+        ("f8[:,:]", "f8", "i8", "i8[:,:]", "i8[:]", "i8", "i8[:]", "b1[:]"),
+    ),
     "normalise": ("iaco_dwa._kernels", "_normalise_py", "void", ("f8[:,:]", "b1[:]", "b1", "f8[:,:]")),
     "memory_keep": (
         "iaco_dwa._kernels",

@@ -330,3 +330,24 @@ def test_moving_gap_minima_equal_the_numpy_gaps(standing: bool) -> None:
         assert np.array_equal(by_point, gap.min(axis=2)), trial
         hits += int(hit.any())
     assert 0 < hits < 60
+
+
+def test_confirmation_compiled_count_equals_the_numpy_count(monkeypatch: pytest.MonkeyPatch) -> None:
+    import sim.agents.confirm as confirm
+
+    if not confirm.HAVE_NUMBA:
+        pytest.skip("numba is not installed")
+    rng = np.random.default_rng(31)
+    for k, n in ((3, 5), (2, 2), (4, 4), (1, 3)):
+        a, b = confirm.HitConfirmation(k, n, 0.1), confirm.HitConfirmation(k, n, 0.1)
+        centre = rng.uniform(-3, 3, 2)
+        for tick in range(40):
+            m = int(rng.integers(0, 250 if tick % 7 else 600))  # now and then more blocks than the rows hold
+            pts = centre + rng.normal(0, 1.5, (m, 2))
+            pts[: m // 3] = np.round(pts[: m // 3] / 0.1) * 0.1  # on cell edges
+            monkeypatch.setattr(confirm, "HAVE_NUMBA", True)
+            got = a.filter(pts)
+            monkeypatch.setattr(confirm, "HAVE_NUMBA", False)
+            want = b.filter(pts)
+            assert got.shape == want.shape and np.array_equal(got, want), (k, n, tick)
+            centre = centre + rng.normal(0, 0.05, 2)

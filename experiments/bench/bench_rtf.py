@@ -105,7 +105,7 @@ class _Replay:
     """The smallest agent: it sends the recorded commands ``(N, 2)`` of an episode, one a tick (then stops)."""
 
     name = "replay"
-    plan = None
+    plan: Any = None
 
     def __init__(self, commands: np.ndarray, goal: tuple[float, float]) -> None:
         self._cmds = [(float(v), float(w)) for v, w in commands]

@@ -12,10 +12,11 @@ them through the sensor's blind zone, and they were confirmed on their way in.
 
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from iaco_dwa._kernels import HAVE_NUMBA, confirm_count
 
 __all__ = ["HitConfirmation"]
 
@@ -36,30 +37,51 @@ class HitConfirmation:
     k: int = 1
     n: int = 1
     cell: float = 0.1  # [m]
-    _past: deque[np.ndarray] = field(default_factory=deque, init=False)
+    # the last n - 1 scans' blocks (see filter), each a row's first _lens[s] keys, sorted and distinct, written in
+    # turn (_head: the next row); one array, so that the compiled count reads them without joining them first
+    _ring: np.ndarray = field(default_factory=lambda: np.zeros((0, 0), dtype=np.int64), init=False)
+    _lens: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64), init=False)
+    _head: int = field(default=0, init=False)
 
     def __post_init__(self) -> None:
         if not (1 <= self.k <= self.n):
             raise ValueError(f"HitConfirmation needs 1 <= k <= n, got k={self.k}, n={self.n}")
+        self._ring = np.zeros((self.n - 1, 0), dtype=np.int64)
+        self._lens = np.zeros(self.n - 1, dtype=np.int64)
 
     def filter(self, points: np.ndarray) -> np.ndarray:
         """The hits ``(N, 2)`` of this scan (world [m]) that are confirmed, in their order."""
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         if self.k <= 1:
             return pts
-        ij = np.floor(pts / self.cell).astype(np.int64)
-        keys = ij[:, 0] * _ROW + ij[:, 1]
-        seen = np.ones(len(pts), dtype=np.int64)  # this scan
-        for near in self._past:  # each past scan's cells and their 8 neighbours, sorted
-            if len(near):
-                pos = np.minimum(np.searchsorted(near, keys), len(near) - 1)
-                seen += near[pos] == keys
+        if HAVE_NUMBA:  # the keys and the count by one compiled call (iaco_dwa._kernels.confirm_count)
+            pts = np.ascontiguousarray(pts)
+            keys, ok = np.empty(len(pts), dtype=np.int64), np.empty(len(pts), dtype=bool)
+            confirm_count(pts, float(self.cell), _ROW, self._ring, self._lens, int(self.k), keys, ok)
+        else:
+            ij = np.floor(pts / self.cell).astype(np.int64)
+            keys = ij[:, 0] * _ROW + ij[:, 1]
+            seen = np.ones(len(pts), dtype=np.int64)  # this scan
+            for s in range(len(self._lens)):  # each past scan's cells and their 8 neighbours, sorted
+                near = self._ring[s, : self._lens[s]]
+                if len(near):
+                    pos = np.minimum(np.searchsorted(near, keys), len(near) - 1)
+                    seen += near[pos] == keys
+            ok = seen >= self.k
         # a cell is next to a past hit exactly when that hit's 3 x 3 block holds the cell, so each scan is kept as
         # its blocks once (one sorted search a past scan instead of 9 membership tests a hit)
-        self._past.append(_sorted_unique((keys[:, None] + _AROUND[None, :]).ravel()))
-        while len(self._past) > self.n - 1:
-            self._past.popleft()
-        return pts[seen >= self.k]
+        self._keep(_sorted_unique((keys[:, None] + _AROUND[None, :]).ravel()))
+        return pts[ok]
+
+    def _keep(self, blocks: np.ndarray) -> None:
+        """Keep this scan's blocks in place of the oldest scan's."""
+        if len(blocks) > self._ring.shape[1]:
+            grown = np.zeros((len(self._lens), max(len(blocks), 2 * self._ring.shape[1])), dtype=np.int64)
+            grown[:, : self._ring.shape[1]] = self._ring
+            self._ring = grown
+        self._ring[self._head, : len(blocks)] = blocks
+        self._lens[self._head] = len(blocks)
+        self._head = (self._head + 1) % len(self._lens)
 
 
 def _sorted_unique(keys: np.ndarray) -> np.ndarray:
