@@ -255,30 +255,31 @@ class GridMap:
         Returns:
             The clearance; 0 if the segment touches or crosses an obstacle.
         """
-        p = np.asarray(p, dtype=float)
-        q = np.asarray(q, dtype=float)
+        ends = ((float(p[0]), float(p[1])), (float(q[0]), float(q[1])))  # the same doubles as numpy's
         best = limit
         if edges:
             x0, x1, y0, y1 = self.extent
-            for pt in (p, q):  # the rectangle is convex: the segment is nearest its boundary at an end
-                best = min(best, max(0.0, min(pt[0] - x0, x1 - pt[0], pt[1] - y0, y1 - pt[1])))
+            for ax, ay in ends:  # the rectangle is convex: the segment is nearest its boundary at an end
+                best = min(best, max(0.0, min(ax - x0, x1 - ax, ay - y0, y1 - ay)))
             if best <= 0.0:
                 return 0.0
         lo_b, hi_b, _ = self.boundary_boxes()
         if lo_b.shape[0] == 0:
             return float(best)
         # An endpoint inside an obstacle touches it (interior cells are not in the index).
-        for pt in (p, q):
-            c = math.floor((pt[0] - self.origin[0]) / self.resolution)
-            r = self.height - 1 - math.floor((pt[1] - self.origin[1]) / self.resolution)
-            if 0 <= r < self.height and 0 <= c < self.width and self.occupancy[r, c]:
+        (ox, oy), res, height = self.origin, self.resolution, self.height
+        for ax, ay in ends:
+            c = math.floor((ax - ox) / res)
+            r = height - 1 - math.floor((ay - oy) / res)
+            if 0 <= r < height and 0 <= c < self.width and self.occupancy[r, c]:
                 return 0.0
+        (px, py), (qx, qy) = ends
         if not HAVE_NUMBA:
-            return float(min(best, _segment_box_distance(p, q, lo_b, hi_b).min()))
+            return float(
+                min(best, _segment_box_distance(np.array([px, py]), np.array([qx, qy]), lo_b, hi_b).min())
+            )
         cap = best if math.isfinite(best) else 1e300
-        return float(
-            min(best, segment_box_min(float(p[0]), float(p[1]), float(q[0]), float(q[1]), lo_b, hi_b, cap))
-        )
+        return float(min(best, segment_box_min(px, py, qx, qy, lo_b, hi_b, cap)))
 
     def boundary_boxes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(lo, hi, centre)`` ``(K, 2)`` of the occupied cells that touch a free cell or the map edge (cached).

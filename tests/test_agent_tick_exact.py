@@ -8,6 +8,7 @@ every command.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pytest
@@ -351,3 +352,47 @@ def test_confirmation_compiled_count_equals_the_numpy_count(monkeypatch: pytest.
             want = b.filter(pts)
             assert got.shape == want.shape and np.array_equal(got, want), (k, n, tick)
             centre = centre + rng.normal(0, 0.05, 2)
+
+
+def _numpy_segment_clearance(g: object, p: np.ndarray, q: np.ndarray, limit: float, edges: bool) -> float:
+    """``GridMap.segment_clearance`` as it was written (numpy scalars from ``np.asarray``)."""
+    from iaco_dwa.grid import segment_box_min
+
+    grid: Any = g
+    p, q = np.asarray(p, dtype=float), np.asarray(q, dtype=float)
+    best = limit
+    if edges:
+        x0, x1, y0, y1 = grid.extent
+        for pt in (p, q):
+            best = min(best, max(0.0, min(pt[0] - x0, x1 - pt[0], pt[1] - y0, y1 - pt[1])))
+        if best <= 0.0:
+            return 0.0
+    lo_b, hi_b, _ = grid.boundary_boxes()
+    if lo_b.shape[0] == 0:
+        return float(best)
+    for pt in (p, q):
+        c = math.floor((pt[0] - grid.origin[0]) / grid.resolution)
+        r = grid.height - 1 - math.floor((pt[1] - grid.origin[1]) / grid.resolution)
+        if 0 <= r < grid.height and 0 <= c < grid.width and grid.occupancy[r, c]:
+            return 0.0
+    cap = best if math.isfinite(best) else 1e300
+    return float(
+        min(best, segment_box_min(float(p[0]), float(p[1]), float(q[0]), float(q[1]), lo_b, hi_b, cap))
+    )
+
+
+def test_segment_clearance_with_floats_equals_the_numpy_scalars() -> None:
+    from iaco_dwa.grid import GridMap
+
+    rng = np.random.default_rng(41)
+    for k in range(40):
+        occ = rng.random((int(rng.integers(5, 40)), int(rng.integers(5, 40)))) < rng.uniform(0, 0.3)
+        g = GridMap(occ, resolution=float(rng.choice([0.1, 0.05, 0.25])), origin=tuple(rng.uniform(-3, 3, 2)))
+        x0, x1, y0, y1 = g.extent
+        for _ in range(50):
+            p = rng.uniform([x0 - 0.2, y0 - 0.2], [x1 + 0.2, y1 + 0.2])
+            q = p if rng.random() < 0.2 else rng.uniform([x0, y0], [x1, y1])
+            limit, edges = float(rng.choice([math.inf, 0.3, 1.2])), bool(rng.random() < 0.7)
+            want = _numpy_segment_clearance(g, p, q, limit, edges)
+            assert g.segment_clearance(p, q, limit=limit, edges=edges) == want, k
+            assert g.segment_clearance(tuple(p), list(q), limit=limit, edges=edges) == want, k
