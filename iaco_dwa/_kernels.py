@@ -33,6 +33,7 @@ __all__ = [
     "moving_gap_mins",
     "normalise",
     "reach",
+    "scan_hits",
     "segment_box_min",
 ]
 
@@ -533,3 +534,30 @@ def _confirm_count_py(
 
 
 confirm_count = Kernel("confirm_count", _jit(_confirm_count_py))
+
+
+def _scan_hits_py(
+    dist: np.ndarray, draw: np.ndarray, noise_std: float, u: np.ndarray, dropout: float, min_range: float,
+    max_range: float, ox: float, oy: float, dirs: np.ndarray, ranges: np.ndarray, valid: np.ndarray,
+    pts: np.ndarray,
+) -> int:  # fmt: skip
+    """The range scan's noise, limits and hit points (:meth:`sim.sensors.RangeScanner.scan`) in one loop: ray
+    ``i`` is valid when ``min_range <= dist[i] < max_range`` and ``u[i] >= dropout``; its range is ``max(dist[i]
+    + draw[i] * noise_std, 0)`` (``inf`` where not valid) and its hit ``(ox, oy) + range * dirs[i, :2]``, written
+    in ray order to ``pts``; returns how many. The same float operations as the numpy code."""
+    k = 0
+    for i in range(dist.shape[0]):
+        r = dist[i] + draw[i] * noise_std
+        ok = dist[i] >= min_range and dist[i] < max_range and u[i] >= dropout
+        valid[i] = ok
+        if ok:
+            r = r if r >= 0.0 else 0.0
+            ranges[i] = r
+            pts[k, 0], pts[k, 1] = ox + r * dirs[i, 0], oy + r * dirs[i, 1]
+            k += 1
+        else:
+            ranges[i] = math.inf
+    return k
+
+
+scan_hits = Kernel("scan_hits", _jit(_scan_hits_py))

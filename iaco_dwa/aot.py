@@ -118,6 +118,12 @@ KERNELS: dict[str, tuple[str, str, str, tuple[str, ...]]] = {
         "void",
         ("f8[:,:]", "f8", "i8", "i8[:,:]", "i8[:]", "i8", "i8[:]", "b1[:]"),
     ),
+    "scan_hits": (
+        "iaco_dwa._kernels",
+        "_scan_hits_py",
+        "i8",
+        ("f8[:]", "f8[:]", "f8", "f8[:]", *("f8",) * 5, "f8[:,:]", "f8[:]", "b1[:]", "f8[:,:]"),
+    ),
     "normalise": ("iaco_dwa._kernels", "_normalise_py", "void", ("f8[:,:]", "b1[:]", "b1", "f8[:,:]")),
     "memory_keep": (
         "iaco_dwa._kernels",

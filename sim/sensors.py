@@ -27,6 +27,7 @@ from typing import Any, Literal
 import mujoco
 import numpy as np
 
+from iaco_dwa._kernels import HAVE_NUMBA, scan_hits
 from iaco_dwa.errors import ParameterError
 from iaco_dwa.limits import WHY_DISTANCE, check_limits, limited
 from sim.robot import element_id, raw_mujoco, robot_prefix
@@ -249,13 +250,22 @@ class RangeScanner:
         """Cast the ring now (or read the sensors) and apply range limits, noise and dropout."""
         p = self.params
         dist, origin, dirs = self.raw_ranges()
-        noise = self.rng.standard_normal(p.count) * p.noise_std
-        keep = self.rng.random(p.count) >= p.dropout
-        hit = (dist >= p.min_range) & (dist < p.max_range)
-        ranges = np.maximum(dist + noise, 0.0)
-        valid = hit & keep
-        ranges = np.where(valid, ranges, np.inf)
-        pts = origin[None, :2] + ranges[valid, None] * dirs[valid, :2]
+        draw, u = self.rng.standard_normal(p.count), self.rng.random(p.count)
+        if (
+            HAVE_NUMBA and dist.shape == (p.count,) and dirs.flags.c_contiguous
+        ):  # one compiled loop, same numbers
+            ranges, valid, pts = np.empty(p.count), np.empty(p.count, dtype=bool), np.empty((p.count, 2))
+            k = scan_hits(dist, draw, float(p.noise_std), u, float(p.dropout), float(p.min_range),
+                          float(p.max_range), float(origin[0]), float(origin[1]), dirs, ranges, valid, pts)  # fmt: skip
+            pts = pts[:k]
+        else:
+            noise = draw * p.noise_std
+            keep = u >= p.dropout
+            hit = (dist >= p.min_range) & (dist < p.max_range)
+            ranges = np.maximum(dist + noise, 0.0)
+            valid = hit & keep
+            ranges = np.where(valid, ranges, np.inf)
+            pts = origin[None, :2] + ranges[valid, None] * dirs[valid, :2]
         rot = self.data.xmat[self.base_id]
         yaw = math.atan2(rot[3], rot[0])
         for arr in (ranges, valid, pts):

@@ -396,3 +396,34 @@ def test_segment_clearance_with_floats_equals_the_numpy_scalars() -> None:
             want = _numpy_segment_clearance(g, p, q, limit, edges)
             assert g.segment_clearance(p, q, limit=limit, edges=edges) == want, k
             assert g.segment_clearance(tuple(p), list(q), limit=limit, edges=edges) == want, k
+
+
+def test_scan_kernel_equals_the_numpy_scan(monkeypatch: pytest.MonkeyPatch) -> None:
+    import mujoco
+
+    import sim.sensors as sensors
+    from sim.episode import build_world
+    from sim.scenarios import get_scenario
+
+    w = build_world(get_scenario("carton_room"), 0)
+    w.env.reset()
+    m, d = w.physics.model.ptr, w.physics.data.ptr
+    rng = np.random.default_rng(4)
+    for k in range(20):
+        params = sensors.RangeRingParams(count=int(rng.integers(8, 360)), noise_std=float(rng.choice([0.0, 0.02, 0.8])),
+                                         dropout=float(rng.choice([0.0, 0.1])), min_range=float(rng.choice([0.0, 0.5])))  # fmt: skip
+        d.qpos[:2] = rng.uniform(0.5, 4.5, 2)
+        mujoco.mj_forward(m, d)
+        a = sensors.RangeScanner(m, d, params, seed=k)
+        b = sensors.RangeScanner(m, d, params, seed=k)
+        monkeypatch.setattr(sensors, "HAVE_NUMBA", True)
+        got = a.scan()
+        monkeypatch.setattr(sensors, "HAVE_NUMBA", False)
+        want = b.scan()
+        for f in ("ranges", "valid", "points_world", "angles"):
+            x, y = getattr(got, f), getattr(want, f)
+            assert (
+                x.dtype == y.dtype and x.shape == y.shape and np.array_equal(x, y) and not x.flags.writeable
+            ), (k, f)
+        assert (got.time, got.origin, got.yaw) == (want.time, want.origin, want.yaw)
+        assert a.rng.random() == b.rng.random()  # the same draws taken

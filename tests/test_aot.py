@@ -156,6 +156,33 @@ def test_compiled_confirm_count_equals_the_jit(compiled_kernels: Any) -> None:
     assert all(np.array_equal(a, b) for a, b in zip(out_a, out_b, strict=True))
 
 
+def test_compiled_scan_hits_equal_the_jit(compiled_kernels: Any) -> None:
+    from iaco_dwa._kernels import scan_hits
+
+    rng = np.random.default_rng(10)
+    n = 180
+    dist = np.where(rng.random(n) < 0.2, -1.0, rng.uniform(0, 7, n))
+    args = (
+        dist,
+        rng.standard_normal(n),
+        0.05,
+        rng.random(n),
+        0.1,
+        0.5,
+        6.0,
+        1.5,
+        -0.5,
+        rng.normal(size=(n, 3)),
+    )
+    out_a = (np.empty(n), np.empty(n, dtype=bool), np.empty((n, 2)))
+    out_b = (np.empty(n), np.empty(n, dtype=bool), np.empty((n, 2)))
+    ka, kb = compiled_kernels.scan_hits(*args, *out_a), scan_hits.jit()(*args, *out_b)
+    assert ka == kb and all(
+        np.array_equal(a[: ka if a.ndim == 2 else n], b[: kb if b.ndim == 2 else n])
+        for a, b in zip(out_a, out_b, strict=True)
+    )
+
+
 def test_compiled_reach_equals_scipys_search(compiled_kernels: Any) -> None:
     rng = np.random.default_rng(2)
     for trial in range(5):
