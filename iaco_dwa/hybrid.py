@@ -101,6 +101,7 @@ class SubgoalTracker:
         # sub-goals: every key node after the start (a one-point path is its own goal)
         self.subgoals = wp[1:] if wp.shape[0] > 1 else wp
         self.index = 0
+        self._tail: tuple[int, np.ndarray | None, float] = (-1, None, 0.0)  # (index, of subgoals, length)
 
     @property
     def goal(self) -> tuple[float, float]:
@@ -182,8 +183,17 @@ class SubgoalTracker:
         rest = self.subgoals[self.index :]
         d = float(np.hypot(*(rest[0] - p)))
         if len(rest) > 1:
-            d += float(np.hypot(*np.diff(rest, axis=0).T).sum())
+            d += self._tail_length()
         return d
+
+    def _tail_length(self) -> float:
+        """Length [m] of the path from the current sub-goal to the goal (the same sum, made once a sub-goal)."""
+        index, of, length = self._tail
+        if index != self.index or of is not self.subgoals:
+            rest = self.subgoals[self.index :]
+            length = float(np.hypot(*np.diff(rest, axis=0).T).sum())
+            self._tail = (self.index, self.subgoals, length)
+        return length
 
     @property
     def current(self) -> tuple[float, float]:

@@ -427,3 +427,19 @@ def test_scan_kernel_equals_the_numpy_scan(monkeypatch: pytest.MonkeyPatch) -> N
             ), (k, f)
         assert (got.time, got.origin, got.yaw) == (want.time, want.origin, want.yaw)
         assert a.rng.random() == b.rng.random()  # the same draws taken
+
+
+def test_remaining_with_the_cached_tail_is_the_whole_sum() -> None:
+    from iaco_dwa.hybrid import SubgoalTracker
+
+    rng = np.random.default_rng(43)
+    for _ in range(30):
+        tr = SubgoalTracker(rng.uniform(-5, 5, (int(rng.integers(1, 9)), 2)))
+        for _ in range(20):
+            tr.index = int(rng.integers(0, len(tr.subgoals)))
+            p = rng.uniform(-5, 5, 2)
+            rest = tr.subgoals[tr.index :]
+            want = float(np.hypot(*(rest[0] - p)))
+            if len(rest) > 1:
+                want += float(np.hypot(*np.diff(rest, axis=0).T).sum())
+            assert tr.remaining(p) == want
