@@ -17,6 +17,7 @@ Readings where the paper is silent (section 3.3 names no rule for switching):
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -102,6 +103,7 @@ class SubgoalTracker:
         self.subgoals = wp[1:] if wp.shape[0] > 1 else wp
         self.index = 0
         self._tail: tuple[int, np.ndarray | None, float] = (-1, None, 0.0)  # (index, of subgoals, length)
+        self._legs: tuple[int, np.ndarray | None, list[tuple[float, float]], list[float]] = (-1, None, [], [])
 
     @property
     def goal(self) -> tuple[float, float]:
@@ -127,19 +129,19 @@ class SubgoalTracker:
         p = np.asarray(xy, dtype=float)
         if self.params.lookahead <= 0:
             return self.current
-        pts = np.vstack([p, self.subgoals[self.index :]])
-        seg = np.hypot(*np.diff(pts, axis=0).T)
-        cum = np.concatenate([[0.0], np.cumsum(seg)])
-        s = min(self.params.lookahead, float(cum[-1]))
-        first = float(cum[1])  # arc length at the current sub-goal
+        pts, seg, cum = self._polyline(p)
+        s = min(self.params.lookahead, cum[-1])
+        first = cum[1]  # arc length at the current sub-goal
 
         def point(at: float) -> np.ndarray:
-            k = min(max(int(np.searchsorted(cum, at, side="right")) - 1, 0), len(seg) - 1)
+            k = min(max(bisect.bisect_right(cum, at) - 1, 0), len(seg) - 1)  # np.searchsorted(side="right")
             t = (at - cum[k]) / seg[k] if seg[k] > 0 else 0.0
-            return pts[k] + min(max(t, 0.0), 1.0) * (pts[k + 1] - pts[k])
+            f = min(max(t, 0.0), 1.0)
+            (ax, ay), (bx, by) = pts[k], pts[k + 1]
+            return np.array([ax + f * (bx - ax), ay + f * (by - ay)])
 
         if s > first and can_see is not None and not can_see(p, point(s)):
-            if self.params.reacquire and not can_see(p, pts[1]):
+            if self.params.reacquire and not can_see(p, self.subgoals[self.index]):
                 return self._back_on_leg(p, can_see, step)
             # bisect for the furthest visible point between the sub-goal (visible) and s
             lo, hi = first, s
@@ -147,10 +149,34 @@ class SubgoalTracker:
                 mid = 0.5 * (lo + hi)
                 lo, hi = (mid, hi) if can_see(p, point(mid)) else (lo, mid)
             s = lo
-        elif s <= first and self.params.reacquire and can_see is not None and not can_see(p, pts[1]):
+        elif (
+            s <= first
+            and self.params.reacquire
+            and can_see is not None
+            and not can_see(p, self.subgoals[self.index])
+        ):
             return self._back_on_leg(p, can_see, step)
         q = point(s) if s > first else self.subgoals[self.index]
         return (float(q[0]), float(q[1]))
+
+    def _polyline(self, p: np.ndarray) -> tuple[list[tuple[float, float]], list[float], list[float]]:
+        """The look-ahead's polyline robot -> sub-goals -> goal: its points, its segments' lengths and the arc
+        length at each point, as floats; the sub-goals' part is made once a sub-goal. The same numbers as
+        ``np.hypot`` of the differences and ``np.cumsum`` (a running sum) of them."""
+        index, of, tail_pts, tail_seg = self._legs
+        if index != self.index or of is not self.subgoals:
+            rest = self.subgoals[self.index :]
+            tail_pts = [(float(x), float(y)) for x, y in rest]
+            tail_seg = [float(d) for d in np.hypot(*np.diff(rest, axis=0).T)] if len(rest) > 1 else []
+            self._legs = (self.index, self.subgoals, tail_pts, tail_seg)
+        x, y = float(p[0]), float(p[1])
+        gx, gy = tail_pts[0]
+        seg = [float(np.hypot(gx - x, gy - y)), *tail_seg]
+        cum, run = [0.0], 0.0
+        for k, d in enumerate(seg):
+            run = d if k == 0 else run + d
+            cum.append(run)
+        return [(x, y), *tail_pts], seg, cum
 
     def _back_on_leg(
         self, p: np.ndarray, can_see: Callable[[np.ndarray, np.ndarray], bool], step: float

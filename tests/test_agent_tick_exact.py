@@ -443,3 +443,53 @@ def test_remaining_with_the_cached_tail_is_the_whole_sum() -> None:
             if len(rest) > 1:
                 want += float(np.hypot(*np.diff(rest, axis=0).T).sum())
             assert tr.remaining(p) == want
+
+
+def _numpy_target(tr: Any, xy: np.ndarray, can_see: Any, step: float = 0.1) -> tuple[float, float]:
+    """``SubgoalTracker.target`` as it was written in numpy (the look-ahead polyline rebuilt every call)."""
+    p = np.asarray(xy, dtype=float)
+    if tr.params.lookahead <= 0:
+        return tr.current  # type: ignore[no-any-return]
+    pts = np.vstack([p, tr.subgoals[tr.index :]])
+    seg = np.hypot(*np.diff(pts, axis=0).T)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    s = min(tr.params.lookahead, float(cum[-1]))
+    first = float(cum[1])
+
+    def point(at: float) -> np.ndarray:
+        k = min(max(int(np.searchsorted(cum, at, side="right")) - 1, 0), len(seg) - 1)
+        t = (at - cum[k]) / seg[k] if seg[k] > 0 else 0.0
+        return pts[k] + min(max(t, 0.0), 1.0) * (pts[k + 1] - pts[k])
+
+    if s > first and can_see is not None and not can_see(p, point(s)):
+        if tr.params.reacquire and not can_see(p, pts[1]):
+            return tr._back_on_leg(p, can_see, step)
+        lo, hi = first, s
+        while hi - lo > step:
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if can_see(p, point(mid)) else (lo, mid)
+        s = lo
+    elif s <= first and tr.params.reacquire and can_see is not None and not can_see(p, pts[1]):
+        return tr._back_on_leg(p, can_see, step)
+    q = point(s) if s > first else tr.subgoals[tr.index]
+    return (float(q[0]), float(q[1]))
+
+
+@pytest.mark.parametrize("reacquire", [False, True])
+def test_lookahead_target_equals_the_numpy_polyline(reacquire: bool) -> None:
+    from iaco_dwa.grid import GridMap
+    from iaco_dwa.hybrid import SubgoalParams, SubgoalTracker
+
+    rng = np.random.default_rng(47)
+    for k in range(40):
+        occ = rng.random((30, 30)) < 0.08
+        g = GridMap(occ, resolution=0.2)
+        see = lambda p, q, g=g: g.line_of_sight(p, q, clearance=0.2)  # noqa: E731
+        wp = np.round(rng.uniform(0.2, 5.8, (int(rng.integers(2, 7)), 2)), int(rng.integers(1, 4)))
+        params = SubgoalParams(lookahead=float(rng.choice([0.0, 0.8, 1.5, 4.0])), reacquire=reacquire)
+        tr = SubgoalTracker(wp, params)
+        for _ in range(25):
+            tr.index = int(rng.integers(0, len(tr.subgoals)))
+            p = rng.uniform(0.2, 5.8, 2)
+            for cs in (see, None):
+                assert tr.target(p, can_see=cs) == _numpy_target(tr, p, cs), k
