@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from iaco_dwa._kernels import HAVE_NUMBA, moving_gap_mins
 from iaco_dwa.dwa.checks import BackOffClearance, BrakingCondition, Retreat, StaticClearance
 from iaco_dwa.dwa.generators import BrakingGenerator
 from iaco_dwa.dwa.obstacles import MovingPoints
@@ -81,20 +82,42 @@ def moving_clearance(
     robot, vmax = _robot_path(state, v, w, t, params.accel_v, braking)
     robot_speed = np.repeat(vmax[:, None], k, axis=1)  # (N, K) the path's top speed in each interval
     every = np.ones(len(moving), dtype=bool)
-    gap = _moving_gaps(robot, robot_speed, t, h, moving, params.mover_radius, every)  # (N, M, K)
-    clearance = gap.min(axis=(1, 2))
-    hit = np.asarray(np.asarray(gap <= 0.0).any(axis=1))  # (N, K)
-    by_point = gap.min(axis=2) if with_berth else None  # (N, M)
+    # clearance (N,), hits (N, K), each point's smallest gap (N, M): the minima of _moving_gaps, compiled
+    clearance, hit, gap_by_point = _gap_minima(robot, robot_speed, t, h, moving, params.mover_radius, every)
+    by_point = gap_by_point if with_berth else None
     rest = np.asarray(moving.rest_check, dtype=bool)
     if k_rest and rest.any():
         # past the horizon the robot stands where its path ended while the obstacles go on
         t = h * np.arange(k + k_rest + 1)
-        g_r = _moving_gaps(robot[:, -1:], np.zeros((n, k_rest)), t[k:], h, moving, params.mover_radius, rest)
-        clearance, hit = _with_rest(clearance, hit, by_point, g_r, rest)
+        c_r, h_r, b_r = _gap_minima(
+            robot[:, -1:], np.zeros((n, k_rest)), t[k:], h, moving, params.mover_radius, rest
+        )
+        clearance, hit = _with_rest(clearance, hit, by_point, (c_r, h_r, b_r), rest)
     first = np.where(hit.any(axis=1), t[np.argmax(hit, axis=1)], math.inf)
     if by_point is not None:
         return clearance, first, (by_point - np.asarray(moving.berth)[None, :]).min(axis=1)
     return clearance, first
+
+
+def _gap_minima(
+    robot: np.ndarray, robot_speed: np.ndarray, t: np.ndarray, h: float, moving: MovingPoints,
+    robot_radius: float, which: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    """``gap.min(axis=(1, 2))``, ``(gap <= 0).any(axis=1)`` and ``gap.min(axis=2)`` of :func:`_moving_gaps`'s
+    gaps, by :func:`iaco_dwa._kernels.moving_gap_mins` (the same gaps bit for bit, without the (N, M, K)
+    arrays); numpy's without numba."""
+    if not HAVE_NUMBA:
+        gap = _moving_gaps(robot, robot_speed, t, h, moving, robot_radius, which)
+        return gap.min(axis=(1, 2)), np.asarray(np.asarray(gap <= 0.0).any(axis=1)), gap.min(axis=2)
+    c = np.ascontiguousarray
+    n, k, sel = robot.shape[0], len(t) - 1, int(np.count_nonzero(which))
+    clearance, hit, by_point = np.empty(n), np.empty((n, k), dtype=bool), np.empty((n, sel))
+    moving_gap_mins(c(robot, dtype=float), c(robot_speed, dtype=float), c(t, dtype=float), float(h),
+                    c(moving.points[which]), c(moving.velocities[which]),
+                    c(np.asarray(moving.stop_after, dtype=float)[which]),
+                    c(np.asarray(moving.turn_back, dtype=bool)[which]), float(robot_radius), float(moving.radius),
+                    clearance, hit, by_point)  # fmt: skip
+    return clearance, hit, by_point
 
 
 def _robot_path(
@@ -122,14 +145,20 @@ def _robot_path(
 
 
 def _with_rest(
-    clearance: np.ndarray, hit: np.ndarray, by_point: np.ndarray | None, g_r: np.ndarray, rest: np.ndarray
+    clearance: np.ndarray,
+    hit: np.ndarray,
+    by_point: np.ndarray | None,
+    minima_r: tuple[np.ndarray, np.ndarray, np.ndarray],
+    rest: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The clearance ``(N,)`` and the hits ``(N, K)`` of the horizon with the gaps ``g_r`` ``(N, M', K_rest)``
-    past it, of the points ``rest`` ``(M,)`` bool; ``by_point`` ``(N, M)`` is updated in place."""
-    clearance = np.minimum(clearance, g_r.min(axis=(1, 2)))
-    hit = np.concatenate([hit, np.asarray(np.asarray(g_r <= 0.0).any(axis=1))], axis=1)
+    """The clearance ``(N,)`` and the hits ``(N, K)`` of the horizon with the minima past it (:func:`_gap_minima`
+    of the points ``rest`` ``(M,)`` bool: clearance ``(N,)``, hits ``(N, K_rest)``, per point ``(N, M')``);
+    ``by_point`` ``(N, M)`` is updated in place."""
+    c_r, h_r, b_r = minima_r
+    clearance = np.minimum(clearance, c_r)
+    hit = np.concatenate([hit, h_r], axis=1)
     if by_point is not None:
-        by_point[:, rest] = np.minimum(by_point[:, rest], g_r.min(axis=2))
+        by_point[:, rest] = np.minimum(by_point[:, rest], b_r)
     return clearance, hit
 
 
