@@ -28,8 +28,8 @@ QBOT_LIMITS: dict[str, Any] = {
     "dwa.accel_w": 3.5,
 }
 
-#: Parameters of every DynaBARN scenario: the moving-obstacle profile (:data:`sim.scenarios.MOVING_PARAMS`,
-#: chosen on the carton room and corridor scenes), the QBot's real limits (:data:`QBOT_LIMITS`), and
+#: Parameters of every DynaBARN scenario (under the default robot profile, whose moving parts were chosen on the
+#: carton room and corridor scenes): the QBot's real limits (:data:`QBOT_LIMITS`), and
 #: clusters up to 1.2 m wide tracked as possibly moving (``agent.predict_extent``): a 0.5 m cylinder shows
 #: the scan a silhouette up to 1 m wide, which the people-sized default of 0.8 m would take for a wall.
 DYNABARN_PARAMS: dict[str, Any] = {"agent.predict_extent": 1.2, **QBOT_LIMITS}
@@ -60,7 +60,7 @@ def dynabarn_scenario(
         time_limit: Simulated seconds (default: the world's 100 s plus 10 s, so that a trial whose clock
             starts late, at 0.1 m of motion, still gets its 100 s; see ``experiments/bench/dynabarn.py``).
     """
-    from sim.scenarios import MOVING_PROFILE, MOVING_WORLD, Scenario
+    from sim.scenarios import MOVING_WORLD, Scenario
 
     x, y, yaw = world.start
     scaled = "" if time_scale == 1.0 else f" (obstacles at {time_scale:g} x speed)"
@@ -70,7 +70,7 @@ def dynabarn_scenario(
         grid=world.grid(0.25), start=(x, y, yaw), goal=world.goal, goal_tolerance=1.0,
         time_limit=world.timeout_s + 10.0 if time_limit is None else time_limit, planner=planner, walls=False,
         params={**MOVING_WORLD, **DYNABARN_PARAMS, "moving.keyframed": keyframed_tables(world, time_scale)},
-        profile=MOVING_PROFILE, source=f"dynabarn world {world.id}",
+        source=f"dynabarn world {world.id}",
     )  # fmt: skip
 
 

@@ -146,8 +146,9 @@ _MOVING = Profile(
 
 _QBOT = Profile(
     "qbot",
-    "one profile for every static map: turn on the spot, door and aim margin, deadlock escape, A* fallback, "
-    "hits confirmed in 3 of 5 scans",
+    "one profile for every map: turn on the spot, door and aim margin, deadlock escape, A* fallback, hits "
+    "confirmed in 3 of 5 scans; movers tracked by velocity, occlusion-aware speed, head-on walkers passed "
+    "on the right",
     {
         # plan: keep 0.15 m beyond the radius where the map allows (BARN's generator keeps 0.375 m), else
         # 0.05 m (a 0.6 m door is closed on the grid above 0.25 m clearance), else the radius alone; key-node
@@ -176,6 +177,29 @@ _QBOT = Profile(
         # a sub-goal out of sight (the robot pushed off its leg) pulls the aim back onto the leg (BARN world 120
         # crept into a pocket steering at the goal behind a box)
         "subgoal.reacquire": True,
+        # what the robot senses moving (issue 14: one profile for the moving scenes too; the parts of
+        # `moving` that act on tracked movers and occlusions, chosen on the moving scenes): clusters of hits
+        # off the map that move are tracked by velocity 2 s ahead (by their free end when partly hidden) and
+        # kept out of the memory; the DWA keeps 0.175 m from them (their predicted positions carry the
+        # tracker's margin) and 0.2 m from still things
+        "agent.predict_s": 2.0,
+        "agent.predict_mode": "velocity",
+        "agent.predict_occlusion": True,
+        "dwa.moving_radius": 0.175,
+        # slow past corners a walker could step out from, to a speed at which the robot still stops for one
+        # (sim.agents.AgentConfig.occlusion_reaction), once it has seen something walk (before that, every
+        # corner of a static map cost time: BARN 22.3 -> 34.8 s mean, rooms 48.9 -> 53.6 s); no turn on the
+        # spot within 1 m of a walker
+        "agent.occlusion_reaction": 0.3,
+        "agent.occlusion_movers_seen": True,
+        "agent.sharp_turn_moving_gap": 1.0,
+        # no path that ends in a walker's way after the horizon; a berth from people standing off the map;
+        # walkers coming head-on passed on the right (sim.agents.passing.KeepSide); back off at up to 0.2 m/s
+        # (reversing earns no velocity score)
+        "dwa.moving_rest": 2.0,
+        "agent.standing_berth": 0.9,
+        "agent.pass_side": "right",
+        "dwa.v_min": -0.2,
     },
 )
 

@@ -514,7 +514,8 @@ def barn_world_scenario(name: str) -> Scenario:
 #: walker: 0 of 120 (seeds 0-9) in bench_robust's crossing and overtaking runs. Chosen on those seeds.
 #: What the moving scenes hold about their world: the ring sees from 0.15 m (a laser ring, see above).
 MOVING_WORLD: dict[str, Any] = {"scan.min_range": 0.15}
-#: The robot profile the moving scenes use (:data:`sim.profiles.PROFILES` ``"moving"``).
+#: The robot profile the moving scenes used before issue 14 (:data:`sim.profiles.PROFILES` ``"moving"``); now
+#: they use the default profile, which holds its parts that act on tracked movers and occlusions.
 MOVING_PROFILE = "moving"
 #: The overrides a moving scene ran with before profiles: the ``moving`` profile and :data:`MOVING_WORLD`.
 MOVING_PARAMS: dict[str, Any] = {**_profile_params(MOVING_PROFILE), **MOVING_WORLD}
@@ -540,7 +541,7 @@ def _carton_moving(name: str, obstacles: list[list[float]], **kw: Any) -> Scenar
     return Scenario(
         name=name, description=SCENARIOS[name][0], grid=carton_room_grid(0.05), start=room.start_pose,
         goal=room.goal, goal_tolerance=0.15, time_limit=60.0, walls=False,
-        params={**MOVING_WORLD, "moving.obstacles": obstacles, **kw}, profile=MOVING_PROFILE,
+        params={**MOVING_WORLD, "moving.obstacles": obstacles, **kw},
     )  # fmt: skip
 
 
@@ -550,7 +551,7 @@ def _corridor_moving(name: str, obstacles: list[list[float]], width: float = 2.0
     return Scenario(
         name=name, description=SCENARIOS[name][0], grid=corridor_grid(8.0, width), start=(0.5, width / 2, 0.0),
         goal=(7.5, width / 2), goal_tolerance=0.2, time_limit=60.0,
-        params={**MOVING_WORLD, "moving.obstacles": obstacles, **kw}, profile=MOVING_PROFILE,
+        params={**MOVING_WORLD, "moving.obstacles": obstacles, **kw},
     )  # fmt: skip
 
 
@@ -604,6 +605,6 @@ def _corridor_blocked() -> Scenario:
     return Scenario(
         name="corridor_blocked", description=SCENARIOS["corridor_blocked"][0], grid=two_route_grid(),
         start=(0.7, 0.6, 0.0), goal=(7.3, 0.6), goal_tolerance=0.2, time_limit=90.0,
-        profile=MOVING_PROFILE, params={**MOVING_WORLD, "agent.memory_s": 10.0, "agent.replan_after": 3.0,
+        params={**MOVING_WORLD, "agent.replan_after": 3.0,
                 "moving.obstacles": [[4.0, 0.6, 4.0, 0.6, 0.0, 0.55, 0.0]]},
     )  # fmt: skip

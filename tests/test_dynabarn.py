@@ -8,7 +8,7 @@ from iaco_dwa.benchmarks import load_dynabarn
 from iaco_dwa.errors import ScenarioError
 from sim.dynabarn import DYNABARN_PARAMS, dynabarn_scenario
 from sim.episode import scenario_hooks
-from sim.scenarios import MOVING_PROFILE, MOVING_WORLD, get_scenario
+from sim.scenarios import MOVING_WORLD, get_scenario
 
 
 @pytest.fixture(scope="module")
@@ -46,7 +46,7 @@ def test_scenario_and_time_scale(worlds) -> None:  # type: ignore[no-untyped-def
     w = worlds[1]
     s = dynabarn_scenario(w)
     assert s.start == w.start and s.goal == w.goal and s.goal_tolerance == 1.0 and not s.walls
-    assert s.profile == MOVING_PROFILE  # the moving scenes' robot profile, then the world's facts and limits
+    assert s.profile is None  # the default robot profile (issue 14), then the world's facts and limits
     for k, v in {**MOVING_WORLD, **DYNABARN_PARAMS}.items():
         assert s.params[k] == v
     (hook,) = scenario_hooks(s)

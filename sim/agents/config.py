@@ -153,6 +153,7 @@ class OcclusionConfig:
         phantom_speed: Walking speed [m/s] of the phantom (``agent.phantom_speed``).
         phantom_radius: Radius [m] of the phantom (``agent.phantom_radius``).
         by_movers: A moving cluster hides what is behind it too (``agent.occlusion_by_movers``).
+        movers_seen: Only once something was seen moving (``agent.occlusion_movers_seen``).
     """
 
     reaction: float = 0.0  # [s]
@@ -161,6 +162,7 @@ class OcclusionConfig:
     phantom_speed: float = 0.5  # [m/s]
     phantom_radius: float = 0.2  # [m]
     by_movers: bool = True
+    movers_seen: bool = False
 
     def __post_init__(self) -> None:
         _check_nonneg(self.reaction, "occlusion_reaction")
@@ -364,6 +366,10 @@ class AgentConfig:
         phantom_radius: Radius [m] of the phantom.
         occlusion_by_movers: A moving cluster (a walker) hides what is behind it too, so the robot also
             slows next to a walker; off, only still things count as occluders.
+        occlusion_movers_seen: The occlusion-aware speed acts only once the scan has shown something moving
+            (a tracked cluster at 0.1 m/s or faster, :class:`sim.agents.occlusion.MoversSeen`; needs
+            ``predict_mode = "velocity"``), and from then on for the rest of the run: where nothing walks, the
+            robot drives as on a static map (off: at every corner from the start).
 
     With ``dwa.moving_rest`` > 0, walkers that come head-on down the robot's way (within 45 deg of the
     direction from its sub-goal to it) are left out of the check past the horizon
@@ -415,6 +421,7 @@ class AgentConfig:
     )  # [m/s]
     phantom_radius: float = limited(0.2, 0, 10, "m", WHY_SIZE)  # [m]
     occlusion_by_movers: bool = True
+    occlusion_movers_seen: bool = False
     standing_berth: float = limited(0.0, 0, 10, "m", WHY_SIZE)  # [m]
     pass_side: str = "off"
     pass_gap: float = limited(0.15, 0, 5, "m", WHY_SIZE)  # [m]
@@ -486,7 +493,7 @@ class AgentConfig:
         """The occlusion slowdown's group (``occlusion_*``, ``phantom_*``)."""
         return OcclusionConfig(
             self.occlusion_reaction, self.occlusion_floor, self.occlusion_jump, self.phantom_speed,
-            self.phantom_radius, self.occlusion_by_movers,
+            self.phantom_radius, self.occlusion_by_movers, self.occlusion_movers_seen,
         )  # fmt: skip
 
     @property
