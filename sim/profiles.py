@@ -17,9 +17,10 @@ A profile file::
 
 Profiles (:data:`PROFILES`):
 
-- ``qbot`` (the default): one robot for every static map (rooms, BARN, the registered scenarios from any
-  start heading, the faults of ``bench robust``); see the comments of its overrides and the README. Where
-  its values were chosen, and what the other benchmarks showed (issue 14, seed 0 unless said):
+- ``qbot`` (the default): one robot for every map (rooms, BARN, the registered scenarios from any start
+  heading, the faults and the moving scenes of ``bench robust``, DynaBARN); see the comments of its overrides
+  and the README. Where its values were chosen, and what the other benchmarks showed (issue 14, seed 0 unless
+  said):
 
   * ``safety_margin`` 0.15, ``shortcut_slack`` 0, ``dwa.robot_radius`` 0.2, ``sharp_turn`` 60 deg,
     ``crawl_speed`` 0.1: chosen on BARN (``barn`` profile, see :func:`sim.scenarios.barn_scenario`); alone
@@ -44,10 +45,21 @@ Profiles (:data:`PROFILES`):
     20/20; measured without the aim margin); ``bench noise`` with the whole profile, confirmation off -> on:
     10 cm / 50 % 12 -> 16/20, 1 % phantoms 0 -> 20/20, 3 % 0 -> 17/20, 10 cm / 50 % + 2 % 0 -> 19/20, no
     collision; on rooms it changed 10 of the 40 runs, all still reached; on BARN see the line above.
+  * the moving parts (``predict_*``, ``occlusion_reaction``, ``sharp_turn_moving_gap``, ``dwa.moving_rest``,
+    ``standing_berth``, ``pass_side``, ``dwa.v_min`` -0.2, ``dwa.moving_radius`` 0.175): the ``moving``
+    profile's, chosen on the moving scenes (``sim.scenarios.MOVING_WORLD``'s comment, issue 19); the static
+    maps' 10 s memory and 0.2 m from still obstacles kept. ``occlusion_movers_seen`` (the occlusion-aware speed
+    only once something was seen walking): not a threshold; at every corner from the start it cost BARN (seed
+    0, 50 worlds) 22.3 -> 34.8 s mean time (score 0.500 -> 0.456), rooms 48.9 -> 53.6 s, the carton room's
+    wheel-slip fault 17.4 -> 28.6 s, with no gain where nothing walks. With all of it: rooms 20/20 both
+    planners (49.0 / 49.5 s), BARN seeds 0 and 1 50/50 both planners; ``bench robust``: faults 20/20,
+    crossing and overtaking 0 collisions in 60 (all reached), head-on 1 collision in 90 (carton_headon 0.2 m/s,
+    start delay 5 s, seed 4: the walker ran into the robot backing off along its line; ``moving``: 0 in 90).
 - ``paper``: the paper's IDWA as published (with the QBot's turn-rate limit of
   :data:`sim.agents.config.QBOT_DWA`): no overrides. Tables 1-6 use it.
 - ``barn``: what ``sim.scenarios.BARN_PARAMS`` held for the robot (wider plan margin, the turn on the spot).
-- ``moving``: what ``sim.scenarios.MOVING_PARAMS`` held for the robot (short memory, movers tracked by
+- ``moving``: what the moving scenes and DynaBARN ran before issue 14 (kept for comparison):
+  what ``sim.scenarios.MOVING_PARAMS`` held for the robot (short memory, movers tracked by
   velocity, occlusion-aware speed, reversing), and walkers coming head-on passed on the right
   (``agent.pass_side``, issue 19: corridor head-on at 0.2/0.35/0.5 m/s with the walker setting off 0-7.5 s late,
   48 runs: 10 collisions before, 0 after; carton room 5 before, 0 after).

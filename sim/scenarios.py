@@ -496,8 +496,10 @@ def barn_world_scenario(name: str) -> Scenario:
 
 
 # ---------------------------------------------------------------------- moving obstacles (sim/moving.py)
-#: Parameters of every moving-obstacle scenario: scan hits are remembered for 1 s only (a moving obstacle's
-#: old positions are not obstacles), where moving clusters go is predicted 2 s ahead (1.5 s and 3 s gave more
+#: How the moving scenes' robot behaviour was chosen (the ``moving`` profile; since issue 14 the scenes run the
+#: default profile, which holds its parts that act on movers and occlusions but keeps the static maps' 10 s
+#: memory and 0.2 m from still obstacles, 0.175 m from movers): scan hits are remembered for 1 s only (a
+#: moving obstacle's old positions are not obstacles), where moving clusters go is predicted 2 s ahead (1.5 s and 3 s gave more
 #: collisions in bench_robust), and the ring sees from 0.15 m (a laser ring rather than the Kinect's
 #: 0.5 m blind zone, which memory cannot cover for things that move), so old hits are kept only within 0.2 m.
 #: The DWA uses the bare body radius: the static scenes' margin leaves it no way out of a crossing obstacle's

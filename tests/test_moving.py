@@ -140,6 +140,10 @@ def test_unavoidable_collision_is_reported() -> None:
     assert _gap_to_movers(s, r)[-1] < 0.02  # it is the moving obstacle the robot touches
 
 
+#: The profile the moving scenes ran when each of their parts was added (the "before" runs below switch one part
+#: off there); the "after" runs are the default profile's, which holds those parts (issue 14).
+BEFORE = "moving"
+
 #: The configuration of the moving scenes before ``agent.predict_mode = "velocity"`` (still strips, no reversing,
 #: no occlusion-aware tracking or speed, no turn on the spot).
 STRIP = {"agent.predict_mode": "strip", "dwa.v_min": 0.0, "dwa.velocity_score": "abs",
@@ -156,7 +160,7 @@ def _bench_case(name: str, speed: float, seed: int, **params: object):  # type: 
 def test_crossing_that_hit_a_waiting_robot_is_now_avoided() -> None:
     # carton_crossing at 0.35 m/s, bench seed 1: with still strips the robot waited inside the walker's sweep
     # and was hit; checked against the walker's motion it keeps clear and arrives
-    old = _bench_case("carton_crossing", 0.35, 1, **STRIP)
+    old = _bench_case("carton_crossing", 0.35, 1, **STRIP).with_(profile=BEFORE)
     r_old = run_episode(old, seed=1)
     assert r_old.outcome == "collision"
     contact = moving_contact(MovingParams(old.params["moving.obstacles"], pingpong=True), r_old.trajectory)
@@ -188,7 +192,7 @@ def test_head_on_walker_setting_off_later_is_passed_on_a_side(name: str, speed: 
     # in the walker's line, braked late and was run into (issue 19; corridor 0.35 m/s, 4 s: hit at 11.2 s)
     s = moving_scenario(name, speed).with_(params={**moving_scenario(name, speed).params,
                                                    "moving.start_delay": delay})  # fmt: skip
-    r_old = run_episode(s.with_(params={**s.params, "agent.pass_side": "off"}))
+    r_old = run_episode(s.with_(params={**s.params, "agent.pass_side": "off"}, profile=BEFORE))
     assert r_old.outcome == "collision"
     r = run_episode(s)
     assert r.outcome == "reached" and r.collisions == 0 and r.behaviours.get("keep_side", 0) > 0
@@ -227,7 +231,7 @@ NO_OCCLUSION = {"agent.predict_occlusion": False, "agent.occlusion_reaction": 0.
 def test_crossings_that_hit_a_robot_not_closing_in_are_now_avoided(
     name: str, speed: float, seed: int, before: dict[str, object]
 ) -> None:
-    old = _bench_case(name, speed, seed, **before)
+    old = _bench_case(name, speed, seed, **before).with_(profile=BEFORE)
     r_old = run_episode(old, seed=seed)
     assert r_old.outcome == "collision" and r_old.contact is not None and r_old.contact.robot_not_closing
     s = _bench_case(name, speed, seed)

@@ -95,7 +95,7 @@ def register(sub: Any) -> None:
                    help="obstacle speed factor (default 1: as published; 0.7: the QBot's 0.7 m/s against "
                         "the Jackal's 1.0 m/s)")  # fmt: skip
     d.add_argument("--set", action="append", default=[], metavar="GROUP.FIELD=VALUE",
-                   help="scenario override for every episode, on top of MOVING_PARAMS and DYNABARN_PARAMS "
+                   help="scenario override for every episode, on top of the default profile and DYNABARN_PARAMS "
                         "(repeatable)")  # fmt: skip
     d.add_argument("--worst", type=int, default=6, help="worst worlds drawn in the PNG grid (default 6)")
     d.add_argument("--out", type=Path, default=Path("runs/dynabarn"), help="output folder")

@@ -1,0 +1,65 @@
+"""One default profile for every map (issue 14): the moving scenes and DynaBARN run it; the rooms worlds that
+ended stuck with its moving parts reach; the occlusion-aware speed waits until something was seen walking."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from iaco_dwa.dwa import MovingPoints
+from sim.agents.occlusion import MoversSeen
+from sim.episode import run_episode
+from sim.profiles import DEFAULT_PROFILE, get_profile
+from sim.scenarios import get_scenario, moving_scenario, scenario_names
+
+pytestmark = pytest.mark.slow
+
+
+def test_every_registered_scene_runs_the_default_profile() -> None:
+    # a robot does not know which scenario it is in: no registered scene names a profile of its own
+    assert all(get_scenario(n).profile is None for n in scenario_names())
+    qbot = get_profile(DEFAULT_PROFILE).params
+    moving = get_profile("moving").params
+    # what acts on tracked movers and occlusions is the moving profile's (chosen on the moving scenes)
+    for key in ("agent.predict_s", "agent.predict_mode", "agent.predict_occlusion", "agent.occlusion_reaction",
+                "agent.sharp_turn_moving_gap", "dwa.moving_rest", "agent.standing_berth", "agent.pass_side",
+                "dwa.v_min"):  # fmt: skip
+        assert qbot[key] == moving[key], key
+    # 0.2 m from still obstacles (the static maps' margin), the moving profile's 0.175 m from movers
+    assert qbot["dwa.robot_radius"] == 0.2 and qbot["dwa.moving_radius"] == moving["dwa.robot_radius"] == 0.175
+
+
+def test_movers_seen_latches_on_a_walk_not_on_still_things() -> None:
+    m = MoversSeen()
+    still = MovingPoints(np.array([[1.0, 0.0]]), np.array([[0.05, 0.0]]), 0.05)
+    assert not m.update(None) and not m.update(still)  # tracker noise on a still thing (< 0.1 m/s)
+    walker = MovingPoints(np.array([[1.0, 0.0], [2.0, 0.0]]), np.array([[0.0, 0.0], [0.0, 0.2]]), 0.05)
+    assert m.update(walker) and m.update(None)  # and from then on for the rest of the run
+
+
+def test_rooms_world_that_crept_into_a_door_jamb_reaches() -> None:
+    # rooms world 11 with the moving parts and no aim margin ended stuck (the issue-14 candidate "q1" measured
+    # before qbot had its aim margin): slowed at the door, the robot turned on the spot 0.205 m from the jamb's
+    # corner towards an aim point whose line cleared the body (0.175 m) but not the DWA's 0.2 m, and crept at
+    # Eq (10)'s ever smaller admissible speeds (the deadlock escape's "forward" candidates at 0.008 m/s) until
+    # the stuck rule ended it. With the aim margin (the aim line keeps 0.225 m) and the occlusion-aware speed
+    # waiting for a walker it reaches.
+    s = get_scenario("rooms:11")
+    r = run_episode(s)
+    assert r.profile == DEFAULT_PROFILE and r.outcome == "reached" and r.collisions == 0
+    old = run_episode(s.with_(params={"agent.aim_margin": 0.0, "agent.occlusion_movers_seen": False}))
+    assert old.outcome == "stuck"
+
+
+def test_a_static_map_is_not_slowed_for_phantoms_until_something_walks() -> None:
+    s = get_scenario("carton_room")
+    r = run_episode(s)
+    assert r.outcome == "reached" and "slow_for_occlusion" not in r.behaviours
+    always = run_episode(s.with_(params={"agent.occlusion_movers_seen": False}))
+    assert always.outcome == "reached" and always.behaviours.get("slow_for_occlusion", 0) > 0
+    assert always.time > r.time
+    # a walker in the room: slowed at the carton corners it could step out from, and never touched
+    walk = moving_scenario("carton_crossing", 0.5)
+    w = run_episode(walk)
+    assert w.profile == DEFAULT_PROFILE and w.outcome == "reached" and w.collisions == 0
+    assert w.behaviours.get("slow_for_occlusion", 0) > 0
