@@ -55,6 +55,12 @@ Profiles (:data:`PROFILES`):
     planners (49.0 / 49.5 s), BARN seeds 0 and 1 50/50 both planners; ``bench robust``: faults 20/20,
     crossing and overtaking 0 collisions in 60 (all reached), head-on 1 collision in 90 (carton_headon 0.2 m/s,
     start delay 5 s, seed 4: the walker ran into the robot backing off along its line; ``moving``: 0 in 90).
+    DynaBARN (20 worlds, iaco-dwa): as published success 0.45 (``moving``: 0.45), collisions with the robot
+    closing in 0 (4), a cylinder running into it 11 (7); time scale 0.7: 0.35 (``moving``: 0.60; 4 timeouts,
+    worlds 12 and 18 stuck 0.3 m from the start: hits of a cylinder that passed within ``memory_blind`` 0.6 m
+    of the waiting robot are kept whatever their age, a rule for the Kinect's 0.5 m blind zone that the moving
+    scenes' 0.15 m laser ring does not need; ``agent.memory_blind = 0.2`` reaches both). Not met: see the
+    closing note of issue 14.
 - ``paper``: the paper's IDWA as published (with the QBot's turn-rate limit of
   :data:`sim.agents.config.QBOT_DWA`): no overrides. Tables 1-6 use it.
 - ``barn``: what ``sim.scenarios.BARN_PARAMS`` held for the robot (wider plan margin, the turn on the spot).
@@ -127,7 +133,8 @@ _BARN = Profile(
 
 _MOVING = Profile(
     "moving",
-    "MOVING_PARAMS' robot part: 1 s memory, movers tracked by velocity, occlusion-aware speed, reversing",
+    "the moving scenes' and DynaBARN's before issue 14 (MOVING_PARAMS' robot part): 1 s memory, movers tracked "
+    "by velocity, occlusion-aware speed, reversing",
     {
         "agent.memory_s": 1.0,
         "agent.memory_blind": 0.2,
