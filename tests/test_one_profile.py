@@ -26,7 +26,8 @@ def test_every_registered_scene_runs_the_default_profile() -> None:
                 "dwa.v_min"):  # fmt: skip
         assert qbot[key] == moving[key], key
     # 0.2 m from still obstacles (the static maps' margin), the moving profile's 0.175 m from movers
-    assert qbot["dwa.robot_radius"] == 0.2 and qbot["dwa.moving_radius"] == moving["dwa.robot_radius"] == 0.175
+    assert qbot["dwa.robot_radius"] == 0.2
+    assert qbot["dwa.moving_radius"] == moving["dwa.robot_radius"] == 0.175
 
 
 def test_movers_seen_latches_on_a_walk_not_on_still_things() -> None:
@@ -63,3 +64,23 @@ def test_a_static_map_is_not_slowed_for_phantoms_until_something_walks() -> None
     w = run_episode(walk)
     assert w.profile == DEFAULT_PROFILE and w.outcome == "reached" and w.collisions == 0
     assert w.behaviours.get("slow_for_occlusion", 0) > 0
+
+
+def test_hits_on_a_coarse_maps_wall_faces_count_as_on_the_map() -> None:
+    # classic20 and table5 are 1 m grids: a 0.1 m map margin marked no cell, so the scan's hits on a wall's face
+    # (in the free cell beside it) were tracked as movers and the default profile ended stuck on both maps
+    from iaco_dwa.grid import GridMap
+    from sim.agents import AgentConfig
+    from sim.agents.perception import Perception
+
+    occ = np.zeros((5, 5), dtype=bool)
+    occ[2, 2] = True  # the square x, y in [2, 3] m
+    grid = GridMap(occ, resolution=1.0)
+    p = Perception(AgentConfig(predict_s=2.0, predict_mode="velocity"), grid)
+    face = np.array([[1.9999, 2.5], [2.5, 3.0001], [3.0, 2.2]])
+    assert p._on_map(face).all()
+    # free floor diagonally beside it stays off the map
+    assert not p._on_map(np.array([[1.5, 3.5], [3.5, 1.5]])).any()
+    for name in ("classic20", "table5"):
+        r = run_episode(get_scenario(name))
+        assert r.outcome == "reached" and r.collisions == 0, name
