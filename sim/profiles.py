@@ -56,11 +56,11 @@ Profiles (:data:`PROFILES`):
     crossing and overtaking 0 collisions in 60 (all reached), head-on 1 collision in 90 (carton_headon 0.2 m/s,
     start delay 5 s, seed 4: the walker ran into the robot backing off along its line; ``moving``: 0 in 90).
     DynaBARN (20 worlds, iaco-dwa): as published success 0.45 (``moving``: 0.45), collisions with the robot
-    closing in 0 (4), a cylinder running into it 11 (7); time scale 0.7: 0.35 (``moving``: 0.60; 4 timeouts,
+    closing in 0 (4), a cylinder running into it 11 (7); time scale 0.7: 0.40 (``moving``: 0.60; 4 timeouts,
     worlds 12 and 18 stuck 0.3 m from the start: hits of a cylinder that passed within ``memory_blind`` 0.6 m
     of the waiting robot are kept whatever their age, a rule for the Kinect's 0.5 m blind zone that the moving
-    scenes' 0.15 m laser ring does not need; ``agent.memory_blind = 0.2`` reaches both). Not met: see the
-    closing note of issue 14.
+    scenes' 0.15 m laser ring does not need; ``agent.memory_blind = 0.2`` reaches both). Not met (issue 19's
+    0.6 at time scale 0.7; head-on no worse): see the closing note of issue 14.
 - ``paper``: the paper's IDWA as published (with the QBot's turn-rate limit of
   :data:`sim.agents.config.QBOT_DWA`): no overrides. Tables 1-6 use it.
 - ``barn``: what ``sim.scenarios.BARN_PARAMS`` held for the robot (wider plan margin, the turn on the spot).
