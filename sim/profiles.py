@@ -17,9 +17,10 @@ A profile file::
 
 Profiles (:data:`PROFILES`):
 
-- ``qbot`` (the default): one robot for every static map (rooms, BARN, the registered scenarios from any
-  start heading, the faults of ``bench robust``); see the comments of its overrides and the README. Where
-  its values were chosen, and what the other benchmarks showed (issue 14, seed 0 unless said):
+- ``qbot`` (the default): one robot for every map (rooms, BARN, the registered scenarios from any start
+  heading, the faults and the moving scenes of ``bench robust``, DynaBARN); see the comments of its overrides
+  and the README. Where its values were chosen, and what the other benchmarks showed (issue 14, seed 0 unless
+  said):
 
   * ``safety_margin`` 0.15, ``shortcut_slack`` 0, ``dwa.robot_radius`` 0.2, ``sharp_turn`` 60 deg,
     ``crawl_speed`` 0.1: chosen on BARN (``barn`` profile, see :func:`sim.scenarios.barn_scenario`); alone
@@ -44,10 +45,27 @@ Profiles (:data:`PROFILES`):
     20/20; measured without the aim margin); ``bench noise`` with the whole profile, confirmation off -> on:
     10 cm / 50 % 12 -> 16/20, 1 % phantoms 0 -> 20/20, 3 % 0 -> 17/20, 10 cm / 50 % + 2 % 0 -> 19/20, no
     collision; on rooms it changed 10 of the 40 runs, all still reached; on BARN see the line above.
+  * the moving parts (``predict_*``, ``occlusion_reaction``, ``sharp_turn_moving_gap``, ``dwa.moving_rest``,
+    ``standing_berth``, ``pass_side``, ``dwa.v_min`` -0.2, ``dwa.moving_radius`` 0.175): the ``moving``
+    profile's, chosen on the moving scenes (``sim.scenarios.MOVING_WORLD``'s comment, issue 19); the static
+    maps' 10 s memory and 0.2 m from still obstacles kept. ``occlusion_movers_seen`` (the occlusion-aware speed
+    only once something was seen walking): not a threshold; at every corner from the start it cost BARN (seed
+    0, 50 worlds) 22.3 -> 34.8 s mean time (score 0.500 -> 0.456), rooms 48.9 -> 53.6 s, the carton room's
+    wheel-slip fault 17.4 -> 28.6 s, with no gain where nothing walks. With all of it: rooms 20/20 both
+    planners (49.0 / 49.5 s), BARN seeds 0 and 1 50/50 both planners; ``bench robust``: faults 20/20,
+    crossing and overtaking 0 collisions in 60 (all reached), head-on 1 collision in 90 (carton_headon 0.2 m/s,
+    start delay 5 s, seed 4: the walker ran into the robot backing off along its line; ``moving``: 0 in 90).
+    DynaBARN (20 worlds, iaco-dwa): as published success 0.45 (``moving``: 0.45), collisions with the robot
+    closing in 0 (4), a cylinder running into it 11 (7); time scale 0.7: 0.40 (``moving``: 0.60; 4 timeouts,
+    worlds 12 and 18 stuck 0.3 m from the start: hits of a cylinder that passed within ``memory_blind`` 0.6 m
+    of the waiting robot are kept whatever their age, a rule for the Kinect's 0.5 m blind zone that the moving
+    scenes' 0.15 m laser ring does not need; ``agent.memory_blind = 0.2`` reaches both). Not met (issue 19's
+    0.6 at time scale 0.7; head-on no worse): see the closing note of issue 14.
 - ``paper``: the paper's IDWA as published (with the QBot's turn-rate limit of
   :data:`sim.agents.config.QBOT_DWA`): no overrides. Tables 1-6 use it.
 - ``barn``: what ``sim.scenarios.BARN_PARAMS`` held for the robot (wider plan margin, the turn on the spot).
-- ``moving``: what ``sim.scenarios.MOVING_PARAMS`` held for the robot (short memory, movers tracked by
+- ``moving``: what the moving scenes and DynaBARN ran before issue 14 (kept for comparison):
+  what ``sim.scenarios.MOVING_PARAMS`` held for the robot (short memory, movers tracked by
   velocity, occlusion-aware speed, reversing), and walkers coming head-on passed on the right
   (``agent.pass_side``, issue 19: corridor head-on at 0.2/0.35/0.5 m/s with the walker setting off 0-7.5 s late,
   48 runs: 10 collisions before, 0 after; carton room 5 before, 0 after).
@@ -115,7 +133,8 @@ _BARN = Profile(
 
 _MOVING = Profile(
     "moving",
-    "MOVING_PARAMS' robot part: 1 s memory, movers tracked by velocity, occlusion-aware speed, reversing",
+    "the moving scenes' and DynaBARN's before issue 14 (MOVING_PARAMS' robot part): 1 s memory, movers tracked "
+    "by velocity, occlusion-aware speed, reversing",
     {
         "agent.memory_s": 1.0,
         "agent.memory_blind": 0.2,
@@ -146,8 +165,9 @@ _MOVING = Profile(
 
 _QBOT = Profile(
     "qbot",
-    "one profile for every static map: turn on the spot, door and aim margin, deadlock escape, A* fallback, "
-    "hits confirmed in 3 of 5 scans",
+    "one profile for every map: turn on the spot, door and aim margin, deadlock escape, A* fallback, hits "
+    "confirmed in 3 of 5 scans; movers tracked by velocity, occlusion-aware speed, head-on walkers passed "
+    "on the right",
     {
         # plan: keep 0.15 m beyond the radius where the map allows (BARN's generator keeps 0.375 m), else
         # 0.05 m (a 0.6 m door is closed on the grid above 0.25 m clearance), else the radius alone; key-node
@@ -176,6 +196,29 @@ _QBOT = Profile(
         # a sub-goal out of sight (the robot pushed off its leg) pulls the aim back onto the leg (BARN world 120
         # crept into a pocket steering at the goal behind a box)
         "subgoal.reacquire": True,
+        # what the robot senses moving (issue 14: one profile for the moving scenes too; the parts of
+        # `moving` that act on tracked movers and occlusions, chosen on the moving scenes): clusters of hits
+        # off the map that move are tracked by velocity 2 s ahead (by their free end when partly hidden) and
+        # kept out of the memory; the DWA keeps 0.175 m from them (their predicted positions carry the
+        # tracker's margin) and 0.2 m from still things
+        "agent.predict_s": 2.0,
+        "agent.predict_mode": "velocity",
+        "agent.predict_occlusion": True,
+        "dwa.moving_radius": 0.175,
+        # slow past corners a walker could step out from, to a speed at which the robot still stops for one
+        # (sim.agents.AgentConfig.occlusion_reaction), once it has seen something walk (before that, every
+        # corner of a static map cost time: BARN 22.3 -> 34.8 s mean, rooms 48.9 -> 53.6 s); no turn on the
+        # spot within 1 m of a walker
+        "agent.occlusion_reaction": 0.3,
+        "agent.occlusion_movers_seen": True,
+        "agent.sharp_turn_moving_gap": 1.0,
+        # no path that ends in a walker's way after the horizon; a berth from people standing off the map;
+        # walkers coming head-on passed on the right (sim.agents.passing.KeepSide); back off at up to 0.2 m/s
+        # (reversing earns no velocity score)
+        "dwa.moving_rest": 2.0,
+        "agent.standing_berth": 0.9,
+        "agent.pass_side": "right",
+        "dwa.v_min": -0.2,
     },
 )
 
