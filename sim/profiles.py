@@ -139,6 +139,9 @@ _MOVING = Profile(
         # pass walkers coming head-on on the right, or on the left where the right is not free
         # (sim.agents.passing.KeepSide; issue 19)
         "agent.pass_side": "right",
+        # and take that lane already while a person stands in the robot's way, who may start to walk at any
+        # moment; wait on it, outside their berth, when they stand on the goal (issue 19's late walker)
+        "agent.pass_standing": True,
         # as qbot: a sub-goal out of sight pulls the aim back onto its leg
         "subgoal.reacquire": True,
     },

@@ -346,6 +346,8 @@ class AgentConfig:
             side's lane is not free on the grid).
         pass_gap: Room [m] between the robot's body and the walker's outermost hit (plus ``predict_margin``)
             when passing.
+        pass_standing: Also keep to a side of people standing in the robot's way (the still clusters of
+            ``standing_berth``, which must be > 0), who may start to walk towards it (not part of the paper).
 
     Slow for occlusions (:class:`OcclusionConfig`, behaviour ``slow_for_occlusion``):
         occlusion_reaction: Occlusion-aware speed (the "phantom obstacle"; 0: off): where the scan jumps by
@@ -418,6 +420,7 @@ class AgentConfig:
     standing_berth: float = limited(0.0, 0, 10, "m", WHY_SIZE)  # [m]
     pass_side: str = "off"
     pass_gap: float = limited(0.15, 0, 5, "m", WHY_SIZE)  # [m]
+    pass_standing: bool = False
 
     def __post_init__(self) -> None:
         self.groups()  # every behaviour's group validates its own fields
@@ -478,8 +481,9 @@ class AgentConfig:
         from sim.agents.passing import PassingConfig
 
         return PassingConfig(
-            self.pass_side, self.pass_gap, self.dwa.v_max * self.dwa.horizon, self.robot_radius
-        )
+            self.pass_side, self.pass_gap, self.dwa.v_max * self.dwa.horizon, self.robot_radius,
+            standing=self.pass_standing, extent=self.predict_extent,
+        )  # fmt: skip
 
     @property
     def occlusion_config(self) -> OcclusionConfig:

@@ -57,6 +57,10 @@ class PassingConfig:
         robot_radius: The robot's body radius [m] (``agent.robot_radius``).
         hold: The side is kept this long [s] after the last head-on hit (the tracker loses a walker for a scan
             or two while the robot turns).
+        standing: Also keep to a side of people *standing* in the robot's way (``agent.pass_standing``,
+            :meth:`KeepSide._beside_standing`): they may start to walk towards it at any moment.
+        extent: A person's width [m]: the still hits within it of those in the robot's way are the same person
+            (``agent.predict_extent``, the widest cluster that may move).
     """
 
     side: str = "off"
@@ -64,6 +68,8 @@ class PassingConfig:
     reach: float = 1.5  # [m]
     robot_radius: float = 0.175  # [m]
     hold: float = 1.0  # [s]
+    standing: bool = False
+    extent: float = 0.8  # [m]
 
     def __post_init__(self) -> None:
         if self.side not in ("off", "right", "left"):
@@ -88,6 +94,7 @@ class KeepSide:
     side: int = 0
     name: str = "keep_side"
     _seen: float = -math.inf  # [s] the last tick with a head-on hit
+    _way: np.ndarray | None = None  # the way's direction kept while passing someone standing (unit vector)
 
     def aim(
         self, t: float, state: RobotState, aim: tuple[float, float], moving: MovingPoints | None
@@ -99,16 +106,83 @@ class KeepSide:
         to_aim = np.asarray(aim, dtype=float) - r
         d_aim = float(np.hypot(*to_aim))
         lane = None if d_aim < 1e-9 else self._lane(r, to_aim / d_aim, moving)
+        p = None
         if lane is not None:
+            e, n, ahead, offset = lane
+            # on the lane halfway to the walker (about where they would meet), never nearer than ``reach``
+            p = r + e * max(self.config.reach, min(0.5 * ahead, d_aim)) + n * offset
+        elif self.config.standing and d_aim >= 1e-9:
+            p = self._beside_standing(r, to_aim, moving)
+        if p is not None:
             self._seen = t
         elif t - self._seen > self.config.hold:
             self.side = 0
-        if lane is None:
+            self._way = None
+        if p is None:
             return aim
-        e, n, ahead, offset = lane
-        # on the lane halfway to the walker (about where they would meet), never nearer than ``reach``
-        p = r + e * max(self.config.reach, min(0.5 * ahead, d_aim)) + n * offset
         return float(p[0]), float(p[1])
+
+    def _beside_standing(
+        self, r: np.ndarray, to_aim: np.ndarray, moving: MovingPoints | None
+    ) -> np.ndarray | None:
+        """The aim point on the lane beside people standing in the robot's way (:class:`PassingConfig`
+        ``standing``), or None when nobody stands in it.
+
+        A person standing in the robot's way may start to walk towards it at any moment, and a robot in their
+        line then needs the time to turn and drive a body width aside, which at the QBot's limits is longer than
+        a walker needs to cover the berth it could keep in a 2 m corridor (the robot crept to 0.17 m of a person
+        standing on its goal, who then walked into it). So the robot takes the lane beside them
+        before they walk, as for a walker coming head-on. Standing people are the still points that ask for a
+        berth (:attr:`MovingPoints.berth` > 0, the perception's ``standing_berth``). The way is the direction to
+        the aim point when the side is chosen, kept until the side is released: when the aim lies on the person
+        (a person standing on the goal) the direction to it turns towards them as the robot comes beside them.
+        The aim point lies on the lane as far ahead as the person (at least ``reach``), but never beyond the
+        aim point's own distance along the way; when the robot cannot stand at the aim point without passing
+        them nearer than ``gap`` (a person standing on the goal) it waits on the lane where it keeps that berth (``MovingPoints.berth`` beyond body
+        and point radius): beside them it would wait inside the sensor's blind range, never see them leave,
+        and its memory would keep them there.
+        """
+        if moving is None or not len(moving.points) or moving.berth is None:
+            return None
+        e = self._way if self._way is not None else to_aim / float(np.hypot(*to_aim))
+        n = np.array([-e[1], e[0]])
+        pts, vel = np.asarray(moving.points, dtype=float), np.asarray(moving.velocities, dtype=float)
+        still = (np.hypot(vel[:, 0], vel[:, 1]) < MIN_SPEED) & (np.asarray(moving.berth) > 0)
+        along, across = (pts - r) @ e, (pts - r) @ n
+        half = self.config.robot_radius + self.config.gap + float(moving.radius)
+        # in the way: the robot going straight on would pass them nearer than ``gap``; once a side is kept,
+        # anyone standing within a person's width of that band (the robot on its lane is just outside it)
+        band = half if self.side == 0 else half + self.config.extent
+        in_way = still & (along > 0.0) & (np.abs(across) < band)
+        aim_along = float(to_aim @ e)
+        if not in_way.any() or aim_along <= 0.0:
+            return None
+        # the whole person: the still hits ahead within a person's width of those in the way
+        near = still & (along > 0.0)
+        d = np.hypot(*(pts[near][:, None, :] - pts[in_way][None, :, :]).transpose(2, 0, 1)).min(axis=1)
+        lateral = across[near][d <= self.config.extent]
+        lanes = {-1: float(lateral.min()) - half, 1: float(lateral.max()) + half}
+        ahead = float(along[in_way].min())
+        if self.side == 0:
+            self.side = self._choose(r, e, n, ahead, lanes)
+            self._way = e if self.side else None
+        if self.side == 0:
+            return None
+        offset = lanes[self.side]
+        offset = min(offset, 0.0) if self.side < 0 else max(offset, 0.0)
+        go = min(max(self.config.reach, ahead), aim_along)
+        person = np.flatnonzero(near)[d <= self.config.extent]
+        # their berth, centre to hit: MovingPoints.berth beyond the body and the point's radius
+        berth = (
+            float(np.asarray(moving.berth)[person].max()) + self.config.robot_radius + float(moving.radius)
+        )
+        aim_p = r + to_aim
+        if float(np.hypot(*(pts[person] - aim_p).T).min()) < half:
+            # the robot cannot stand at its aim beside them (they stand on the goal): wait on the lane outside
+            # their berth
+            rest = np.sqrt(np.maximum(berth**2 - (across[person] - offset) ** 2, 0.0))
+            go = max(0.0, min(go, float((along[person] - rest).min())))
+        return r + e * go + n * offset
 
     def _lane(
         self, r: np.ndarray, e: np.ndarray, moving: MovingPoints | None
