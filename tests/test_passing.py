@@ -67,26 +67,33 @@ def _standing(x: float, y: float, berth: float = 0.9) -> MovingPoints:
     return MovingPoints(pts, np.zeros((3, 2)), 0.05, berth=np.full(3, berth))
 
 
-def _keep_standing() -> KeepSide:
+def _keep_standing(goal: tuple[float, float] | None = None) -> KeepSide:
     cfg = PassingConfig(side="right", gap=0.15, reach=1.5, robot_radius=0.175, standing=True)
-    return KeepSide(cfg, lambda p, q: True)
+    return KeepSide(cfg, lambda p, q: True, goal=goal)
 
 
 def test_person_standing_in_the_way_moves_the_aim_to_the_lane() -> None:
     k = _keep_standing()
-    aim = k.aim(0.0, ROBOT, AIM, _standing(4.0, 0.0))
+    # seen still for the first time: a new cluster has no velocity yet, so not counted as standing
+    assert k.aim(0.0, ROBOT, AIM, _standing(4.0, 0.0)) == AIM
+    aim = k.aim(0.1, ROBOT, AIM, _standing(4.0, 0.0))
     # the lane as for a walker, as far ahead as the person (3.95 m)
     assert k.side == -1 and aim[0] == pytest.approx(3.95) and aim[1] == pytest.approx(-0.525)
     # not for a person standing beside the way, nor without the part, nor for still hits asking no berth
     for k, m in ((_keep_standing(), _standing(4.0, 1.2)), (_keep(), _standing(4.0, 0.0)),
                  (_keep_standing(), _standing(4.0, 0.0, berth=0.0))):  # fmt: skip
-        assert k.aim(0.0, ROBOT, AIM, m) == AIM and k.side == 0
+        assert k.aim(0.0, ROBOT, AIM, m) == AIM and k.aim(0.1, ROBOT, AIM, m) == AIM and k.side == 0
 
 
 def test_person_standing_on_the_goal_the_robot_waits_outside_their_berth() -> None:
-    k = _keep_standing()
     person = _standing(5.0, 0.0)
-    aim = k.aim(0.0, ROBOT, (5.1, 0.0), person)
+    # on a waypoint they are passed: the lane as far ahead as the person
+    k = _keep_standing(goal=(9.0, 0.0))
+    k.aim(0.0, ROBOT, (5.1, 0.0), person)
+    assert k.aim(0.1, ROBOT, (5.1, 0.0), person) == pytest.approx((4.95, -0.525))
+    k = _keep_standing(goal=(5.1, 0.0))
+    k.aim(0.0, ROBOT, (5.1, 0.0), person)
+    aim = k.aim(0.1, ROBOT, (5.1, 0.0), person)
     # on the lane (-0.525), where the nearest hit is the berth 0.9 + 0.175 + 0.05 m away
     assert aim[1] == pytest.approx(-0.525)
     gaps = np.hypot(*(person.points - np.array(aim)).T)

@@ -73,7 +73,7 @@ class IdwaAgent:
         self._route = Route(grid, self.plan, SubgoalTracker(route_waypoints(self.plan, start, goal), sub))
         self._follow = FollowSubgoals(self._idwa)
         free = lambda p, q: grid.line_of_sight(p, q, clearance=cfg.robot_radius)  # noqa: E731
-        self._passing = KeepSide(cfg.passing_config, free)
+        self._passing = KeepSide(cfg.passing_config, free, goal=self._goal)
         self._occlusion = OcclusionSlowdown.from_config(cfg)
         planner = None if algo is None else (lambda g, xy: plan_global(algo, g, xy, self._goal, cfg, rng))
         self._replan = Replan(cfg.replan_config, cfg.robot_radius, planner, self._goal, cfg.dwa.w_max)

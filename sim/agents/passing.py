@@ -87,6 +87,7 @@ class KeepSide:
         config: The parameters.
         free: ``free(p, q)``: can the robot's disc slide from world point ``p`` to ``q`` on the planning grid.
         side: The side kept now: +1 left, -1 right, 0 none.
+        goal: The robot's goal, world [m] (None: unknown; someone standing on it is waited for, not passed).
     """
 
     config: PassingConfig
@@ -94,7 +95,9 @@ class KeepSide:
     side: int = 0
     name: str = "keep_side"
     _seen: float = -math.inf  # [s] the last tick with a head-on hit
+    goal: tuple[float, float] | None = None
     _way: np.ndarray | None = None  # the way's direction kept while passing someone standing (unit vector)
+    _still: bool = False  # someone stood in the way on the last tick
 
     def aim(
         self, t: float, state: RobotState, aim: tuple[float, float], moving: MovingPoints | None
@@ -133,14 +136,14 @@ class KeepSide:
         a walker needs to cover the berth it could keep in a 2 m corridor (the robot crept to 0.17 m of a person
         standing on its goal, who then walked into it). So the robot takes the lane beside them
         before they walk, as for a walker coming head-on. Standing people are the still points that ask for a
-        berth (:attr:`MovingPoints.berth` > 0, the perception's ``standing_berth``). The way is the direction to
-        the aim point when the side is chosen, kept until the side is released: when the aim lies on the person
-        (a person standing on the goal) the direction to it turns towards them as the robot comes beside them.
-        The aim point lies on the lane as far ahead as the person (at least ``reach``), but never beyond the
-        aim point's own distance along the way; when the robot cannot stand at the aim point without passing
-        them nearer than ``gap`` (a person standing on the goal) it waits on the lane where it keeps that berth (``MovingPoints.berth`` beyond body
-        and point radius): beside them it would wait inside the sensor's blind range, never see them leave,
-        and its memory would keep them there.
+        berth (:attr:`MovingPoints.berth` > 0, the perception's ``standing_berth``), seen still on two successive
+        ticks. The way is the direction to the aim point. The aim point lies on the lane as far ahead as the
+        person (at least ``reach``), but never beyond the aim point's own distance along the way. When the aim
+        point is the goal and the robot cannot stand there without passing them nearer than ``gap`` (a person
+        standing on the goal), it waits on the lane where it keeps their berth (``MovingPoints.berth`` beyond
+        body and point radius): beside them it would wait inside the sensor's blind range, never see them
+        leave, and its memory would keep them there. The way is then kept until the side is released: the
+        direction to the goal turns towards the person as the robot comes onto the lane.
         """
         if moving is None or not len(moving.points) or moving.berth is None:
             return None
@@ -151,11 +154,14 @@ class KeepSide:
         along, across = (pts - r) @ e, (pts - r) @ n
         half = self.config.robot_radius + self.config.gap + float(moving.radius)
         # in the way: the robot going straight on would pass them nearer than ``gap``; once a side is kept,
-        # anyone standing within a person's width of that band (the robot on its lane is just outside it)
-        band = half if self.side == 0 else half + self.config.extent
+        # within ``gap`` more (the robot on its lane is just outside the band)
+        band = half if self.side == 0 else half + self.config.gap
         in_way = still & (along > 0.0) & (np.abs(across) < band)
         aim_along = float(to_aim @ e)
-        if not in_way.any() or aim_along <= 0.0:
+        # a cluster seen for the first time has no velocity yet (the tracker needs two scans): still only if
+        # someone stood in the way on the tick before too (a cylinder at 2 m/s was "standing" for one scan)
+        settled, self._still = self._still, bool(in_way.any())
+        if not in_way.any() or aim_along <= 0.0 or not (settled or self.side):
             return None
         # the whole person: the still hits ahead within a person's width of those in the way
         near = still & (along > 0.0)
@@ -165,7 +171,6 @@ class KeepSide:
         ahead = float(along[in_way].min())
         if self.side == 0:
             self.side = self._choose(r, e, n, ahead, lanes)
-            self._way = e if self.side else None
         if self.side == 0:
             return None
         offset = lanes[self.side]
@@ -176,12 +181,13 @@ class KeepSide:
         berth = (
             float(np.asarray(moving.berth)[person].max()) + self.config.robot_radius + float(moving.radius)
         )
-        aim_p = r + to_aim
-        if float(np.hypot(*(pts[person] - aim_p).T).min()) < half:
-            # the robot cannot stand at its aim beside them (they stand on the goal): wait on the lane outside
-            # their berth
+        on_goal = self.goal is not None and float(np.hypot(*(r + to_aim - np.asarray(self.goal)))) < 1e-6
+        if on_goal and float(np.hypot(*(pts[person] - (r + to_aim)).T).min()) < half:
+            # the robot cannot stand at its goal beside them (they stand on it): wait on the lane outside
+            # their berth (someone standing on a waypoint is passed)
             rest = np.sqrt(np.maximum(berth**2 - (across[person] - offset) ** 2, 0.0))
             go = max(0.0, min(go, float((along[person] - rest).min())))
+            self._way = e
         return r + e * go + n * offset
 
     def _lane(
