@@ -50,7 +50,10 @@ Profiles (:data:`PROFILES`):
 - ``moving``: what ``sim.scenarios.MOVING_PARAMS`` held for the robot (short memory, movers tracked by
   velocity, occlusion-aware speed, reversing), and walkers coming head-on passed on the right
   (``agent.pass_side``, issue 19: corridor head-on at 0.2/0.35/0.5 m/s with the walker setting off 0-7.5 s late,
-  48 runs: 10 collisions before, 0 after; carton room 5 before, 0 after).
+  48 runs: 10 collisions before, 0 after; carton room 5 before, 0 after); people standing in the robot's way
+  get the same lane and one standing on the goal is waited for outside the berth (``agent.pass_standing``:
+  corridor walker standing on the goal, setting off 8-22 s late at 0.2/0.35/0.5 m/s, 87 runs: 62 collisions
+  and 7 timeouts before, all reached after).
 """
 
 from __future__ import annotations
