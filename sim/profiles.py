@@ -53,7 +53,7 @@ Profiles (:data:`PROFILES`):
   48 runs: 10 collisions before, 0 after; carton room 5 before, 0 after); people standing in the robot's way
   get the same lane and one standing on the goal is waited for outside the berth (``agent.pass_standing``:
   corridor walker standing on the goal, setting off 8-22 s late at 0.2/0.35/0.5 m/s, 87 runs: 62 collisions
-  and 7 timeouts before, all reached after).
+  and 7 timeouts before, 86 reached and 1 collision after).
 """
 
 from __future__ import annotations
