@@ -68,7 +68,10 @@ Profiles (:data:`PROFILES`):
   what ``sim.scenarios.MOVING_PARAMS`` held for the robot (short memory, movers tracked by
   velocity, occlusion-aware speed, reversing), and walkers coming head-on passed on the right
   (``agent.pass_side``, issue 19: corridor head-on at 0.2/0.35/0.5 m/s with the walker setting off 0-7.5 s late,
-  48 runs: 10 collisions before, 0 after; carton room 5 before, 0 after).
+  48 runs: 10 collisions before, 0 after; carton room 5 before, 0 after); people standing in the robot's way
+  get the same lane and one standing on the goal is waited for outside the berth (``agent.pass_standing``:
+  corridor walker standing on the goal, setting off 8-22 s late at 0.2/0.35/0.5 m/s, 87 runs: 62 collisions
+  and 7 timeouts before, 86 reached and 1 collision after).
 """
 
 from __future__ import annotations
@@ -158,6 +161,9 @@ _MOVING = Profile(
         # pass walkers coming head-on on the right, or on the left where the right is not free
         # (sim.agents.passing.KeepSide; issue 19)
         "agent.pass_side": "right",
+        # and take that lane already while a person stands in the robot's way, who may start to walk at any
+        # moment; wait on it, outside their berth, when they stand on the goal (issue 19's late walker)
+        "agent.pass_standing": True,
         # as qbot: a sub-goal out of sight pulls the aim back onto its leg
         "subgoal.reacquire": True,
     },
