@@ -86,7 +86,7 @@ def _configs(scenario: Scenario) -> tuple[AgentConfig, RobotParams, RangeRingPar
     robot = replace_checked(RobotParams(), groups["robot"], where)
     scan = replace_checked(EPISODE_SCAN, groups["scan"], where)
     opts = replace_checked(EpisodeOptions(), groups["episode"], where)
-    cfg = replace_checked(cfg, {"robot_radius": robot.radius}, where)
+    cfg = replace_checked(cfg, {"robot_radius": robot.radius, "sensor_min_range": scan.min_range}, where)
     return cfg, robot, scan, opts
 
 

@@ -225,6 +225,14 @@ _QBOT = Profile(
         "agent.standing_berth": 0.9,
         "agent.pass_side": "right",
         "dwa.v_min": -0.2,
+        # take the lane beside a person standing in the robot's way (they may start to walk at any moment),
+        # and wait there, outside their berth, when they stand on the goal (issue 19's late walker)
+        "agent.pass_standing": True,
+        # keep old hits only where the sensor cannot see again: 0.1 m beyond its minimum range (the Kinect's
+        # 0.5 m: 0.6 m as before; the moving scenes' laser ring, 0.15 m: 0.25 m). A cylinder that passed
+        # 0.3 m from the waiting robot stayed in its memory for ever (DynaBARN at time scale 0.7)
+        "agent.memory_blind": 0.1,
+        "agent.memory_blind_sensor": True,
     },
 )
 

@@ -263,7 +263,13 @@ class AgentConfig:
             while passing an obstacle, short enough that range noise (5 cm, 30 % dropout) does not silt up a
             passage with phantom hits (30 s: 0 of 10 noisy carton-room runs reached, 10 s: 10 of 10).
         memory_blind: Remembered hits this close to the robot [m] are kept whatever their age (the sensor's
-            0.5 m blind zone plus 0.1 m): forgetting them made the DWA drive into walls it sat next to.
+            0.5 m blind zone plus 0.1 m): forgetting them made the DWA drive into walls it sat next to. With
+            ``memory_blind_sensor`` it is counted beyond the range sensor's minimum range instead.
+        memory_blind_sensor: Keep hits whatever their age within ``sensor_min_range + memory_blind`` [m]: the
+            zone the sensor cannot see again follows the sensor (the Kinect's 0.5 m, a laser ring's 0.15 m),
+            so a walker that passed 0.3 m from a robot with a laser ring is not remembered there for ever.
+        sensor_min_range: The range sensor's minimum range [m] (set by the episode from ``scan.min_range``,
+            as ``robot_radius`` from the robot).
         confirm_k: A hit enters the memory only once its cell of ``confirm_cell`` [m] or a neighbour held a hit
             in ``confirm_k`` of the last ``confirm_n`` scans (1: every hit, the default;
             :class:`sim.agents.confirm.HitConfirmation`): phantom returns are not seen twice in one place.
@@ -393,6 +399,8 @@ class AgentConfig:
     aim_margin: float = limited(0.0, 0, 5, "m", WHY_SIZE)  # [m]
     memory_s: float = limited(10.0, 0, 3600, "s", WHY_TIME)  # [s]
     memory_blind: float = limited(0.6, 0, 100, "m", WHY_DISTANCE)  # [m]
+    memory_blind_sensor: bool = False
+    sensor_min_range: float = limited(0.5, 0, 100, "m", WHY_DISTANCE)  # [m]
     confirm_k: int = limited(1, 1, 100, "-", "scans of 10 s at 10 Hz")
     confirm_n: int = limited(1, 1, 100, "-", "scans of 10 s at 10 Hz")
     confirm_cell: float = limited(0.1, 0, 5, "m", WHY_SIZE, open_lo=True)  # [m]
@@ -456,6 +464,12 @@ class AgentConfig:
                 f"AgentConfig.global_fallback must be '', astar, iaco-bt, iaco-ls or anyangle, got {self.global_fallback!r}"
             )
         check_limits(self)
+
+    @property
+    def memory_blind_radius(self) -> float:
+        """The radius [m] within which remembered hits are kept whatever their age (``memory_blind``, beyond
+        ``sensor_min_range`` with ``memory_blind_sensor``)."""
+        return self.sensor_min_range + self.memory_blind if self.memory_blind_sensor else self.memory_blind
 
     def groups(self) -> tuple[object, ...]:
         """Every behaviour's config group, built (and so validated) from the flat fields."""

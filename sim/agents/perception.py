@@ -61,7 +61,7 @@ class Perception:
             # at least the cells beside a mapped obstacle: the scan's hits on its face fall into them (on the
             # 1 m grids of classic20 and table5 a 0.1 m margin marks none, and the walls' faces were tracked)
             self._mapped = grid.inflate(max(self.config.map_margin, 0.5 * grid.resolution + 1e-9)).occupancy
-        self._memory = ObstacleMemory(keep_s=cfg.memory_s, blind=cfg.memory_blind)
+        self._memory = ObstacleMemory(keep_s=cfg.memory_s, blind=cfg.memory_blind_radius)
         self._confirm = (
             None if cfg.confirm_k <= 1 else HitConfirmation(cfg.confirm_k, cfg.confirm_n, cfg.confirm_cell)
         )
