@@ -23,11 +23,27 @@ def test_every_registered_scene_runs_the_default_profile() -> None:
     # what acts on tracked movers and occlusions is the moving profile's (chosen on the moving scenes)
     for key in ("agent.predict_s", "agent.predict_mode", "agent.predict_occlusion", "agent.occlusion_reaction",
                 "agent.sharp_turn_moving_gap", "dwa.moving_rest", "agent.standing_berth", "agent.pass_side",
-                "dwa.v_min"):  # fmt: skip
+                "dwa.v_min", "agent.pass_standing"):  # fmt: skip
         assert qbot[key] == moving[key], key
     # 0.2 m from still obstacles (the static maps' margin), the moving profile's 0.175 m from movers
     assert qbot["dwa.robot_radius"] == 0.2
     assert qbot["dwa.moving_radius"] == moving["dwa.robot_radius"] == 0.175
+
+
+def test_memory_keeps_old_hits_only_where_the_sensor_cannot_see_again() -> None:
+    from sim.agents.memory import ObstacleMemory
+    from sim.episode import _configs
+
+    # the Kinect's 0.5 m blind zone: 0.6 m as the static maps always had it (bit for bit); the moving scenes'
+    # laser ring sees from 0.15 m: 0.25 m, so a walker's hits 0.3 m away do not stay for ever
+    static, _, scan_s, _ = _configs(get_scenario("carton_room"))
+    walking, _, scan_w, _ = _configs(get_scenario("corridor_headon"))
+    assert (scan_s.min_range, static.memory_blind_radius) == (0.5, 0.6)
+    assert (scan_w.min_range, walking.memory_blind_radius) == (0.15, 0.25)
+    for blind, kept in ((static.memory_blind_radius, 1), (walking.memory_blind_radius, 0)):
+        mem = ObstacleMemory(keep_s=10.0, blind=blind)
+        mem.update(0.0, np.array([[0.3, 0.0]]), (0.0, 0.0))
+        assert len(mem.update(20.0, np.zeros((0, 2)), (0.0, 0.0))) == kept
 
 
 def test_movers_seen_latches_on_a_walk_not_on_still_things() -> None:
