@@ -52,15 +52,20 @@ Profiles (:data:`PROFILES`):
     only once something was seen walking): not a threshold; at every corner from the start it cost BARN (seed
     0, 50 worlds) 22.3 -> 34.8 s mean time (score 0.500 -> 0.456), rooms 48.9 -> 53.6 s, the carton room's
     wheel-slip fault 17.4 -> 28.6 s, with no gain where nothing walks. With all of it: rooms 20/20 both
-    planners (49.0 / 49.5 s), BARN seeds 0 and 1 50/50 both planners; ``bench robust``: faults 20/20,
-    crossing and overtaking 0 collisions in 60 (all reached), head-on 1 collision in 90 (carton_headon 0.2 m/s,
-    start delay 5 s, seed 4: the walker ran into the robot backing off along its line; ``moving``: 0 in 90).
-    DynaBARN (20 worlds, iaco-dwa): as published success 0.45 (``moving``: 0.45), collisions with the robot
-    closing in 0 (4), a cylinder running into it 11 (7); time scale 0.7: 0.40 (``moving``: 0.60; 4 timeouts,
-    worlds 12 and 18 stuck 0.3 m from the start: hits of a cylinder that passed within ``memory_blind`` 0.6 m
-    of the waiting robot are kept whatever their age, a rule for the Kinect's 0.5 m blind zone that the moving
-    scenes' 0.15 m laser ring does not need; ``agent.memory_blind = 0.2`` reaches both). Not met (issue 19's
-    0.6 at time scale 0.7; head-on no worse): see the closing note of issue 14.
+    planners (49.0 / 49.5 s), BARN seeds 0 and 1 50/50 both planners; with ``pass_standing`` and the
+    sensor-relative memory keep radius (``memory_blind_sensor``, below) on top, the final figures: rooms
+    20/20 both planners, BARN seeds 0 and 1 50/50 both planners, the heading sweep 80/80 (driven / plan
+    <= 0.988); ``bench robust``: faults 20/20, crossing and overtaking 0 collisions in 60 (all reached),
+    head-on 0 in 90 (all reached); DynaBARN (20 worlds, iaco-dwa): as published success 0.45 (``moving``:
+    0.45), collisions with the robot closing in 0 (4); time scale 0.7: 0.50 (``moving``: 0.60-0.65; worlds 12
+    and 18 stuck 0.3 m from the start: hits of a cylinder that went away stay remembered 0.22-0.25 m in
+    front of the robot, inside the 0.25 m keep radius). Not met there: issue 19's 0.6 at time scale 0.7.
+  * ``pass_standing``: chosen on corridor_headon (w19l, issue 19): a person standing on the goal who sets off
+    20-22 s late walked into the robot that had crept up to them (15/15); now 30/30 reached in the corridor
+    and the carton room at 0.2/0.35/0.5 m/s, and 96/96 for start delays 0-7.5 s.
+  * ``memory_blind`` 0.1 beyond the sensor's minimum range (``memory_blind_sensor``): the 0.1 m is the old
+    rule's (0.6 m = the Kinect's 0.5 m + 0.1 m), so the static maps keep exactly what they kept; the moving
+    scenes' laser ring (0.15 m) keeps 0.25 m instead of 0.6 m (DynaBARN at time scale 0.7: 0.40 -> 0.50).
 - ``paper``: the paper's IDWA as published (with the QBot's turn-rate limit of
   :data:`sim.agents.config.QBOT_DWA`): no overrides. Tables 1-6 use it.
 - ``barn``: what ``sim.scenarios.BARN_PARAMS`` held for the robot (wider plan margin, the turn on the spot).
