@@ -238,6 +238,10 @@ _QBOT = Profile(
         # 0.3 m from the waiting robot stayed in its memory for ever (DynaBARN at time scale 0.7)
         "agent.memory_blind": 0.1,
         "agent.memory_blind_sensor": True,
+        # re-plan when no progress for 3 s and hits the map does not hold lie on the path ahead (an obstacle
+        # the map lacks: corridor_blocked); hits on the map's own obstacles (door frames) never start one
+        "agent.replan_after": 3.0,
+        "agent.replan_unmapped": True,
     },
 )
 

@@ -345,6 +345,8 @@ class Replan:
         self.best = (t, rem)  # wait a full period before the next attempt
         ahead = np.vstack([xy, tracker.subgoals[tracker.index :]])
         near = near_polyline(points, ahead, self.robot_radius + cfg.near)
+        if cfg.unmapped and near.any():
+            near &= ~_on_map(route.grid, points, cfg.map_margin)
         if not near.any():
             return None
         cells = route.grid.world_to_cell(points[near]).reshape(-1, 2)
@@ -369,3 +371,15 @@ class Replan:
         err = tick.subgoal_error
         self.turn_to_path = self.turn_to_path and abs(err) > self.config.heading
         return Command(0.0, _turn_rate(err, self.w_max), self.name) if self.turn_to_path else None
+
+
+def _on_map(grid: GridMap, points: np.ndarray, margin: float) -> np.ndarray:
+    """``(K,)`` bool: which world points ``(K, 2)`` lie off the grid or within ``margin`` (at least half a cell:
+    a wall's face hits fall into the free cell beside it) of its obstacles."""
+    mapped = grid.inflate(max(margin, 0.5 * grid.resolution + 1e-9)).occupancy
+    cells = grid.world_to_cell(points).reshape(-1, 2)
+    h, w = mapped.shape
+    inside = (cells[:, 0] >= 0) & (cells[:, 0] < h) & (cells[:, 1] >= 0) & (cells[:, 1] < w)
+    on = np.ones(len(points), dtype=bool)
+    on[inside] = mapped[cells[inside, 0], cells[inside, 1]]
+    return on

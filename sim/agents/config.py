@@ -184,12 +184,17 @@ class ReplanConfig:
         near: Hits within robot radius plus this [m] of the path ahead block it (``agent.replan_near``).
         heading: After a re-plan, turn on the spot until the sub-goal lies within this angle [rad] of the
             heading (``agent.recovery_heading``, shared with the standstill recovery).
+        unmapped: Only hits the map does not hold (off its obstacles by more than ``map_margin`` or half a
+            cell) block the path (``agent.replan_unmapped``): a re-plan on the same map finds the same path.
+        map_margin: That margin [m] (``agent.predict_map_margin``, the tracker's test of "on the map").
     """
 
     after: float = 0.0  # [s]
     progress: float = 0.3  # [m]
     near: float = 0.1  # [m]
     heading: float = math.radians(15.0)  # [rad]
+    unmapped: bool = False
+    map_margin: float = 0.1  # [m]
 
     def __post_init__(self) -> None:
         _check_nonneg(self.after, "replan_after", unit="")
@@ -287,6 +292,8 @@ class AgentConfig:
             remembered hits; see :class:`sim.agents.behaviours.Replan`.
         replan_progress: Getting this much nearer [m] (path distance to the goal) counts as progress.
         replan_near: Hits within robot radius plus this [m] of the path ahead block it.
+        replan_unmapped: Only hits the map does not hold block it (a door frame's hits do not: the same map
+            gives the same path; with them, ``replan_after = 3`` cost rooms 5 and 3 of 20 worlds).
 
     Turn on the spot (:class:`SharpTurnConfig`, behaviour ``turn_on_spot``):
         sharp_turn: Turn on the spot when the point the DWA aims at lies more than this angle [rad] off the
@@ -410,6 +417,7 @@ class AgentConfig:
     replan_after: float = limited(0.0, 0, 3600, "s", WHY_TIME)  # [s]
     replan_progress: float = limited(0.3, 0, 100, "m", WHY_DISTANCE)  # [m]
     replan_near: float = limited(0.1, 0, 100, "m", WHY_DISTANCE)  # [m]
+    replan_unmapped: bool = False
     predict_s: float = limited(0.0, 0, 10, "s", WHY_PREDICT)  # [s]
     sharp_turn: float = limited(0.0, 0, math.pi, "rad", WHY_ANGLE)  # [rad]
     sharp_turn_exit: float = limited(math.radians(5.0), 0, math.pi, "rad", WHY_ANGLE, open_lo=True)  # [rad]
@@ -517,7 +525,8 @@ class AgentConfig:
     @property
     def replan_config(self) -> ReplanConfig:
         """The re-plan's group (``replan_*``, and ``recovery_heading`` for the turn to the new path)."""
-        return ReplanConfig(self.replan_after, self.replan_progress, self.replan_near, self.recovery_heading)
+        return ReplanConfig(self.replan_after, self.replan_progress, self.replan_near, self.recovery_heading,
+                            self.replan_unmapped, self.predict_map_margin)  # fmt: skip
 
     @property
     def recovery_config(self) -> RecoveryConfig:
