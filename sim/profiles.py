@@ -66,10 +66,12 @@ Profiles (:data:`PROFILES`):
   * ``memory_blind`` 0.1 beyond the sensor's minimum range (``memory_blind_sensor``): the 0.1 m is the old
     rule's (0.6 m = the Kinect's 0.5 m + 0.1 m), so the static maps keep exactly what they kept; the moving
     scenes' laser ring (0.15 m) keeps 0.25 m instead of 0.6 m (DynaBARN at time scale 0.7: 0.40 -> 0.50).
-  * ``replan_after`` 3 s with ``replan_unmapped``: the 3 s was ``corridor_blocked``'s scenario parameter (a
-    behaviour a scenario may not choose); alone in qbot it cost rooms 5 and 3 of 20 worlds (re-plans started by
-    door frames' hits, on the same map); counting only hits the map does not hold, rooms, BARN, the heading
-    sweep, the faults and the moving scenes are as without it (issue 14's closing note).
+  * not in it: the re-plan (``agent.replan_after``), which ``corridor_blocked`` turns on as a scenario
+    parameter. In qbot (3 s) it cost rooms 5 and 3 of 20 worlds (re-plans started by door frames' hits, on the
+    same map); with ``agent.replan_unmapped`` (only hits the map does not hold count) rooms 20/20 both planners,
+    BARN seeds 0 and 1 50/50 with the same times, faults 20/20 and crossing / overtaking 0 collisions, but one
+    corridor head-on run of 90 ended stuck (0.35 m/s, start delay 5 s: a person standing in the corridor is
+    such a hit too), so it stays off (issue 14's closing note).
 - ``paper``: the paper's IDWA as published (with the QBot's turn-rate limit of
   :data:`sim.agents.config.QBOT_DWA`): no overrides. Tables 1-6 use it.
 - ``barn``: what ``sim.scenarios.BARN_PARAMS`` held for the robot (wider plan margin, the turn on the spot).
@@ -242,10 +244,6 @@ _QBOT = Profile(
         # 0.3 m from the waiting robot stayed in its memory for ever (DynaBARN at time scale 0.7)
         "agent.memory_blind": 0.1,
         "agent.memory_blind_sensor": True,
-        # re-plan when no progress for 3 s and hits the map does not hold lie on the path ahead (an obstacle
-        # the map lacks: corridor_blocked); hits on the map's own obstacles (door frames) never start one
-        "agent.replan_after": 3.0,
-        "agent.replan_unmapped": True,
     },
 )
 
