@@ -241,18 +241,11 @@ def state_xy(state: RobotState) -> np.ndarray:
 
 
 def _numpy_normalise(raw: np.ndarray, mask: np.ndarray, mode: str) -> np.ndarray:
-    """``critics.normalise`` as it was written in numpy."""
+    """``critics.normalise`` as it was written in numpy (its numpy path, which runs without numba)."""
+    from iaco_dwa.dwa.critics import _normalise_numpy
+
     out = np.zeros_like(raw)
-    if not mask.any():
-        return out
-    r = raw[:, mask]
-    if mode == "sum":
-        s = r.sum(axis=1, keepdims=True)
-        out[:, mask] = np.divide(r, s, out=np.zeros_like(r), where=s > 0)
-    else:
-        lo, hi = r.min(axis=1, keepdims=True), r.max(axis=1, keepdims=True)
-        out[:, mask] = np.divide(r - lo, hi - lo, out=np.zeros_like(r), where=hi > lo)
-    return out
+    return out if not mask.any() else _normalise_numpy(raw, mask, mode, out)
 
 
 @pytest.mark.parametrize("mode", ["sum", "minmax"])

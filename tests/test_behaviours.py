@@ -145,14 +145,14 @@ def test_the_summary_counts_the_behaviours_and_the_log_names_them(tmp_path: Path
 
 
 def test_replan_counts_only_hits_the_map_does_not_hold() -> None:
-    from sim.agents.behaviours import _on_map
+    from sim.agents.perception import mapped_occupancy, on_map
 
     occ = np.zeros((20, 20), dtype=bool)
     occ[:, 10] = True  # a wall at x = 1.0-1.1 m on a 0.1 m grid
     grid = GridMap(occ, 0.1)
     # on the wall's face, 5 cm off it, on the free floor, off the grid
     pts = np.array([[0.99, 0.5], [0.95, 0.5], [0.5, 0.5], [5.0, 5.0]])
-    assert _on_map(grid, pts, 0.1).tolist() == [True, True, False, True]
+    assert on_map(grid, mapped_occupancy(grid, 0.1), pts).tolist() == [True, True, False, True]
     # the same hits, once in the re-plan's config: a door frame's hits never start a re-plan on the same map
     assert AgentConfig(replan_after=3.0, replan_unmapped=True).replan_config.unmapped
     assert not AgentConfig(replan_after=3.0).replan_config.unmapped

@@ -91,6 +91,11 @@ def normalise(raw: np.ndarray, mask: np.ndarray, mode: str) -> np.ndarray:
         # the same numbers by one compiled loop (iaco_dwa._kernels.normalise: numpy's order of the sums)
         kernel_normalise(raw, np.ascontiguousarray(mask, dtype=bool), mode == "sum", out)
         return out
+    return _normalise_numpy(raw, mask, mode, out)
+
+
+def _normalise_numpy(raw: np.ndarray, mask: np.ndarray, mode: str, out: np.ndarray) -> np.ndarray:
+    """:func:`normalise` in numpy (without numba, and for one row): ``out`` (zeros) filled and returned."""
     r = raw[:, mask]
     if mode == "sum":
         s = r.sum(axis=1, keepdims=True)

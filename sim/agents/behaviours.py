@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
@@ -31,6 +31,8 @@ from iaco_dwa.hybrid import SubgoalTracker
 from iaco_dwa.plan import PlanResult
 from sim.agents.config import AgentConfig, OcclusionConfig, RecoveryConfig, ReplanConfig, SharpTurnConfig
 from sim.agents.observation import Observation
+from sim.agents.occlusion import MoversSeen
+from sim.agents.perception import mapped_occupancy, on_map
 from sim.agents.planning import near_polyline, route_waypoints
 
 __all__ = [
@@ -152,12 +154,15 @@ class OcclusionSlowdown:
     robot_radius: float
     dwa: DWAParams
     name: str = "slow_for_occlusion"
+    movers: MoversSeen = field(default_factory=MoversSeen)  # with ``movers_seen``: has anything walked yet
 
     @classmethod
     def from_config(cls, cfg: AgentConfig) -> OcclusionSlowdown:
         return cls(cfg.occlusion_config, cfg.robot_radius, cfg.dwa)
 
-    def cap(self, obs: Observation, mover_hits: np.ndarray | None = None) -> float:
+    def cap(
+        self, obs: Observation, mover_hits: np.ndarray | None = None, moving: MovingPoints | None = None
+    ) -> float:
         """Speed limit [m/s] for this tick from the occlusions of the scan (``agent.occlusion_reaction``).
 
         An occlusion is a pair of adjacent rays (bearings within 0.1 rad) whose ranges differ by more than
@@ -168,9 +173,13 @@ class OcclusionSlowdown:
         stop short of it after the reaction time ``t_r``: ``v t_r + v^2 / (2 a) <= x - r`` (``a`` =
         ``dwa.accel_v``). Returns the smallest such speed, at least ``occlusion_floor`` (``inf``: no threat).
         With ``occlusion_by_movers`` off, occlusions whose nearer hit belongs to a moving cluster
-        (``mover_hits``, ``(N,)`` bool over the scan's hits) do not count.
+        (``mover_hits``, ``(N,)`` bool over the scan's hits) do not count. With ``movers_seen`` there is no
+        limit until this tick's tracked hits (``moving``) or earlier ones held something walking
+        (:class:`sim.agents.occlusion.MoversSeen`).
         """
         cfg = self.config
+        if cfg.movers_seen and not self.movers.update(moving):
+            return math.inf
         if cfg.reaction <= 0:
             return math.inf
         x, y, yaw = obs.pose
@@ -346,7 +355,7 @@ class Replan:
         ahead = np.vstack([xy, tracker.subgoals[tracker.index :]])
         near = near_polyline(points, ahead, self.robot_radius + cfg.near)
         if cfg.unmapped and near.any():
-            near &= ~_on_map(route.grid, points, cfg.map_margin)
+            near &= ~on_map(route.grid, mapped_occupancy(route.grid, cfg.map_margin), points)
         if not near.any():
             return None
         cells = route.grid.world_to_cell(points[near]).reshape(-1, 2)
@@ -371,15 +380,3 @@ class Replan:
         err = tick.subgoal_error
         self.turn_to_path = self.turn_to_path and abs(err) > self.config.heading
         return Command(0.0, _turn_rate(err, self.w_max), self.name) if self.turn_to_path else None
-
-
-def _on_map(grid: GridMap, points: np.ndarray, margin: float) -> np.ndarray:
-    """``(K,)`` bool: which world points ``(K, 2)`` lie off the grid or within ``margin`` (at least half a cell:
-    a wall's face hits fall into the free cell beside it) of its obstacles."""
-    mapped = grid.inflate(max(margin, 0.5 * grid.resolution + 1e-9)).occupancy
-    cells = grid.world_to_cell(points).reshape(-1, 2)
-    h, w = mapped.shape
-    inside = (cells[:, 0] >= 0) & (cells[:, 0] < h) & (cells[:, 1] >= 0) & (cells[:, 1] < w)
-    on = np.ones(len(points), dtype=bool)
-    on[inside] = mapped[cells[inside, 0], cells[inside, 1]]
-    return on

@@ -24,7 +24,6 @@ from sim.agents.behaviours import (
 )
 from sim.agents.config import AgentConfig
 from sim.agents.observation import Action, Observation
-from sim.agents.occlusion import MoversSeen
 from sim.agents.passing import KeepSide
 from sim.agents.perception import Perception
 from sim.agents.planning import plan_global, route_waypoints
@@ -76,7 +75,6 @@ class IdwaAgent:
         free = lambda p, q: grid.line_of_sight(p, q, clearance=cfg.robot_radius)  # noqa: E731
         self._passing = KeepSide(cfg.passing_config, free, goal=self._goal)
         self._occlusion = OcclusionSlowdown.from_config(cfg)
-        self._movers = MoversSeen()
         planner = None if algo is None else (lambda g, xy: plan_global(algo, g, xy, self._goal, cfg, rng))
         self._replan = Replan(cfg.replan_config, cfg.robot_radius, planner, self._goal, cfg.dwa.w_max)
         self._overrides: tuple[Behaviour, ...] = (
@@ -108,11 +106,7 @@ class IdwaAgent:
         if percept is not None:
             aim = self._passing.aim(obs.t, state, aim, percept.moving)
         tick = Tick(obs.t, state, aim, upd.subgoal, None if percept is None else percept.moving)
-        v_cap = math.inf
-        if percept is not None and (
-            not self._occlusion.config.movers_seen or self._movers.update(percept.moving)
-        ):
-            v_cap = self._occlusion.cap(obs, percept.mover_hits)
+        v_cap = math.inf if percept is None else self._occlusion.cap(obs, percept.mover_hits, percept.moving)
         obstacles = self._truth if percept is None else percept.obstacles
         assert obstacles is not None
         keep = self.log_candidates and self.cfg.max_candidates_logged > 0

@@ -166,15 +166,10 @@ class KeepSide:
         # the whole person: the still hits ahead within a person's width of those in the way
         near = still & (along > 0.0)
         d = np.hypot(*(pts[near][:, None, :] - pts[in_way][None, :, :]).transpose(2, 0, 1)).min(axis=1)
-        lateral = across[near][d <= self.config.extent]
-        lanes = {-1: float(lateral.min()) - half, 1: float(lateral.max()) + half}
         ahead = float(along[in_way].min())
-        if self.side == 0:
-            self.side = self._choose(r, e, n, ahead, lanes)
-        if self.side == 0:
+        offset = self._offset(r, e, n, across[near][d <= self.config.extent], ahead, half)
+        if offset is None:
             return None
-        offset = lanes[self.side]
-        offset = min(offset, 0.0) if self.side < 0 else max(offset, 0.0)
         go = min(max(self.config.reach, ahead), aim_along)
         person = np.flatnonzero(near)[d <= self.config.extent]
         # their berth, centre to hit: MovingPoints.berth beyond the body and the point's radius
@@ -194,8 +189,8 @@ class KeepSide:
         self, r: np.ndarray, e: np.ndarray, moving: MovingPoints | None
     ) -> tuple[np.ndarray, np.ndarray, float, float] | None:
         """``(e, n, ahead, offset)``: the way's direction, its left normal, how far ahead [m] the nearest
-        head-on hit is and the lateral offset [m] of the lane from the robot (0 where the robot already clears it); None when no walker comes head-on (the side is
-        then released)."""
+        head-on hit is and the lateral offset [m] of the lane from the robot (0 where the robot already clears
+        it); None when no walker comes head-on (the side is then released)."""
         if moving is None or not len(moving.points):
             return None
         pts, vel = np.asarray(moving.points, dtype=float), np.asarray(moving.velocities, dtype=float)
@@ -211,18 +206,24 @@ class KeepSide:
         # across the way as they are now: their drift until the meeting is left to the DWA's check (each hit's
         # velocity is the tracker's estimate, and its sideways part over a long time to meet swung the lane by
         # metres from one scan to the next)
-        lateral = across[mine]
         half = self.config.robot_radius + self.config.gap + float(moving.radius)
-        lanes = {-1: float(lateral.min()) - half, 1: float(lateral.max()) + half}
         ahead = float(along[mine].min())
+        offset = self._offset(r, e, n, across[mine], ahead, half)
+        return None if offset is None else (e, n, ahead, offset)
+
+    def _offset(
+        self, r: np.ndarray, e: np.ndarray, n: np.ndarray, lateral: np.ndarray, ahead: float, half: float
+    ) -> float | None:
+        """The lane's lateral offset [m] from the robot beside the hits at ``lateral`` (across the way, the
+        nearest ``ahead`` [m] along it), ``half`` [m] beyond the outermost on the side kept (chosen now if none
+        is kept yet); None when no side is free."""
+        lanes = {-1: float(lateral.min()) - half, 1: float(lateral.max()) + half}
         if self.side == 0:
             self.side = self._choose(r, e, n, ahead, lanes)
         if self.side == 0:
             return None
-        offset = lanes[self.side]
-        # already beyond the lane: keep straight on (never pull the robot back towards the walker)
-        offset = min(offset, 0.0) if self.side < 0 else max(offset, 0.0)
-        return e, n, ahead, offset
+        # already beyond the lane: keep straight on (never pull the robot back towards them)
+        return min(lanes[self.side], 0.0) if self.side < 0 else max(lanes[self.side], 0.0)
 
     def _choose(
         self, r: np.ndarray, e: np.ndarray, n: np.ndarray, ahead: float, lanes: dict[int, float]

@@ -58,9 +58,7 @@ class Perception:
             from sim.moving import MotionPredictor
 
             self._predictor = MotionPredictor(horizon=self.config.horizon, max_extent=self.config.extent)
-            # at least the cells beside a mapped obstacle: the scan's hits on its face fall into them (on the
-            # 1 m grids of classic20 and table5 a 0.1 m margin marks none, and the walls' faces were tracked)
-            self._mapped = grid.inflate(max(self.config.map_margin, 0.5 * grid.resolution + 1e-9)).occupancy
+            self._mapped = mapped_occupancy(grid, self.config.map_margin)
         self._memory = ObstacleMemory(keep_s=cfg.memory_s, blind=cfg.memory_blind_radius)
         self._confirm = (
             None if cfg.confirm_k <= 1 else HitConfirmation(cfg.confirm_k, cfg.confirm_n, cfg.confirm_cell)
@@ -136,12 +134,7 @@ class Perception:
 
     def _on_map(self, pts: np.ndarray) -> np.ndarray:
         """``(N,)`` bool: which world points lie off the map or within ``predict_map_margin`` of its obstacles."""
-        cells = self._grid.world_to_cell(pts).reshape(-1, 2)
-        h, w = self._mapped.shape
-        inside = (cells[:, 0] >= 0) & (cells[:, 0] < h) & (cells[:, 1] >= 0) & (cells[:, 1] < w)
-        out = np.ones(len(cells), dtype=bool)
-        out[inside] = self._mapped[cells[inside, 0], cells[inside, 1]]
-        return out
+        return on_map(self._grid, self._mapped, pts)
 
     def _stop_at_map(self, hits: np.ndarray, vel: np.ndarray) -> np.ndarray:
         """``(K,)`` time [s] at which each moving hit's straight path first meets the map's obstacles (within
@@ -154,3 +147,21 @@ class Perception:
         path = hits[:, None, :] + vel[:, None, :] * times[None, :, None]  # (K, T+1, 2)
         blocked = self._on_map(path.reshape(-1, 2)).reshape(len(hits), -1)
         return np.where(blocked.any(axis=1), times[np.argmax(blocked, axis=1)], math.inf)
+
+
+def mapped_occupancy(grid: GridMap, margin: float) -> np.ndarray:
+    """The cells within ``margin`` [m] of the grid's obstacles, and at least the cells beside them (the scan's hits
+    on an obstacle's face fall into those: on the 1 m grids of classic20 and table5 a 0.1 m margin marked none,
+    and the walls' faces were tracked as movers)."""
+    return grid.inflate(max(margin, 0.5 * grid.resolution + 1e-9)).occupancy
+
+
+def on_map(grid: GridMap, mapped: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """``(N,)`` bool: which world points ``(N, 2)`` lie off the grid or in a cell of ``mapped``
+    (:func:`mapped_occupancy`)."""
+    cells = grid.world_to_cell(pts).reshape(-1, 2)
+    h, w = mapped.shape
+    inside = (cells[:, 0] >= 0) & (cells[:, 0] < h) & (cells[:, 1] >= 0) & (cells[:, 1] < w)
+    out = np.ones(len(cells), dtype=bool)
+    out[inside] = mapped[cells[inside, 0], cells[inside, 1]]
+    return out
