@@ -291,7 +291,10 @@ def scan_hits(scan: Scan, ring: RangeRingParams) -> np.ndarray:
     a = np.asarray(scan.angles, dtype=float)
     with np.errstate(invalid="ignore"):
         ok = np.isfinite(r) & (r >= ring.min_range) & (r <= ring.max_range)
-    return np.column_stack([r[ok] * np.cos(a[ok]), r[ok] * np.sin(a[ok]), np.zeros(int(ok.sum()))])
+    r, a = r[ok], a[ok]
+    out = np.zeros((len(r), 3))
+    out[:, 0], out[:, 1] = r * np.cos(a), r * np.sin(a)
+    return out
 
 
 def metadata(

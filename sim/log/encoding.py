@@ -23,6 +23,7 @@ from foxglove_schemas_protobuf.SceneEntity_pb2 import SceneEntity
 from google.protobuf.timestamp_pb2 import Timestamp
 
 from sim.log.common import _LINE_Z, WORLD_FRAME
+from sim.log.wire import stamp_field
 
 
 def _stamp(ns: int) -> Timestamp:
@@ -83,6 +84,30 @@ def _line_header(rgba: Sequence[float], thickness: float) -> bytes:
     return line.SerializeToString()
 
 
+_ROWS: dict[
+    tuple[int, int, bytes], np.ndarray
+] = {}  # structured arrays of _strips_bytes, their constants set
+_ROWS_KEPT = 16
+
+
+def _strip_rows(k: int, n: int, header: bytes) -> np.ndarray:
+    """The structured array for ``k`` line strips of ``n`` points with ``header``: everything but x and y set
+    (made once a shape and reused: a tick's candidates mostly have the shape of the last tick's)."""
+    rows = _ROWS.get((k, n, header))
+    if rows is not None:
+        return rows
+    prefix = _varint((_LINES_FIELD << 3) | 2) + _varint(len(header) + n * _POINT.itemsize) + header
+    rows = np.empty(k, dtype=np.dtype([("pre", f"V{len(prefix)}"), ("pts", _POINT, (n,))]))
+    rows["pre"] = np.frombuffer(prefix, dtype=f"V{len(prefix)}")[0]
+    pts = rows["pts"]
+    pts["tag"], pts["len"], pts["tx"], pts["ty"], pts["tz"] = (_POINTS_FIELD << 3) | 2, 27, 0x09, 0x11, 0x19
+    pts["z"] = _LINE_Z
+    if len(_ROWS) >= _ROWS_KEPT:
+        _ROWS.clear()
+    _ROWS[(k, n, header)] = rows
+    return rows
+
+
 def _strips_bytes(strips: np.ndarray, header: bytes) -> bytes:
     """Encoded ``SceneEntity.lines`` fields, one line strip per row of ``strips`` (K, T, 2) [m], all alike.
 
@@ -90,18 +115,20 @@ def _strips_bytes(strips: np.ndarray, header: bytes) -> bytes:
     and the whole batch is one numpy structured array.
     """
     k, n = strips.shape[:2]
-    prefix = _varint((_LINES_FIELD << 3) | 2) + _varint(len(header) + n * _POINT.itemsize) + header
-    rows = np.empty(k, dtype=np.dtype([("pre", f"V{len(prefix)}"), ("pts", _POINT, (n,))]))
-    rows["pre"] = np.frombuffer(prefix, dtype=f"V{len(prefix)}")[0]
-    pts = rows["pts"]
-    pts["tag"], pts["len"], pts["tx"], pts["ty"], pts["tz"] = (_POINTS_FIELD << 3) | 2, 27, 0x09, 0x11, 0x19
-    pts["x"], pts["y"], pts["z"] = strips[..., 0], strips[..., 1], _LINE_Z
-    return rows.tobytes()
+    pts = _strip_rows(k, n, header)["pts"]
+    pts["x"], pts["y"] = strips[..., 0], strips[..., 1]
+    return _ROWS[(k, n, header)].tobytes()
+
+
+_ENTITY_HEADS: dict[str, bytes] = {}  # SceneEntity's frame_id and id fields, by id
 
 
 def _entity_bytes(ns: int, entity_id: str, strips: Sequence[np.ndarray] | np.ndarray, header: bytes) -> bytes:
     """An encoded SceneEntity in ``world`` holding one line strip per (N, 2) array, all drawn alike."""
-    entity = SceneEntity(timestamp=_stamp(ns), frame_id=WORLD_FRAME, id=entity_id).SerializeToString()
+    head = _ENTITY_HEADS.get(entity_id)
+    if head is None:
+        head = _ENTITY_HEADS[entity_id] = SceneEntity(frame_id=WORLD_FRAME, id=entity_id).SerializeToString()
+    entity = stamp_field(ns) + head
     if isinstance(strips, np.ndarray):
         return entity + _strips_bytes(strips, header)
     return entity + b"".join(_field(_LINES_FIELD, header + _points_bytes(xy)) for xy in strips)

@@ -4,6 +4,7 @@ messages in :mod:`sim.log.scene`)."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 import os
@@ -18,10 +19,10 @@ import numpy as np
 from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
 from foxglove_schemas_protobuf.LaserScan_pb2 import LaserScan
 from foxglove_schemas_protobuf.Log_pb2 import Log
+from foxglove_schemas_protobuf.PointCloud_pb2 import PointCloud
 from foxglove_schemas_protobuf.PoseInFrame_pb2 import PoseInFrame
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from mcap.writer import CompressionType
-from mcap.writer import Writer as McapWriter
 from mcap_protobuf.schema import build_file_descriptor_set
 
 from iaco_dwa.grid import GridMap
@@ -37,6 +38,16 @@ from sim.log.scene import (
     static_transform,
     subgoals_update,
 )
+from sim.log.wire import (
+    FastMcapWriter,
+    frame_transform,
+    json_object,
+    laser_scan,
+    length_field,
+    pose_in_frame,
+    stamped,
+)
+from sim.log.wire import point_cloud as point_cloud_bytes
 
 __all__ = ["EpisodeLog", "episode_metadata", "partial_log_path"]
 
@@ -91,6 +102,20 @@ def _candidates(candidates: Any) -> np.ndarray | list[np.ndarray]:
     return strips
 
 
+def _unstamped(message: Any) -> Any:
+    """``message`` without its timestamp (field 1), for :func:`sim.log.wire.stamped`."""
+    message.ClearField("timestamp")
+    return message
+
+
+def _scan_head() -> LaserScan:
+    """The unchanging fields of ``/scan``: the ``laser`` frame and the identity pose."""
+    msg = LaserScan(frame_id=LASER_FRAME)
+    msg.pose.orientation.w = 1.0
+    return msg
+
+
+@functools.cache
 def _versions() -> dict[str, str]:
     out = {"version.python": sys.version.split()[0]}
     for pkg in ("iaco-dwa", "numpy", "mujoco", "dm-control", "mcap", "foxglove-schemas-protobuf"):
@@ -233,7 +258,7 @@ class EpisodeLog:
             raise LogError(f"compression must be one of {', '.join(_COMPRESSION)}, got {compression!r}")
         self.flush_every_s = float(flush_every_s)
         self._stream, self.partial = _open_partial(self.file)
-        self._writer = McapWriter(cast(IO[bytes], self._stream), compression=_COMPRESSION[compression])
+        self._writer = FastMcapWriter(cast(IO[bytes], self._stream), compression=_COMPRESSION[compression])
         self._writer.start(profile="", library="iaco-dwa sim.log")
         self._writer.add_metadata("episode", {**dict(metadata), **_versions()})
         self._channels: dict[str, int] = {}
@@ -242,6 +267,7 @@ class EpisodeLog:
         self._path_header = _line_header((0.1, 0.4, 1.0, 1.0), 0.05)
         self._candidate_header = _line_header((0.6, 0.6, 0.6, 0.6), 0.01)
         self._chosen_header = _line_header((0.0, 0.8, 0.2, 1.0), 0.04)
+        self._heads: dict[Any, bytes] = {}  # the parts of the per-tick messages that do not change
         self._last_flush_ns = 0
         self._closed = False
         self.messages_written = 0
@@ -292,7 +318,23 @@ class EpisodeLog:
         self._write(topic, ns, message.SerializeToString(), self._channel(topic, message))
 
     def _json(self, topic: str, ns: int, obj: dict[str, Any], schema: dict[str, Any]) -> None:
-        self._write(topic, ns, json.dumps(obj).encode(), self._channel(topic, json_schema=schema))
+        cid = self._channels.get(topic)
+        self._write(
+            topic, ns, json_object(obj), self._channel(topic, json_schema=schema) if cid is None else cid
+        )
+
+    def _bytes(self, topic: str, ns: int, data: bytes, message_type: Any) -> None:
+        """Write a message encoded by hand (:mod:`sim.log.wire`) of the protobuf class ``message_type``."""
+        cid = self._channels.get(topic)
+        self._write(topic, ns, data, self._channel(topic, message_type()) if cid is None else cid)
+
+    def _head(self, key: Any, build: Any) -> bytes:
+        """The bytes of a message's unchanging part (``build()``, a protobuf object or bytes), made once."""
+        head = self._heads.get(key)
+        if head is None:
+            made = build()
+            head = self._heads[key] = made if isinstance(made, bytes) else made.SerializeToString()
+        return head
 
     def _tick(self, ns: int) -> None:
         """Flush the open chunk once ``flush_every_s`` of simulated time has passed since the last flush.
@@ -320,14 +362,12 @@ class EpisodeLog:
         self._tick(ns)
         x, y, yaw = float(x), float(y), float(yaw)
         qz, qw = math.sin(yaw / 2.0), math.cos(yaw / 2.0)
-        p = PoseInFrame(timestamp=_stamp(ns), frame_id=WORLD_FRAME)
-        p.pose.position.x, p.pose.position.y = x, y
-        p.pose.orientation.z, p.pose.orientation.w = qz, qw
-        self._proto("/robot/pose", ns, p)
-        tf = FrameTransform(timestamp=_stamp(ns), parent_frame_id=WORLD_FRAME, child_frame_id=BASE_FRAME)
-        tf.translation.x, tf.translation.y = x, y
-        tf.rotation.z, tf.rotation.w = qz, qw
-        self._proto("/tf", ns, tf)
+        head = self._head("pose", lambda: PoseInFrame(frame_id=WORLD_FRAME))
+        self._bytes("/robot/pose", ns, pose_in_frame(ns, head, x, y, qz, qw), PoseInFrame)
+        head = self._head(
+            "tf", lambda: FrameTransform(parent_frame_id=WORLD_FRAME, child_frame_id=BASE_FRAME)
+        )
+        self._bytes("/tf", ns, frame_transform(ns, head, x, y, qz, qw), FrameTransform)
         self._json("/robot/velocity", ns, {"v": float(v), "w": float(w)}, _VELOCITY_SCHEMA)
 
     def scan(self, t: float, angles: Any, ranges: Any, range_min: float, range_max: float) -> None:
@@ -346,26 +386,21 @@ class EpisodeLog:
         r = np.asarray(ranges, dtype=float).ravel()
         if a.shape != r.shape or a.size < 2:
             raise LogError(f"scan: need at least 2 angles and as many ranges, got {a.size} and {r.size}")
-        step = np.diff(a)
-        if float(np.ptp(step)) > 1e-6 * abs(float(step[0])) + 1e-9:
-            raise LogError(
-                "scan: beam angles must be equally spaced (foxglove.LaserScan stores only the ends)"
-            )
+        if a.tobytes() != self._heads.get("angles"):  # checked once for the ring's bearings
+            step = np.diff(a)
+            if float(np.ptp(step)) > 1e-6 * abs(float(step[0])) + 1e-9:
+                raise LogError(
+                    "scan: beam angles must be equally spaced (foxglove.LaserScan stores only the ends)"
+                )
+            self._heads["angles"] = a.tobytes()
         with np.errstate(invalid="ignore"):
             r = np.where((r < 0) | (r > range_max), np.inf, np.where(r < range_min, -np.inf, r))
         if "/scan" not in self._channels:
             self._channel_metadata.setdefault(
                 "/scan", {"range_min": repr(float(range_min)), "range_max": repr(float(range_max))}
             )
-        msg = LaserScan(
-            timestamp=_stamp(ns),
-            frame_id=LASER_FRAME,
-            start_angle=float(a[0]),
-            end_angle=float(a[-1]),
-            ranges=r.tolist(),
-        )
-        msg.pose.orientation.w = 1.0
-        self._proto("/scan", ns, msg)
+        head = self._head("scan", _scan_head)
+        self._bytes("/scan", ns, laser_scan(ns, head, float(a[0]), float(a[-1]), r), LaserScan)
 
     def grid(self, t: float, grid: GridMap) -> None:
         """The occupancy map, coloured for the 3D panel (row order and fields: :mod:`sim.log.scene`)."""
@@ -381,7 +416,7 @@ class EpisodeLog:
         self._tick(ns)
         pts = _xy(xy, topic)
         data = _field(_ENTITIES_FIELD, _entity_bytes(ns, "path", [pts], self._path_header))
-        self._write(topic, ns, data, self._channel(topic, SceneUpdate()))
+        self._bytes(topic, ns, data, SceneUpdate)
 
     def subgoals(self, t: float, xy: Any, current: int | None = None) -> None:
         """The sub-goals (key nodes of the global path) on ``/plan/subgoals``, (N, 2) [m]: spheres of 0.15 m,
@@ -412,7 +447,15 @@ class EpisodeLog:
         self._check_open()
         ns = _ns(t)
         self._tick(ns)
-        self._proto("/tf", ns, static_transform(ns, parent, child, xyz, quat_wxyz))
+        key = (
+            "frame",
+            parent,
+            child,
+            np.asarray(xyz, dtype=float).tobytes(),
+            np.asarray(quat_wxyz, float).tobytes(),
+        )
+        head = self._head(key, lambda: _unstamped(static_transform(0, parent, child, xyz, quat_wxyz)))
+        self._bytes("/tf", ns, stamped(ns, head), FrameTransform)
 
     def points(self, t: float, topic: str, frame: str, xyz: Any) -> None:
         """Points ``(N, 2)`` or ``(N, 3)`` [m] in ``frame`` as a foxglove.PointCloud on ``topic``."""
@@ -420,9 +463,11 @@ class EpisodeLog:
         ns = _ns(t)
         self._tick(ns)
         a = np.asarray(xyz, dtype=float).reshape(len(xyz), -1) if len(xyz) else np.zeros((0, 3))
-        if a.shape[1] == 2:
-            a = np.column_stack([a, np.zeros(len(a))])
-        self._proto(topic, ns, point_cloud(ns, frame, a))
+        head = self._head(("points", frame), lambda: _unstamped(point_cloud(0, frame, np.zeros((0, 3)))))
+        f4 = np.zeros((len(a), 3), dtype="<f4")  # as point_cloud's float32 (N, 3), z = 0 for (N, 2) points
+        f4[:, : a.shape[1]] = a
+        data = f4.tobytes()
+        self._bytes(topic, ns, point_cloud_bytes(ns, head, data), PointCloud)
 
     def movers(self, t: float, points: Any, velocities: Any, horizon: float) -> None:
         """Tracked moving obstacle points (N, 2) [m], their velocities (N, 2) [m/s] and predicted paths over
@@ -432,7 +477,13 @@ class EpisodeLog:
         self._tick(ns)
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         vel = np.asarray(velocities, dtype=float).reshape(-1, 2)
-        self._proto("/dwa/movers", ns, movers_update(ns, pts, vel, float(horizon)))
+        if len(pts):
+            self._proto("/dwa/movers", ns, movers_update(ns, pts, vel, float(horizon)))
+            return
+        head = self._head(
+            "movers", lambda: _unstamped(movers_update(0, pts, vel, 0.0).entities[0])
+        )  # none tracked
+        self._bytes("/dwa/movers", ns, length_field(b"\x12", stamped(ns, head)), SceneUpdate)
 
     def trajectories(self, t: float, chosen: Any, candidates: Any) -> None:
         """The DWA's candidate trajectories and the chosen one, in the world frame.
@@ -449,7 +500,7 @@ class EpisodeLog:
         best = _xy(chosen, "/dwa/trajectories chosen")
         data = _field(_ENTITIES_FIELD, _entity_bytes(ns, "candidates", strips, self._candidate_header))
         data += _field(_ENTITIES_FIELD, _entity_bytes(ns, "chosen", [best], self._chosen_header))
-        self._write("/dwa/trajectories", ns, data, self._channel("/dwa/trajectories", SceneUpdate()))
+        self._bytes("/dwa/trajectories", ns, data, SceneUpdate)
 
     def weights(self, t: float, alpha: float, beta: float, gamma: float, **extra: float) -> None:
         """The fuzzy DWA weights of eq (9) (heading alpha, clearance beta, velocity gamma) and extra numbers."""
