@@ -156,12 +156,13 @@ class WheelPID:
         """
         if not (math.isfinite(v) and math.isfinite(w)):
             raise ParameterError(f"WheelPID.set_target: (v, w) must be finite, got ({v!r}, {w!r})")
-        wheels = np.array(diff_drive_inverse(v, w, self.params))
-        peak = float(np.max(np.abs(wheels)))
+        left, right = diff_drive_inverse(v, w, self.params)  # plain floats: once a tick, numpy costs more
+        peak = max(abs(left), abs(right))
         lim = self.params.max_wheel_speed
         if peak > lim:
-            wheels *= lim / peak
-        self.target = wheels
+            scale = lim / peak
+            left, right = left * scale, right * scale
+        self._target_list = [float(left), float(right)]
 
     def update(self, model: Any, data: Any) -> np.ndarray:
         """One PID step (call once per physics step, before ``mj_step``): write and return the torques.

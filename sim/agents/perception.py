@@ -11,6 +11,8 @@ from typing import Any
 
 import numpy as np
 
+from iaco_dwa._kernels import HAVE_NUMBA
+from iaco_dwa._map_kernels import on_map as compiled_on_map
 from iaco_dwa.dwa import DWAParams, MovingPoints, Obstacles
 from iaco_dwa.grid import GridMap
 from sim.agents.config import AgentConfig, PredictionConfig
@@ -87,11 +89,18 @@ class Perception:
         off = ~self._on_map(pts)
         from sim.moving import occluded_ends
 
-        occl = occluded_ends(pts, (x, y))[off] if self.config.occlusion else None
+        occl = None
+        if self.config.occlusion:  # (the occlusion of no hit off the map is no work)
+            occl = occluded_ends(pts, (x, y))[off] if off.any() else np.zeros((0, 2), dtype=bool)
         hits, vel, is_moving = self._predictor.moving_points(t, pts[off], occl)
         keep = np.ones(len(pts), dtype=bool)
         keep[np.flatnonzero(off)[is_moving]] = False
         remembered = self._memory.update(t, self._confirmed(pts[keep]), (x, y))
+        still = pts[off][self._predictor.standing] if self.config.standing_berth > 0 else np.zeros((0, 2))
+        if not len(hits) and not len(still):  # nothing moves and nobody stands off the map
+            none = np.zeros(0, dtype=bool)
+            moving = self._moving_points(hits, vel, np.zeros(0), none, none, still)  # the one empty set
+            return Percept(Obstacles.from_points(remembered), remembered, moving, ~keep)
         stop = self._stop_at_map(hits, vel)
         # at a wall a walker stops or turns back: check the candidates against both
         # (a point that meets no wall within the horizon needs no turning-back copy: it is the same)
@@ -101,9 +110,8 @@ class Perception:
         way = math.atan2(subgoal[1] - y, subgoal[0] - x)
         along = vel @ np.array([math.cos(way), math.sin(way)])
         not_head_on = along > -math.cos(math.radians(45.0)) * np.hypot(vel[:, 0], vel[:, 1])
-        # the parts: the hits as tracked, their turning-back copies at a wall, and (with a standing berth) the
-        # still clusters off the map: whoever stands there may start to walk, keep a berth from them
-        still = pts[off][self._predictor.standing] if self.config.standing_berth > 0 else np.zeros((0, 2))
+        # the parts: the hits as tracked, their turning-back copies at a wall, and (with a standing berth, ``still``)
+        # the still clusters off the map: whoever stands there may start to walk, keep a berth from them
         moving = self._moving_points(hits, vel, stop, wall, not_head_on, still)
         return Percept(Obstacles.from_points(remembered), remembered, moving, ~keep)
 
@@ -159,6 +167,17 @@ def mapped_occupancy(grid: GridMap, margin: float) -> np.ndarray:
 def on_map(grid: GridMap, mapped: np.ndarray, pts: np.ndarray) -> np.ndarray:
     """``(N,)`` bool: which world points ``(N, 2)`` lie off the grid or in a cell of ``mapped``
     (:func:`mapped_occupancy`)."""
+    if HAVE_NUMBA and len(pts):  # the same answer by one compiled loop (iaco_dwa._map_kernels.on_map)
+        p = np.ascontiguousarray(pts, dtype=float).reshape(-1, 2)
+        hit = np.empty(len(p), dtype=bool)
+        compiled_on_map(p, float(grid.origin[0]), float(grid.origin[1]), float(grid.resolution), int(grid.height),
+                        np.ascontiguousarray(mapped, dtype=bool), hit)  # fmt: skip
+        return hit
+    return _on_map_numpy(grid, mapped, pts)
+
+
+def _on_map_numpy(grid: GridMap, mapped: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """:func:`on_map` in numpy (without numba; the compiled loop is tested against it)."""
     cells = grid.world_to_cell(pts).reshape(-1, 2)
     h, w = mapped.shape
     inside = (cells[:, 0] >= 0) & (cells[:, 0] < h) & (cells[:, 1] >= 0) & (cells[:, 1] < w)
