@@ -91,3 +91,16 @@ def test_set_target_equals_the_numpy_set_points(scale: float) -> None:
         got = pid.native_state()[0]
         want = _numpy_set_target(pid, v, w)
         assert np.array(got).tobytes() == np.array(want).tobytes()
+
+
+def test_rtf_report_says_whether_each_target_is_met() -> None:
+    from experiments.bench.bench_rtf import verdict
+
+    split = [{"part": "tick_total", "native": 1.5, "native_log": 2.0}, {"part": "agent", "native": 0.6, "native_log": 0.6},
+             {"part": "log", "native": 0.0, "native_log": 0.3}]  # fmt: skip
+    lines = verdict({"cpu": 0.61, "cpu_log": 0.42}, {"cpu": 0.72, "tick_ms": 0.55}, split)
+    assert "0.610, target 0.6: met" in lines[0] and "0.420, target 0.5: not met" in lines[1]
+    assert "0.720" in lines[2] and "above 0.6" in lines[2]
+    assert "agent takes 0.600 ms" in lines[3] and "logging 0.300 ms" in lines[3]
+    low = verdict({"cpu": 0.2, "cpu_log": 0.1}, {"cpu": 0.55, "tick_ms": 0.7}, split)
+    assert "not met" in low[0] and "below 0.6" in low[2]

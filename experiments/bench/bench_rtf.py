@@ -47,7 +47,7 @@ import numpy as np
 from experiments.io import write_text
 from experiments.tables import Column, to_markdown, to_terminal
 
-__all__ = ["callback_cost", "cli_startup", "main", "mj_step_rtf", "physics_ladder", "tick_split"]
+__all__ = ["callback_cost", "cli_startup", "main", "mj_step_rtf", "physics_ladder", "tick_split", "verdict"]
 
 SCENARIO = "carton_room"
 BLOCKS = 3  # alternating (episode, raw mj_step) blocks
@@ -426,6 +426,28 @@ def _split_rows() -> tuple[list[dict[str, object]], Any]:
     return rows, res
 
 
+def verdict(rtf: dict[str, Any], floor: dict[str, Any], split: list[dict[str, object]]) -> list[str]:
+    """What the medians say about the issue's two targets (>= 0.6 x raw ``mj_step`` without the log, >= 0.5 x
+    with it), in CPU time, and why: the floor (no planning) against the target, the agent's and the log's
+    share of a tick. Every number is this run's."""
+    part = {str(r["part"]): r for r in split}
+    tick, agent = float(part["tick_total"]["native"]), float(part["agent"]["native"])  # type: ignore[arg-type]
+    log = float(part["log"]["native_log"])  # type: ignore[arg-type]
+    out = []
+    for what, key, target in (("without the log", "cpu", 0.6), ("with the MCAP log", "cpu_log", 0.5)):
+        got = float(rtf[key])
+        out.append(f"- Episode RTF / raw mj_step {what} (CPU time): {got:.3f}, target {target}: "
+                   f"{'met' if got >= target else 'not met'}.")  # fmt: skip
+    f = float(floor["cpu"])
+    reach = "above" if f >= 0.6 else "below"
+    out.append(f"- The floor (the same episode's commands replayed by an agent that plans nothing): {f:.3f} "
+               f"({float(floor['tick_ms']):.3f} CPU ms a tick), {reach} 0.6: the best any agent could reach in this "
+               "loop; the rest of a tick is the physics, the scan and the loop.")  # fmt: skip
+    out.append(f"- Of a native tick ({tick:.3f} ms, wall) the agent takes {agent:.3f} ms and, with the log, the "
+               f"logging {log:.3f} ms (the split above): the gap between the episode and the floor is the agent's.")  # fmt: skip
+    return out
+
+
 def main(out: Path) -> None:
     capture: dict[str, Any] = {}
     # the warm-up (numba kernels, caches), and the episode's model and start state
@@ -469,6 +491,8 @@ def main(out: Path) -> None:
     print(to_terminal(split_rows, split_cols, title=title_split))
     print(to_terminal(ladder_rows, ladder_cols, title=title_ladder))
     print(to_terminal(startup, startup_cols, title=title_startup))
+    summary = verdict(rows[-1], floor[-1], split_rows)
+    print("\n".join(summary))
     text = "\n\n".join(
         [
             "# Real-time factor, per-tick split, start-up (`python -m experiments.bench rtf`)",
@@ -477,6 +501,7 @@ def main(out: Path) -> None:
             f"## {title_split}\n\n{to_markdown(split_rows, split_cols)}",
             f"## {title_ladder}\n\n{to_markdown(ladder_rows, ladder_cols)}",
             f"## {title_startup}\n\n{to_markdown(startup, startup_cols)}",
+            "## The targets\n\n" + "\n".join(summary),
         ]
     )
     write_text(out / "rtf.md", text + "\n")

@@ -66,7 +66,12 @@ def _varint(n: int) -> bytes:
 
 def _field(number: int, payload: bytes) -> bytes:
     """A length-delimited protobuf field."""
-    return _varint((number << 3) | 2) + _varint(len(payload)) + payload
+    return _field_head(number, len(payload)) + payload
+
+
+def _field_head(number: int, size: int) -> bytes:
+    """The tag and length of a length-delimited protobuf field of ``size`` bytes."""
+    return _varint((number << 3) | 2) + _varint(size)
 
 
 def _points_bytes(xy: np.ndarray) -> bytes:

@@ -27,7 +27,7 @@ from mcap_protobuf.schema import build_file_descriptor_set
 
 from iaco_dwa.grid import GridMap
 from sim.log.common import _LEVELS, BASE_FRAME, WORLD_FRAME, LogError
-from sim.log.encoding import _ENTITIES_FIELD, _entity_bytes, _field, _line_header, _stamp
+from sim.log.encoding import _ENTITIES_FIELD, _entity_bytes, _field, _field_head, _line_header, _stamp
 from sim.log.scene import (
     LASER_FRAME,
     footprint_update,
@@ -498,8 +498,11 @@ class EpisodeLog:
         self._tick(ns)
         strips = _candidates(candidates)
         best = _xy(chosen, "/dwa/trajectories chosen")
-        data = _field(_ENTITIES_FIELD, _entity_bytes(ns, "candidates", strips, self._candidate_header))
-        data += _field(_ENTITIES_FIELD, _entity_bytes(ns, "chosen", [best], self._chosen_header))
+        cand = _entity_bytes(ns, "candidates", strips, self._candidate_header)
+        chosen = _entity_bytes(ns, "chosen", [best], self._chosen_header)
+        data = b"".join(
+            (_field_head(_ENTITIES_FIELD, len(cand)), cand, _field_head(_ENTITIES_FIELD, len(chosen)), chosen)
+        )
         self._bytes("/dwa/trajectories", ns, data, SceneUpdate)
 
     def weights(self, t: float, alpha: float, beta: float, gamma: float, **extra: float) -> None:
