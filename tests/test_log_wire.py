@@ -56,9 +56,13 @@ def test_stamp_and_json_match_protobuf_and_json() -> None:
         assert stamp_field(ns) == PoseInFrame(timestamp=_stamp(ns)).SerializeToString()
         assert stamp_field(ns) == stamp_field(ns)  # the one-entry cache
     for _ in range(300):
-        keys = ["alpha", "beta", "gamma", 'q"uote', "ünï", "c", "a\\b"][: int(rng.integers(1, 8))]
+        keys = ["alpha", "beta", "gamma", 'q"uote', "ünï", "5%r", "a\\b", "c"][: int(rng.integers(1, 9))]
         obj = {k: v for k, v in zip(keys, values(rng, len(keys)), strict=True)}
         assert json_object(obj) == json.dumps(obj).encode()
+    for other in (np.float64(0.25), 3, True, None):  # not a float: json's own answer
+        assert (
+            json_object({"alpha": 0.5, "beta": other}) == json.dumps({"alpha": 0.5, "beta": other}).encode()
+        )  # type: ignore[dict-item]
 
 
 def test_pose_and_transform_match_the_protobuf_classes() -> None:

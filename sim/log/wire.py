@@ -90,18 +90,22 @@ def stamp_field(ns: int) -> bytes:
     return field
 
 
-_JSON_KEYS: dict[str, str] = {}
+_JSON_FORMATS: dict[tuple[str, ...], str] = {}  # by the keys: the object with a %r for each value
 
 
 def json_object(obj: dict[str, float]) -> bytes:
-    """``json.dumps(obj).encode()`` for a dict of str -> float (finite values as ``repr``, as json does)."""
-    parts = []
-    for k, v in obj.items():
-        key = _JSON_KEYS.get(k)
-        if key is None:
-            key = _JSON_KEYS[k] = json.dumps(k) + ": "
-        parts.append(key + (repr(v) if math.isfinite(v) else json.dumps(v)))
-    return ("{" + ", ".join(parts) + "}").encode()
+    """``json.dumps(obj).encode()`` for a dict of str -> float: finite floats are written as ``repr``, as json
+    writes them (anything else goes to json itself)."""
+    keys, values = tuple(obj), tuple(obj.values())
+    for v in values:
+        if type(v) is not float or not math.isfinite(v):
+            return json.dumps(obj).encode()
+    fmt = _JSON_FORMATS.get(keys)
+    if fmt is None:
+        fmt = _JSON_FORMATS[keys] = (
+            "{" + ", ".join(json.dumps(k).replace("%", "%%") + ": %r" for k in keys) + "}"
+        )
+    return (fmt % values).encode()
 
 
 class _MessageIndex(MessageIndex):

@@ -311,7 +311,7 @@ class EpisodeLog:
             raise LogError(f"{self.file}: the episode log is closed already")
 
     def _write(self, topic: str, ns: int, data: bytes, cid: int) -> None:
-        self._writer.add_message(channel_id=cid, log_time=ns, data=data, publish_time=ns)
+        self._writer.add_message(cid, ns, data, ns)  # channel, log time, data, publish time
         self.messages_written += 1
 
     def _proto(self, topic: str, ns: int, message: Any) -> None:
