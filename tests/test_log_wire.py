@@ -223,3 +223,24 @@ def test_fast_mcap_writer_writes_the_library_writers_file(compression: Compressi
     assert files[0] == files[1]
     assert FastMcapWriter(io.BytesIO())._fast  # the fast path is the one tested (mcap 1.x)
     assert SceneUpdate  # the classes the log registers its channels with
+
+
+def test_logs_written_in_two_threads_are_the_logs_written_alone(tmp_path: Path) -> None:
+    """The encoders' caches (the last timestamp, the line strips' arrays) are safe for logs in other threads."""
+    import threading
+
+    def write(path: Path, seed: int, ticks: int = 150) -> None:
+        with EpisodeLog(path, {"scenario": "unit"}) as log:
+            rng = np.random.default_rng(seed)
+            for k in range(ticks):
+                new_tick(log, k * 0.1 + seed * 0.05, k, rng)
+
+    for seed in (1, 2):
+        write(tmp_path / f"alone{seed}.mcap", seed)
+    threads = [threading.Thread(target=write, args=(tmp_path / f"thread{s}.mcap", s)) for s in (1, 2)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    for seed in (1, 2):
+        assert messages(tmp_path / f"thread{seed}.mcap") == messages(tmp_path / f"alone{seed}.mcap")

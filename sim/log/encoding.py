@@ -14,6 +14,7 @@ weights, lz4 chunks) 0.23-0.26 ms against 1.04-1.06 ms (4.1-4.5x; two runs).
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Sequence
 
 import numpy as np
@@ -89,16 +90,18 @@ def _line_header(rgba: Sequence[float], thickness: float) -> bytes:
     return line.SerializeToString()
 
 
-_ROWS: dict[
-    tuple[int, int, bytes], np.ndarray
-] = {}  # structured arrays of _strips_bytes, their constants set
+# .rows: this thread's structured arrays of _strips_bytes by shape, their constants set, filled in place
+_ROWS = threading.local()
 _ROWS_KEPT = 16
 
 
 def _strip_rows(k: int, n: int, header: bytes) -> np.ndarray:
     """The structured array for ``k`` line strips of ``n`` points with ``header``: everything but x and y set
     (made once a shape and reused: a tick's candidates mostly have the shape of the last tick's)."""
-    rows = _ROWS.get((k, n, header))
+    kept: dict[tuple[int, int, bytes], np.ndarray] | None = getattr(_ROWS, "rows", None)
+    if kept is None:
+        kept = _ROWS.rows = {}
+    rows = kept.get((k, n, header))
     if rows is not None:
         return rows
     prefix = _varint((_LINES_FIELD << 3) | 2) + _varint(len(header) + n * _POINT.itemsize) + header
@@ -107,9 +110,9 @@ def _strip_rows(k: int, n: int, header: bytes) -> np.ndarray:
     pts = rows["pts"]
     pts["tag"], pts["len"], pts["tx"], pts["ty"], pts["tz"] = (_POINTS_FIELD << 3) | 2, 27, 0x09, 0x11, 0x19
     pts["z"] = _LINE_Z
-    if len(_ROWS) >= _ROWS_KEPT:
-        _ROWS.clear()
-    _ROWS[(k, n, header)] = rows
+    if len(kept) >= _ROWS_KEPT:
+        kept.clear()
+    kept[(k, n, header)] = rows
     return rows
 
 
@@ -120,9 +123,10 @@ def _strips_bytes(strips: np.ndarray, header: bytes) -> bytes:
     and the whole batch is one numpy structured array.
     """
     k, n = strips.shape[:2]
-    pts = _strip_rows(k, n, header)["pts"]
+    rows = _strip_rows(k, n, header)
+    pts = rows["pts"]
     pts["x"], pts["y"] = strips[..., 0], strips[..., 1]
-    return _ROWS[(k, n, header)].tobytes()
+    return rows.tobytes()
 
 
 _ENTITY_HEADS: dict[str, bytes] = {}  # SceneEntity's frame_id and id fields, by id

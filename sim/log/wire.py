@@ -76,17 +76,20 @@ def double(tag: bytes, v: float) -> bytes:
     return b"" if b == _ZERO else tag + b
 
 
-_LAST_STAMP: list[Any] = [-1, b""]  # the last time stamped [ns] and its field: a tick's messages share it
+# the last time stamped [ns] and its field: a tick's messages share it
+_last_stamp: tuple[int, bytes] = (-1, b"")
 
 
 def stamp_field(ns: int) -> bytes:
     """Field 1 (``timestamp``, a google.protobuf.Timestamp) of a message at ``ns`` >= 0 [ns]."""
-    if ns == _LAST_STAMP[0]:
-        return _LAST_STAMP[1]
+    global _last_stamp
+    last = _last_stamp  # one tuple, read and replaced whole: two logs in two threads cannot mix its halves
+    if ns == last[0]:
+        return last[1]
     s, n = divmod(ns, 1_000_000_000)
     body = (b"\x08" + varint(s) if s else b"") + (b"\x10" + varint(n) if n else b"")
     field = b"\x0a" + _ONE_BYTE[len(body)] + body
-    _LAST_STAMP[0], _LAST_STAMP[1] = ns, field
+    _last_stamp = (ns, field)
     return field
 
 
