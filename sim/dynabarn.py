@@ -28,11 +28,10 @@ QBOT_LIMITS: dict[str, Any] = {
     "dwa.accel_w": 3.5,
 }
 
-#: Parameters of every DynaBARN scenario (under the default robot profile, whose moving parts were chosen on the
-#: carton room and corridor scenes): the QBot's real limits (:data:`QBOT_LIMITS`), and
-#: clusters up to 1.2 m wide tracked as possibly moving (``agent.predict_extent``): a 0.5 m cylinder shows
-#: the scan a silhouette up to 1 m wide, which the people-sized default of 0.8 m would take for a wall.
-DYNABARN_PARAMS: dict[str, Any] = {"agent.predict_extent": 1.2, **QBOT_LIMITS}
+#: Parameters of every DynaBARN scenario: only the benchmark's rule, the QBot at its real limits
+#: (:data:`QBOT_LIMITS`). The robot's behaviour is the default profile's (clusters up to 1.2 m wide tracked as
+#: possibly moving, ``agent.predict_extent``, is in it: a 0.5 m cylinder shows a silhouette up to 1 m wide).
+DYNABARN_PARAMS: dict[str, Any] = {**QBOT_LIMITS}
 
 
 def keyframed_tables(world: Any, time_scale: float = 1.0) -> list[dict[str, Any]]:

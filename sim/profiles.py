@@ -244,6 +244,14 @@ _QBOT = Profile(
         # 0.3 m from the waiting robot stayed in its memory for ever (DynaBARN at time scale 0.7)
         "agent.memory_blind": 0.1,
         "agent.memory_blind_sensor": True,
+        # re-plan when the robot has come no nearer the goal for 3 s and what the scan sees now, off the map,
+        # lies on the path ahead (an obstacle the map lacks blocks the way); never for the map's own hits
+        # (door frames) nor for hits remembered where a person stood
+        "agent.replan_after": 3.0,
+        "agent.replan_unmapped": True,
+        # clusters up to 1.2 m wide may move: a 0.5 m radius cylinder or a person with a trolley shows the
+        # scan up to ~1 m; wider ones are walls (DynaBARN's cylinders)
+        "agent.predict_extent": 1.2,
     },
 )
 

@@ -607,6 +607,5 @@ def _corridor_blocked() -> Scenario:
     return Scenario(
         name="corridor_blocked", description=SCENARIOS["corridor_blocked"][0], grid=two_route_grid(),
         start=(0.7, 0.6, 0.0), goal=(7.3, 0.6), goal_tolerance=0.2, time_limit=90.0,
-        params={**MOVING_WORLD, "agent.replan_after": 3.0,
-                "moving.obstacles": [[4.0, 0.6, 4.0, 0.6, 0.0, 0.55, 0.0]]},
+        params={**MOVING_WORLD, "moving.obstacles": [[4.0, 0.6, 4.0, 0.6, 0.0, 0.55, 0.0]]},
     )  # fmt: skip

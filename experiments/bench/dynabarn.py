@@ -14,7 +14,7 @@ runner, ``shared/benchmarks/README.md``):
 An episode that ends ``stuck`` early counts as ``timeout`` (the benchmark would run on to its limit). Agent: the
 default robot profile (:data:`sim.profiles.DEFAULT_PROFILE`; before issue 14 the ``moving`` profile, i.e.
 :data:`sim.scenarios.MOVING_PARAMS`) plus :data:`sim.dynabarn.DYNABARN_PARAMS` (the QBot's real limits,
-0.7 m/s; 1.2 m clusters tracked). ``time_scale`` F slows every obstacle to F times its
+0.7 m/s; the profile tracks clusters up to 1.2 m wide). ``time_scale`` F slows every obstacle to F times its
 speed (waypoint times divided by F): 0.7 puts the QBot's 0.7 m/s against obstacles as the Jackal's 1.0 m/s
 met them. Collisions are split into those where the robot was closing in and those where a cylinder ran into
 a robot that was not (:func:`sim.moving.moving_contact`), and those with a wall.
@@ -353,7 +353,7 @@ def write_outputs(runs: Sequence[DynaBarnRun], out: Path, folder: str | Path | N
         f"contact a collision; score = success x T_opt / clip(T, 2 T_opt, 8 T_opt), T_opt = {T_OPT_S:g} s "
         "(at most 0.5; at the QBot's 0.7 m/s the 20 m take at least 28.6 s, a score of at most 0.35).\n",
         f"Agent: the default robot profile `{DEFAULT_PROFILE}` + `DYNABARN_PARAMS` (sim/dynabarn.py: the QBot's real limits "
-        f"0.7 m/s, 0.5 m/s^2, 180 deg/s, 3.5 rad/s^2; clusters up to 1.2 m tracked); --set overrides: {extra}.\n",
+        f"0.7 m/s, 0.5 m/s^2, 180 deg/s, 3.5 rad/s^2); --set overrides: {extra}.\n",
         "Nav2's rows are the published trials (Jackal at 1.0 m/s, 3 trials a world, obstacles at their "
         "published speeds), not re-run here.\n",
         to_markdown(summary, SUMMARY_COLUMNS),

@@ -32,7 +32,7 @@ from iaco_dwa.plan import PlanResult
 from sim.agents.config import AgentConfig, OcclusionConfig, RecoveryConfig, ReplanConfig, SharpTurnConfig
 from sim.agents.observation import Observation
 from sim.agents.occlusion import MoversSeen
-from sim.agents.perception import mapped_occupancy, on_map
+from sim.agents.perception import Percept, mapped_occupancy, on_map
 from sim.agents.planning import near_polyline, route_waypoints
 
 __all__ = [
@@ -316,8 +316,12 @@ class Replan:
 
     No progress (the path distance to the goal has not dropped by ``replan_progress`` for ``replan_after``
     seconds) and remembered hits within ``robot_radius + replan_near`` of the path ahead mean the path is
-    blocked by something the map does not hold: those hits are added to the planning grid (kept for later
-    re-plans) and the global planner runs again from the robot's position (:meth:`update`). The new path
+    blocked by something the map does not hold. With ``replan_unmapped`` only the hits this scan sees now
+    (confirmed, not in a moving cluster) off the map's obstacles count: a door frame's hits would give the
+    same path on the same map, and a person who stood in the way and walked off stays remembered for the
+    memory's 10 s where they stood (corridor head-on, 0.35 m/s, start delay 5 s: the re-plan walled in the
+    goal there, and the robot ended stuck beside it). Those hits are added to the planning grid (kept for
+    later re-plans) and the global planner runs again from the robot's position (:meth:`update`). The new path
     usually leads back the way the robot came: it first turns on the spot towards it (:meth:`drive`) until
     the sub-goal lies within ``recovery_heading``.
 
@@ -339,8 +343,9 @@ class Replan:
     best: tuple[float, float] | None = None  # (time [s], path distance to the goal [m])
     turn_to_path: bool = False
 
-    def update(self, t: float, xy: tuple[float, float], route: Route, points: np.ndarray) -> Route | None:
-        """The new route if the path ahead of ``xy`` is blocked by ``points`` ``(K, 2)`` (world [m]), else None."""
+    def update(self, t: float, xy: tuple[float, float], route: Route, percept: Percept) -> Route | None:
+        """The new route if the path ahead of ``xy`` is blocked by what ``percept`` shows, else None: its
+        remembered hits, or with ``unmapped`` the hits this scan sees now (:meth:`_blocking`)."""
         cfg = self.config
         if cfg.after <= 0 or self.planner is None or route.plan is None or not route.plan.success:
             return None
@@ -352,10 +357,8 @@ class Replan:
         if t - self.best[0] < cfg.after:
             return None
         self.best = (t, rem)  # wait a full period before the next attempt
-        ahead = np.vstack([xy, tracker.subgoals[tracker.index :]])
-        near = near_polyline(points, ahead, self.robot_radius + cfg.near)
-        if cfg.unmapped and near.any():
-            near &= ~on_map(route.grid, mapped_occupancy(route.grid, cfg.map_margin), points)
+        points = percept.seen if cfg.unmapped else percept.remembered
+        near = self._blocking(xy, route, points)
         if not near.any():
             return None
         cells = route.grid.world_to_cell(points[near]).reshape(-1, 2)
@@ -375,6 +378,16 @@ class Replan:
         self.best = (t + cfg.after, new.tracker.remaining(xy))
         self.turn_to_path = True
         return new
+
+    def _blocking(self, xy: tuple[float, float], route: Route, points: np.ndarray) -> np.ndarray:
+        """``(K,)`` bool: which ``points`` lie within ``robot_radius + near`` of the path ahead, and with
+        ``unmapped`` off the map's obstacles (a door frame's hits: the same map gives the same path)."""
+        tracker = route.tracker
+        ahead = np.vstack([xy, tracker.subgoals[tracker.index :]])
+        near = near_polyline(points, ahead, self.robot_radius + self.config.near)
+        if self.config.unmapped and near.any():
+            near &= ~on_map(route.grid, mapped_occupancy(route.grid, self.config.map_margin), points)
+        return near
 
     def drive(self, tick: Tick, cmd: Command) -> Command | None:
         err = tick.subgoal_error

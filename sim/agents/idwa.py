@@ -96,7 +96,7 @@ class IdwaAgent:
         percept = None
         if self._truth is None:
             percept = self._perception.perceive(obs.t, obs.scan_points, (x, y), upd.subgoal)
-        new = None if percept is None else self._replan.update(obs.t, (x, y), self._route, percept.remembered)
+        new = None if percept is None else self._replan.update(obs.t, (x, y), self._route, percept)
         if new is not None:
             self._route, self.plan = new, new.plan
             upd = replace(new.tracker.update((x, y), can_see=self._can_see), switched=True)

@@ -27,7 +27,9 @@ class Percept:
     Attributes:
         obstacles: The still obstacles for the DWA (remembered hits, plus the predicted strips in ``"strip"``
             mode).
-        remembered: ``(K, 2)`` the remembered still hits, world [m] (what a re-plan adds to the grid).
+        remembered: ``(K, 2)`` the remembered still hits, world [m].
+        seen: ``(J, 2)`` this scan's still hits that entered the memory now (confirmed, not in a moving cluster),
+            world [m]: what is there now (what a re-plan with ``agent.replan_unmapped`` adds to the grid).
         moving: The tracked moving hits for the DWA (``"velocity"`` mode), or None.
         mover_hits: ``(N,)`` bool over the scan's hits: which belong to moving clusters (``"velocity"`` mode),
             or None.
@@ -35,6 +37,7 @@ class Percept:
 
     obstacles: Obstacles
     remembered: np.ndarray
+    seen: np.ndarray
     moving: MovingPoints | None = None
     mover_hits: np.ndarray | None = None
 
@@ -70,13 +73,14 @@ class Perception:
         """The percept of the scan ``scan_points`` ``(N, 2)`` taken at ``t`` [s] from ``xy`` (world [m])."""
         if self._predictor is not None and self.config.mode == "velocity":
             return self._moving_percept(t, scan_points, xy, subgoal)
-        remembered = self._memory.update(t, self._confirmed(scan_points), xy)
+        now = self._confirmed(scan_points)
+        remembered = self._memory.update(t, now, xy)
         seen = remembered
         if self._predictor is not None:
             keep_out = self._robot_radius + 0.05
             ahead = self._predictor.update(t, scan_points, xy, keep_out)
             seen = np.concatenate([remembered, ahead]) if len(ahead) else remembered
-        return Percept(Obstacles.from_points(seen), remembered)
+        return Percept(Obstacles.from_points(seen), remembered, now)
 
     def _moving_percept(
         self, t: float, scan_points: np.ndarray, xy: tuple[float, float], subgoal: tuple[float, float]
@@ -91,7 +95,8 @@ class Perception:
         hits, vel, is_moving = self._predictor.moving_points(t, pts[off], occl)
         keep = np.ones(len(pts), dtype=bool)
         keep[np.flatnonzero(off)[is_moving]] = False
-        remembered = self._memory.update(t, self._confirmed(pts[keep]), (x, y))
+        now = self._confirmed(pts[keep])
+        remembered = self._memory.update(t, now, (x, y))
         stop = self._stop_at_map(hits, vel)
         # at a wall a walker stops or turns back: check the candidates against both
         # (a point that meets no wall within the horizon needs no turning-back copy: it is the same)
@@ -105,7 +110,7 @@ class Perception:
         # still clusters off the map: whoever stands there may start to walk, keep a berth from them
         still = pts[off][self._predictor.standing] if self.config.standing_berth > 0 else np.zeros((0, 2))
         moving = self._moving_points(hits, vel, stop, wall, not_head_on, still)
-        return Percept(Obstacles.from_points(remembered), remembered, moving, ~keep)
+        return Percept(Obstacles.from_points(remembered), remembered, now, moving, ~keep)
 
     def _moving_points(self, hits: np.ndarray, vel: np.ndarray, stop: np.ndarray, wall: np.ndarray,
                        not_head_on: np.ndarray, still: np.ndarray) -> MovingPoints:  # fmt: skip
