@@ -10,7 +10,7 @@ from iaco_dwa.dwa import MovingPoints
 from sim.agents.occlusion import MoversSeen
 from sim.episode import run_episode
 from sim.profiles import DEFAULT_PROFILE, get_profile
-from sim.scenarios import get_scenario, moving_scenario, scenario_names
+from sim.scenarios import Scenario, get_scenario, moving_scenario, scenario_names
 
 pytestmark = pytest.mark.slow
 
@@ -28,6 +28,50 @@ def test_every_registered_scene_runs_the_default_profile() -> None:
     # 0.2 m from still obstacles (the static maps' margin), the moving profile's 0.175 m from movers
     assert qbot["dwa.robot_radius"] == 0.2
     assert qbot["dwa.moving_radius"] == moving["dwa.robot_radius"] == 0.175
+
+
+#: The parameter groups of the robot's behaviour (its planners and their parts): a scene or a benchmark sets none
+#: of them. (``scan.*`` and ``robot.*`` are sensor and body facts; ``moving.*`` and ``fault.*`` the world.)
+BEHAVIOUR_GROUPS = ("agent", "dwa", "aco", "subgoal", "follower")
+
+
+def _behaviour_keys(s: Scenario) -> list[str]:
+    return sorted(k for k in s.params if k.partition(".")[0] in BEHAVIOUR_GROUPS)
+
+
+def test_no_scene_or_benchmark_turns_a_robot_behaviour_on() -> None:
+    from sim.dynabarn import DYNABARN_PARAMS, QBOT_LIMITS
+
+    # the check catches a scene that turns a behaviour on (corridor_blocked's re-plan before issue 14 closed)
+    blocked = get_scenario("corridor_blocked")
+    assert _behaviour_keys(blocked.with_(params={**blocked.params, "agent.replan_after": 3.0})) == [
+        "agent.replan_after"
+    ]
+    for name in (*scenario_names(), "rooms:0", "barn:0"):
+        assert _behaviour_keys(get_scenario(name)) == [], name
+    # DynaBARN's rule (the QBot at its real limits) and nothing else: not the tracked-cluster width
+    assert (
+        set(DYNABARN_PARAMS) == set(QBOT_LIMITS) == {"dwa.v_max", "dwa.accel_v", "dwa.w_max", "dwa.accel_w"}
+    )
+    assert _behaviour_keys(get_scenario("dynabarn:0")) == sorted(QBOT_LIMITS)
+    # what they were: in the one profile
+    qbot = get_profile(DEFAULT_PROFILE).params
+    assert qbot["agent.replan_after"] == 3.0 and qbot["agent.replan_unmapped"] is True
+    assert qbot["agent.predict_extent"] == 1.2
+
+
+def test_a_person_who_stood_in_the_corridor_starts_no_replan() -> None:
+    # corridor head-on, walker at 0.35 m/s setting off 5 s late (+ 2 s, seed 4): the robot waits in its lane while
+    # the walker passes (no progress for 3 s); the memory still holds the hits where the walker stood, on the
+    # goal. Counting remembered hits, the re-plan walled the goal in and the robot ended stuck beside it; counting
+    # only what the scan sees now, nothing blocks the path and it reaches.
+    s = moving_scenario("corridor_headon", 0.35)
+    obs = [[*o[:6], o[6] + 0.5 * 4] for o in s.params["moving.obstacles"]]
+    s = s.with_(params={**s.params, "moving.obstacles": obs, "moving.start_delay": 5.0})
+    r = run_episode(s, seed=4)
+    assert r.outcome == "reached" and r.collisions == 0 and "replan" not in r.behaviours
+    old = run_episode(s.with_(params={**s.params, "agent.replan_unmapped": False}), seed=4)
+    assert old.outcome == "stuck" and old.behaviours.get("replan", 0) > 0
 
 
 def test_memory_keeps_old_hits_only_where_the_sensor_cannot_see_again() -> None:

@@ -320,7 +320,9 @@ class Replan:
     (confirmed, not in a moving cluster) off the map's obstacles count: a door frame's hits would give the
     same path on the same map, and a person who stood in the way and walked off stays remembered for the
     memory's 10 s where they stood (corridor head-on, 0.35 m/s, start delay 5 s: the re-plan walled in the
-    goal there, and the robot ended stuck beside it). Those hits are added to the planning grid (kept for
+    goal there, and the robot ended stuck beside it); nor hits on the goal (within ``robot_radius +
+    replan_near`` of it), which no path leads round (the late walker standing on the goal, issue 19: the
+    re-plan walled them in, and the robot ended stuck beside the goal after they had left). Those hits are added to the planning grid (kept for
     later re-plans) and the global planner runs again from the robot's position (:meth:`update`). The new path
     usually leads back the way the robot came: it first turns on the spot towards it (:meth:`drive`) until
     the sub-goal lies within ``recovery_heading``.
@@ -381,12 +383,16 @@ class Replan:
 
     def _blocking(self, xy: tuple[float, float], route: Route, points: np.ndarray) -> np.ndarray:
         """``(K,)`` bool: which ``points`` lie within ``robot_radius + near`` of the path ahead, and with
-        ``unmapped`` off the map's obstacles (a door frame's hits: the same map gives the same path)."""
+        ``unmapped`` off the map's obstacles (a door frame's hits: the same map gives the same path) and not
+        on the goal (within ``robot_radius + near`` of it: no path leads round what stands on the goal; the
+        robot waits, outside the berth of a person standing there, :class:`sim.agents.passing.KeepSide`)."""
         tracker = route.tracker
         ahead = np.vstack([xy, tracker.subgoals[tracker.index :]])
-        near = near_polyline(points, ahead, self.robot_radius + self.config.near)
+        reach = self.robot_radius + self.config.near
+        near = near_polyline(points, ahead, reach)
         if self.config.unmapped and near.any():
             near &= ~on_map(route.grid, mapped_occupancy(route.grid, self.config.map_margin), points)
+            near &= np.hypot(points[:, 0] - self.goal[0], points[:, 1] - self.goal[1]) > reach
         return near
 
     def drive(self, tick: Tick, cmd: Command) -> Command | None:
