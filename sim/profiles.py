@@ -66,12 +66,17 @@ Profiles (:data:`PROFILES`):
   * ``memory_blind`` 0.1 beyond the sensor's minimum range (``memory_blind_sensor``): the 0.1 m is the old
     rule's (0.6 m = the Kinect's 0.5 m + 0.1 m), so the static maps keep exactly what they kept; the moving
     scenes' laser ring (0.15 m) keeps 0.25 m instead of 0.6 m (DynaBARN at time scale 0.7: 0.40 -> 0.50).
-  * not in it: the re-plan (``agent.replan_after``), which ``corridor_blocked`` turns on as a scenario
-    parameter. In qbot (3 s) it cost rooms 5 and 3 of 20 worlds (re-plans started by door frames' hits, on the
-    same map); with ``agent.replan_unmapped`` (only hits the map does not hold count) rooms 20/20 both planners,
-    BARN seeds 0 and 1 50/50 with the same times, faults 20/20 and crossing / overtaking 0 collisions, but one
-    corridor head-on run of 90 ended stuck (0.35 m/s, start delay 5 s: a person standing in the corridor is
-    such a hit too), so it stays off (issue 14's closing note).
+  * the re-plan (``agent.replan_after`` 3 s, ``agent.replan_unmapped``; before issue 14 closed,
+    ``corridor_blocked`` turned it on as a scenario parameter): no progress for 3 s and what the scan sees now
+    (confirmed, not moving) off the map and off the goal on the path ahead. The value 3 s is
+    ``corridor_blocked``'s; each condition from a run that failed without it: the map's own hits (door frames)
+    cost rooms 5 and 3 of 20 worlds (a re-plan on the same map gives the same path); the remembered hits
+    where a walker had stood (corridor head-on 0.35 m/s, start delay 5 s, seed 4) and the hits of a person
+    standing on the goal (the late walker, start delays 16-22 s) walled the goal in, and the robot ended stuck
+    beside it. Tracked clusters standing still cannot be left out instead: ``corridor_blocked``'s cylinder is
+    one at close range (it ended stuck with them left out). FIGURES_REPLAN
+  * ``predict_extent`` 1.2 m (clusters up to that wide may move; before, DynaBARN's benchmark parameter): a
+    0.5 m radius cylinder or a person with a trolley shows the scan up to ~1 m; wider ones are walls. FIGURES_EXTENT
 - ``paper``: the paper's IDWA as published (with the QBot's turn-rate limit of
   :data:`sim.agents.config.QBOT_DWA`): no overrides. Tables 1-6 use it.
 - ``barn``: what ``sim.scenarios.BARN_PARAMS`` held for the robot (wider plan margin, the turn on the spot).
@@ -184,7 +189,7 @@ _QBOT = Profile(
     "qbot",
     "one profile for every map: turn on the spot, door and aim margin, deadlock escape, A* fallback, hits "
     "confirmed in 3 of 5 scans; movers tracked by velocity, occlusion-aware speed, head-on walkers passed "
-    "on the right",
+    "on the right; re-plan round what the map lacks",
     {
         # plan: keep 0.15 m beyond the radius where the map allows (BARN's generator keeps 0.375 m), else
         # 0.05 m (a 0.6 m door is closed on the grid above 0.25 m clearance), else the radius alone; key-node

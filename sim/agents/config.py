@@ -184,8 +184,10 @@ class ReplanConfig:
         near: Hits within robot radius plus this [m] of the path ahead block it (``agent.replan_near``).
         heading: After a re-plan, turn on the spot until the sub-goal lies within this angle [rad] of the
             heading (``agent.recovery_heading``, shared with the standstill recovery).
-        unmapped: Only hits the map does not hold (off its obstacles by more than ``map_margin`` or half a
-            cell) block the path (``agent.replan_unmapped``): a re-plan on the same map finds the same path.
+        unmapped: Only hits this scan sees now (confirmed, not moving) that the map does not hold (off its
+            obstacles by more than ``map_margin`` or half a cell) and that are not on the goal block the path
+            (``agent.replan_unmapped``): a re-plan on the same map finds the same path, a walker who stood
+            somewhere is remembered there after they left, and no path leads round what stands on the goal.
         map_margin: That margin [m] (``agent.predict_map_margin``, the tracker's test of "on the map").
     """
 
@@ -292,8 +294,9 @@ class AgentConfig:
             remembered hits; see :class:`sim.agents.behaviours.Replan`.
         replan_progress: Getting this much nearer [m] (path distance to the goal) counts as progress.
         replan_near: Hits within robot radius plus this [m] of the path ahead block it.
-        replan_unmapped: Only hits the map does not hold block it (a door frame's hits do not: the same map
-            gives the same path; with them, ``replan_after = 3`` cost rooms 5 and 3 of 20 worlds).
+        replan_unmapped: Only hits the scan sees now, off the map and off the goal, block it (a door frame's
+            hits do not: the same map gives the same path; with them, ``replan_after = 3`` cost rooms 5 and 3
+            of 20 worlds; nor hits remembered where a walker stood, nor a person standing on the goal).
 
     Turn on the spot (:class:`SharpTurnConfig`, behaviour ``turn_on_spot``):
         sharp_turn: Turn on the spot when the point the DWA aims at lies more than this angle [rad] off the
