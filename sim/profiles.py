@@ -74,9 +74,16 @@ Profiles (:data:`PROFILES`):
     where a walker had stood (corridor head-on 0.35 m/s, start delay 5 s, seed 4) and the hits of a person
     standing on the goal (the late walker, start delays 16-22 s) walled the goal in, and the robot ended stuck
     beside it. Tracked clusters standing still cannot be left out instead: ``corridor_blocked``'s cylinder is
-    one at close range (it ended stuck with them left out). FIGURES_REPLAN
+    one at close range (it ended stuck with them left out).
+    With it and the 1.2 m width below (seed 0): rooms 20/20 both planners (49.0 / 49.5 s, as before), BARN
+    seeds 0 and 1 50/50 both planners (the same times), the heading sweep 80/80 (driven / plan <= 0.988),
+    ``bench robust`` as before (faults 20/20, crossing and overtaking 0/60, head-on 0/90, all reached),
+    PythonRobotics 74.8 s, DynaBARN 0.45 and 0.50 at time scale 0.7 (as before), ``corridor_blocked`` 57.4 s
+    (58.0 s with its old parameter); the full fingerprint changes only ``corridor_blocked``'s line.
   * ``predict_extent`` 1.2 m (clusters up to that wide may move; before, DynaBARN's benchmark parameter): a
-    0.5 m radius cylinder or a person with a trolley shows the scan up to ~1 m; wider ones are walls. FIGURES_EXTENT
+    0.5 m radius cylinder or a person with a trolley shows the scan up to ~1 m; wider ones are walls.
+    DynaBARN ran it before as a benchmark parameter; on the other benchmarks (figures above) it changes no
+    outcome, and the fingerprint's static, fault and moving-scene lines stay identical.
 - ``paper``: the paper's IDWA as published (with the QBot's turn-rate limit of
   :data:`sim.agents.config.QBOT_DWA`): no overrides. Tables 1-6 use it.
 - ``barn``: what ``sim.scenarios.BARN_PARAMS`` held for the robot (wider plan margin, the turn on the spot).
