@@ -244,6 +244,11 @@ _QBOT = Profile(
         # 0.3 m from the waiting robot stayed in its memory for ever (DynaBARN at time scale 0.7)
         "agent.memory_blind": 0.1,
         "agent.memory_blind_sensor": True,
+        # forget a remembered hit that a ray of the scan now passes (its return lies beyond it), as an
+        # occupancy grid clears the cells a beam crossed; a ray without a return clears nothing. A cylinder's
+        # hits left 0.22 m ahead of the robot, inside the keep radius, held it at the start (DynaBARN 0.7,
+        # worlds 12 and 18)
+        "agent.memory_clear": True,
     },
 )
 

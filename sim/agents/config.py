@@ -273,6 +273,11 @@ class AgentConfig:
         memory_blind_sensor: Keep hits whatever their age within ``sensor_min_range + memory_blind`` [m]: the
             zone the sensor cannot see again follows the sensor (the Kinect's 0.5 m, a laser ring's 0.15 m),
             so a walker that passed 0.3 m from a robot with a laser ring is not remembered there for ever.
+        memory_clear: Forget a remembered hit that a ray of the current scan passes (a return more than a
+            memory cell beyond it, within half a cell of the ray's line; :mod:`sim.agents.clearing`), at any
+            age and distance, as an occupancy grid clears the cells a beam crossed. A ray without a return
+            clears nothing (a dropout, nothing in range and an obstacle nearer than the minimum range look
+            the same).
         sensor_min_range: The range sensor's minimum range [m] (set by the episode from ``scan.min_range``,
             as ``robot_radius`` from the robot).
         confirm_k: A hit enters the memory only once its cell of ``confirm_cell`` [m] or a neighbour held a hit
@@ -407,6 +412,7 @@ class AgentConfig:
     memory_s: float = limited(10.0, 0, 3600, "s", WHY_TIME)  # [s]
     memory_blind: float = limited(0.6, 0, 100, "m", WHY_DISTANCE)  # [m]
     memory_blind_sensor: bool = False
+    memory_clear: bool = False
     sensor_min_range: float = limited(0.5, 0, 100, "m", WHY_DISTANCE)  # [m]
     confirm_k: int = limited(1, 1, 100, "-", "scans of 10 s at 10 Hz")
     confirm_n: int = limited(1, 1, 100, "-", "scans of 10 s at 10 Hz")

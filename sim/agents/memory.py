@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from iaco_dwa._kernels import HAVE_NUMBA, memory_keep
+from sim.agents.clearing import seen_through
 
 __all__ = ["ObstacleMemory"]
 
@@ -54,6 +55,17 @@ class ObstacleMemory:
                         float(self.blind), float(self.keep_range), float(self.voxel), out, out_t)  # fmt: skip
         self._pts, self._t = out[:k], out_t[:k]
         return self._pts
+
+    def clear(self, origin: tuple[float, float], hits: np.ndarray) -> None:
+        """Forget the remembered hits a ray of the scan from ``origin`` to its ``hits`` ``(N, 2)`` [m] passed
+        (:func:`sim.agents.clearing.seen_through`): within half a cell of the ray's line and more than a cell
+        nearer than its return, whatever their age or distance; a ray without a return clears nothing."""
+        if not len(self._pts):
+            return
+        gone = seen_through(self._pts, origin, np.asarray(hits, dtype=float).reshape(-1, 2), 0.5 * self.voxel,
+                            self.voxel)  # fmt: skip
+        if gone.any():
+            self._pts, self._t = self._pts[~gone], self._t[~gone]
 
 
 def _first_per_key(keys: np.ndarray) -> np.ndarray:

@@ -60,6 +60,7 @@ class Perception:
             self._predictor = MotionPredictor(horizon=self.config.horizon, max_extent=self.config.extent)
             self._mapped = mapped_occupancy(grid, self.config.map_margin)
         self._memory = ObstacleMemory(keep_s=cfg.memory_s, blind=cfg.memory_blind_radius)
+        self._clear = cfg.memory_clear
         self._confirm = (
             None if cfg.confirm_k <= 1 else HitConfirmation(cfg.confirm_k, cfg.confirm_n, cfg.confirm_cell)
         )
@@ -70,6 +71,8 @@ class Perception:
         """The percept of the scan ``scan_points`` ``(N, 2)`` taken at ``t`` [s] from ``xy`` (world [m])."""
         if self._predictor is not None and self.config.mode == "velocity":
             return self._moving_percept(t, scan_points, xy, subgoal)
+        if self._clear:
+            self._memory.clear(xy, scan_points)
         remembered = self._memory.update(t, self._confirmed(scan_points), xy)
         seen = remembered
         if self._predictor is not None:
@@ -91,6 +94,8 @@ class Perception:
         hits, vel, is_moving = self._predictor.moving_points(t, pts[off], occl)
         keep = np.ones(len(pts), dtype=bool)
         keep[np.flatnonzero(off)[is_moving]] = False
+        if self._clear:  # every return, a mover's too, shows the free space in front of it
+            self._memory.clear((x, y), pts)
         remembered = self._memory.update(t, self._confirmed(pts[keep]), (x, y))
         stop = self._stop_at_map(hits, vel)
         # at a wall a walker stops or turns back: check the candidates against both
