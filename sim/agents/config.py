@@ -116,6 +116,8 @@ class PredictionConfig:
         standing_berth: Extra berth [m] from people standing off the map (0: off; ``agent.standing_berth``).
         extent: Widest cluster of hits [m] that is tracked as possibly moving
             (:attr:`sim.moving.MotionPredictor.max_extent`; ``agent.predict_extent``).
+        speed_max: The fastest mover expected [m/s] (:attr:`sim.moving.MotionPredictor.speed_max`;
+            ``agent.predict_speed_max``; 0: the fixed gate).
     """
 
     horizon: float = 0.0  # [s]
@@ -125,6 +127,7 @@ class PredictionConfig:
     occlusion: bool = False
     standing_berth: float = 0.0  # [m]
     extent: float = 0.8  # [m]
+    speed_max: float = 0.0  # [m/s]
 
     def __post_init__(self) -> None:
         if self.mode not in ("strip", "velocity"):
@@ -352,6 +355,12 @@ class AgentConfig:
             its centroid: a walker stepping out from behind a carton shows more of itself every scan, and its
             centroid runs towards the robot (carton_crossing at 0.5 m/s: first estimates of (-0.4, +0.25)
             m/s for a walker going (0, +0.5)).
+        predict_speed_max: The fastest thing expected to move [m/s]: a cluster is the same as one of the
+            previous scan when its centroid lies within ``predict_speed_max * dt + `` the cluster gap of it
+            (what it can have moved in the scan interval ``dt``, plus the jump of a centroid when a hit is
+            gained or lost at an end), and a track's first velocity is its first shift, not half of it
+            (:attr:`sim.moving.MotionPredictor.speed_max`). 0: the fixed 0.3 m gate and a first velocity
+            smoothed against zero (a 2.2 m/s cylinder, 0.22 m a scan, was lost and taken up again standing).
         standing_berth: In ``"velocity"`` mode, keep this much further [m] from the still clusters off the map
             that could move (:attr:`sim.moving.MotionPredictor.standing`: a person standing) while some
             candidate that keeps it drives on at ``dwa.berth_speed`` or faster (0: off; not part of the
@@ -435,6 +444,7 @@ class AgentConfig:
     predict_extent: float = limited(0.8, 0, 10, "m", WHY_SIZE)  # [m]
     predict_map_margin: float = limited(0.1, 0, 10, "m", WHY_SIZE)  # [m]
     predict_occlusion: bool = False
+    predict_speed_max: float = limited(0.0, 0, 20, "m/s", WHY_SPEED)  # [m/s]
     occlusion_reaction: float = limited(
         0.0, 0, 60, "s", "a reaction time of a minute stops the robot at every corner"
     )
@@ -506,7 +516,7 @@ class AgentConfig:
         """The moving obstacles' group (``predict_*``, ``standing_berth``)."""
         return PredictionConfig(
             self.predict_s, self.predict_mode, self.predict_margin, self.predict_map_margin,
-            self.predict_occlusion, self.standing_berth, self.predict_extent,
+            self.predict_occlusion, self.standing_berth, self.predict_extent, self.predict_speed_max,
         )  # fmt: skip
 
     @property

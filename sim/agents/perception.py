@@ -57,7 +57,9 @@ class Perception:
         if self.config.horizon > 0:
             from sim.moving import MotionPredictor
 
-            self._predictor = MotionPredictor(horizon=self.config.horizon, max_extent=self.config.extent)
+            self._predictor = MotionPredictor(
+                horizon=self.config.horizon, max_extent=self.config.extent, speed_max=self.config.speed_max
+            )
             self._mapped = mapped_occupancy(grid, self.config.map_margin)
         self._memory = ObstacleMemory(keep_s=cfg.memory_s, blind=cfg.memory_blind_radius)
         self._clear = cfg.memory_clear
