@@ -249,10 +249,6 @@ _QBOT = Profile(
         # hits left 0.22 m ahead of the robot, inside the keep radius, held it at the start (DynaBARN 0.7,
         # worlds 12 and 18)
         "agent.memory_clear": True,
-        # the tracker's gate: what the fastest mover expected (a person hurrying, 2.5 m/s; above DynaBARN's
-        # fastest cylinder, 2.3 m/s on its spline) covers in a scan interval, plus the cluster gap; a track's
-        # first velocity is its first shift (the fixed 0.3 m gate lost a 2.2 m/s cylinder, DynaBARN world 42)
-        "agent.predict_speed_max": 2.5,
     },
 )
 
