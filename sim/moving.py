@@ -241,8 +241,7 @@ class MotionPredictor:
         min_hits: A still cluster of fewer hits (a stray hit) is not counted in :attr:`standing`.
         speed_max: The fastest mover expected [m/s] (0: off). With it, the gate is what such a mover covers
             in the scan interval plus ``gap`` (a hit gained or lost at a cluster's end moves its centroid by
-            less than the hits' spacing, at most ``gap``) instead of ``match``, and a cluster matched for the
-            first time takes its shift as its velocity (there is no earlier estimate to smooth it with).
+            less than the hits' spacing, at most ``gap``) instead of ``match``.
         standing: After each :meth:`moving_points`: ``(N,)`` bool over its points, the hits of clusters that
             could move (no wider than ``max_extent``, at least ``min_hits`` hits) but stand still: a person
             standing, say, who may start to walk.
@@ -262,7 +261,6 @@ class MotionPredictor:
     _t: float = -math.inf
 
     _ends: list[tuple[np.ndarray, np.ndarray, bool, bool]] = field(default_factory=list)
-    _matched: list[bool] = field(default_factory=list)  # whether each of _prev has a velocity (was matched)
 
     def _track(
         self, t: float, pts: np.ndarray, occluded: np.ndarray | None = None
@@ -283,7 +281,6 @@ class MotionPredictor:
         occ = np.zeros((len(pts), 2), dtype=bool) if occluded is None else np.asarray(occluded, dtype=bool)
         current: list[tuple[np.ndarray, np.ndarray]] = []
         ends: list[tuple[np.ndarray, np.ndarray, bool, bool]] = []
-        matched: list[bool] = []
         out: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         gate = self.match if self.speed_max <= 0 else self.speed_max * dt + self.gap
         for g in groups:
@@ -293,12 +290,10 @@ class MotionPredictor:
                 continue
             centre = c.mean(axis=0)
             vel = np.zeros(2)
-            found = False
             if self._prev and 0 < dt <= 0.5:
                 d = [float(np.hypot(*(centre - pc))) for pc, _ in self._prev]
                 k = int(np.argmin(d))
                 if d[k] <= gate:
-                    found = True
                     shift = centre - self._prev[k][0]
                     o0, o1 = bool(occ[g[0], 0]), bool(occ[g[-1], 1])
                     if (o0 or o1) and k < len(self._ends):
@@ -307,23 +302,13 @@ class MotionPredictor:
                             shift = c[0] - p0
                         elif not o1 and not q1:
                             shift = c[-1] - p1
-                    vel = self._velocity(shift, dt, k)
+                    vel = self.smoothing * shift / dt + (1 - self.smoothing) * self._prev[k][1]
             current.append((centre, vel))
-            matched.append(found)
             ends.append((c[0], c[-1], bool(occ[g[0], 0]), bool(occ[g[-1], 1])))
             out.append((g, c, vel))
         self._prev = current
         self._ends = ends
-        self._matched = matched
         return out
-
-    def _velocity(self, shift: np.ndarray, dt: float, k: int) -> np.ndarray:
-        """The smoothed velocity [m/s] of a cluster matched to the previous scan's ``k``, ``shift`` [m] since
-        it, ``dt`` [s] ago: ``smoothing`` of the shift per second and the rest of ``k``'s estimate (with
-        ``speed_max``, a first match has no estimate yet: the shift per second alone)."""
-        if self.speed_max > 0 and not (k < len(self._matched) and self._matched[k]):
-            return shift / dt
-        return self.smoothing * shift / dt + (1 - self.smoothing) * self._prev[k][1]
 
     def update(
         self, t: float, points: np.ndarray, robot_xy: tuple[float, float], keep_out: float

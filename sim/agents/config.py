@@ -358,9 +358,11 @@ class AgentConfig:
         predict_speed_max: The fastest thing expected to move [m/s]: a cluster is the same as one of the
             previous scan when its centroid lies within ``predict_speed_max * dt + `` the cluster gap of it
             (what it can have moved in the scan interval ``dt``, plus the jump of a centroid when a hit is
-            gained or lost at an end), and a track's first velocity is its first shift, not half of it
-            (:attr:`sim.moving.MotionPredictor.speed_max`). 0: the fixed 0.3 m gate and a first velocity
-            smoothed against zero (a 2.2 m/s cylinder, 0.22 m a scan, was lost and taken up again standing).
+            gained or lost at an end; :attr:`sim.moving.MotionPredictor.speed_max`). 0 (the default, and
+            qbot's): the fixed 0.3 m gate (a 2.2 m/s cylinder, 0.22 m a scan, was lost and taken up again
+            standing, DynaBARN world 42). 2.5 m/s (a person hurrying, above DynaBARN's fastest cylinder):
+            DynaBARN 0.55 as published (0.45) but 2 collisions with the robot closing in (1) and one with a
+            wall, 0.60 at time scale 0.7 (0.60), so it stays off.
         standing_berth: In ``"velocity"`` mode, keep this much further [m] from the still clusters off the map
             that could move (:attr:`sim.moving.MotionPredictor.standing`: a person standing) while some
             candidate that keeps it drives on at ``dwa.berth_speed`` or faster (0: off; not part of the
