@@ -59,13 +59,20 @@ Profiles (:data:`PROFILES`):
     head-on 0 in 90 (all reached); DynaBARN (20 worlds, iaco-dwa): as published success 0.45 (``moving``:
     0.45), collisions with the robot closing in 0 (4); time scale 0.7: 0.50 (``moving``: 0.60-0.65; worlds 12
     and 18 stuck 0.3 m from the start: hits of a cylinder that went away stay remembered 0.22-0.25 m in
-    front of the robot, inside the 0.25 m keep radius). Not met there: issue 19's 0.6 at time scale 0.7.
+    front of the robot, inside the 0.25 m keep radius; with ``memory_clear``, below: 0.60).
   * ``pass_standing``: chosen on corridor_headon (w19l, issue 19): a person standing on the goal who sets off
     20-22 s late walked into the robot that had crept up to them (15/15); now 30/30 reached in the corridor
     and the carton room at 0.2/0.35/0.5 m/s, and 96/96 for start delays 0-7.5 s.
   * ``memory_blind`` 0.1 beyond the sensor's minimum range (``memory_blind_sensor``): the 0.1 m is the old
     rule's (0.6 m = the Kinect's 0.5 m + 0.1 m), so the static maps keep exactly what they kept; the moving
     scenes' laser ring (0.15 m) keeps 0.25 m instead of 0.6 m (DynaBARN at time scale 0.7: 0.40 -> 0.50).
+  * ``memory_clear`` (issue 19, w19m): free-space clearing, no number of its own (a ray passes a hit when it
+    returns more than one 0.05 m memory cell beyond it, within half a cell of the ray's line). Chosen from
+    DynaBARN's time scale 0.7 diagnosis (worlds 12 and 18 stuck), checked everywhere: DynaBARN 0.7 success
+    0.50 -> 0.60 (robot closing in 1, world 24, as before), as published 0.45 -> 0.45 (closing in 0 -> 1:
+    world 54, the same cylinder hits it as before, the robot now moving at 0.27 m/s); rooms 20/20 both
+    planners, BARN seed 0 50/50 both planners; ``bench robust`` faults 20/20 (stalled wheel 0/20 as before),
+    crossing and overtaking 0 in 60, head-on 0 in 90, all reached.
   * not in it: the re-plan (``agent.replan_after``), which ``corridor_blocked`` turns on as a scenario
     parameter. In qbot (3 s) it cost rooms 5 and 3 of 20 worlds (re-plans started by door frames' hits, on the
     same map); with ``agent.replan_unmapped`` (only hits the map does not hold count) rooms 20/20 both planners,
