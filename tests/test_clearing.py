@@ -97,3 +97,16 @@ def test_speed_gate_keeps_a_fast_mover() -> None:
     far.moving_points(0.0, blob)
     _, v_far, _ = far.moving_points(0.1, blob + np.array([0.0, 0.45]))  # beyond 0.4 m: lost
     assert len(v_far) == 0
+
+
+def test_dynabarn_world_12_no_longer_stands_before_hits_of_a_cylinder_that_went(benchmarks) -> None:  # type: ignore[no-untyped-def]
+    """Time scale 0.7, world 12: a cylinder's hits 0.22-0.25 m ahead, inside the 0.25 m keep radius, held the
+    robot 0.3 m from the start for ever; the rays that pass them now clear them (about 10 s CPU)."""
+    from sim.dynabarn import dynabarn_by_name
+    from sim.episode import run_episode
+
+    s = dynabarn_by_name("dynabarn:12@0.7", benchmarks / "dynabarn")
+    kept = run_episode(s.with_(params={**s.params, "agent.memory_clear": False}), seed=0)
+    assert kept.outcome != "reached"
+    cleared = run_episode(s, seed=0)  # the default profile clears
+    assert cleared.outcome == "reached"
