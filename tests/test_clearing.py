@@ -81,6 +81,14 @@ def test_memory_forgets_a_hit_inside_its_keep_radius_only_when_seen_through() ->
     assert len(mem.update(5.1, np.zeros((0, 2)), (0.0, 0.0))) == 0
 
 
+def test_hits_on_the_map_are_never_cleared() -> None:
+    mem = ObstacleMemory(keep_s=10.0, blind=0.25)
+    mem.update(0.0, np.array([[1.0, 0.0], [2.0, 0.0]]), (0.0, 0.0))
+    on_box = lambda pts: pts[:, 0] > 1.5  # noqa: E731 - the second hit lies on a mapped box
+    mem.clear((0.0, 0.0), np.array([[4.0, 0.0]]), on_box)
+    np.testing.assert_array_equal(mem.update(0.1, np.zeros((0, 2)), (0.0, 0.0)), [[2.0, 0.0]])
+
+
 def test_speed_gate_keeps_a_fast_mover() -> None:
     blob = np.array([[2.0, 0.0], [2.0, 0.05], [2.0, 0.1]])
     step = np.array([0.0, 0.35])  # 3.5 m/s at 10 Hz: beyond the fixed 0.3 m gate

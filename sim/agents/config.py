@@ -280,7 +280,9 @@ class AgentConfig:
             memory cell beyond it, within half a cell of the ray's line; :mod:`sim.agents.clearing`), at any
             age and distance, as an occupancy grid clears the cells a beam crossed. A ray without a return
             clears nothing (a dropout, nothing in range and an obstacle nearer than the minimum range look
-            the same).
+            the same), and hits on the map's obstacles (within ``predict_map_margin``) are never cleared: they
+            are there for good, and a ray grazing past a box's corner returns beyond the corner's hit
+            (clearing those too let BARN's ``dwa-fixed`` graze boxes: 2 -> 12 collisions in 50).
         sensor_min_range: The range sensor's minimum range [m] (set by the episode from ``scan.min_range``,
             as ``robot_radius`` from the robot).
         confirm_k: A hit enters the memory only once its cell of ``confirm_cell`` [m] or a neighbour held a hit

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -56,14 +57,22 @@ class ObstacleMemory:
         self._pts, self._t = out[:k], out_t[:k]
         return self._pts
 
-    def clear(self, origin: tuple[float, float], hits: np.ndarray) -> None:
+    def clear(
+        self,
+        origin: tuple[float, float],
+        hits: np.ndarray,
+        fixed: Callable[[np.ndarray], np.ndarray] | None = None,
+    ) -> None:
         """Forget the remembered hits a ray of the scan from ``origin`` to its ``hits`` ``(N, 2)`` [m] passed
         (:func:`sim.agents.clearing.seen_through`): within half a cell of the ray's line and more than a cell
-        nearer than its return, whatever their age or distance; a ray without a return clears nothing."""
+        nearer than its return, whatever their age or distance; a ray without a return clears nothing.
+        ``fixed`` (points ``(K, 2)`` -> ``(K,)`` bool) marks hits that are never cleared (the map's obstacles)."""
         if not len(self._pts):
             return
         gone = seen_through(self._pts, origin, np.asarray(hits, dtype=float).reshape(-1, 2), 0.5 * self.voxel,
                             self.voxel)  # fmt: skip
+        if gone.any() and fixed is not None:
+            gone &= ~fixed(self._pts)
         if gone.any():
             self._pts, self._t = self._pts[~gone], self._t[~gone]
 

@@ -63,6 +63,9 @@ class Perception:
             self._mapped = mapped_occupancy(grid, self.config.map_margin)
         self._memory = ObstacleMemory(keep_s=cfg.memory_s, blind=cfg.memory_blind_radius)
         self._clear = cfg.memory_clear
+        # the map's obstacles are there for good: their hits are never cleared (a ray grazing past a box's
+        # corner returns beyond the corner's hit; forgetting such hits let BARN's dwa-fixed graze boxes)
+        self._fixed = mapped_occupancy(grid, cfg.predict_map_margin) if self._clear else None
         self._confirm = (
             None if cfg.confirm_k <= 1 else HitConfirmation(cfg.confirm_k, cfg.confirm_n, cfg.confirm_cell)
         )
@@ -74,7 +77,7 @@ class Perception:
         if self._predictor is not None and self.config.mode == "velocity":
             return self._moving_percept(t, scan_points, xy, subgoal)
         if self._clear:
-            self._memory.clear(xy, scan_points)
+            self._memory.clear(xy, scan_points, self._fixed_hits)
         remembered = self._memory.update(t, self._confirmed(scan_points), xy)
         seen = remembered
         if self._predictor is not None:
@@ -97,7 +100,7 @@ class Perception:
         keep = np.ones(len(pts), dtype=bool)
         keep[np.flatnonzero(off)[is_moving]] = False
         if self._clear:  # every return, a mover's too, shows the free space in front of it
-            self._memory.clear((x, y), pts)
+            self._memory.clear((x, y), pts, self._fixed_hits)
         remembered = self._memory.update(t, self._confirmed(pts[keep]), (x, y))
         stop = self._stop_at_map(hits, vel)
         # at a wall a walker stops or turns back: check the candidates against both
@@ -134,6 +137,12 @@ class Perception:
                             np.concatenate([vel, vel[wall], np.zeros_like(still)]), self.config.margin,
                             np.concatenate([stop, stop[wall], np.full(n2, math.inf)]), turn_back, berth,
                             np.concatenate([not_head_on, not_head_on[wall], np.ones(n2, dtype=bool)]))  # fmt: skip
+
+    def _fixed_hits(self, pts: np.ndarray) -> np.ndarray:
+        """``(N,)`` bool: which remembered points lie on the map's obstacles (within ``predict_map_margin``), or
+        off the grid: those the clearing keeps."""
+        assert self._fixed is not None
+        return on_map(self._grid, self._fixed, pts)
 
     def _confirmed(self, pts: np.ndarray) -> np.ndarray:
         """The hits that may enter the memory: all of them, or those :class:`HitConfirmation` confirms."""
