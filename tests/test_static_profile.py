@@ -41,13 +41,18 @@ def test_the_aim_line_keeps_the_margin_round_a_carton() -> None:
 
 def test_phantom_returns_are_filtered_out_of_the_memory() -> None:
     # 1 % of the rays return a phantom hit short of the truth: remembered for 10 s, they silt up the carton
-    # room (bench noise: 20 of 20 seeds stuck); confirmed in 3 of 5 scans first, the robot gets through (20 of 20)
+    # room (bench noise: 20 of 20 seeds stuck); confirmed in 3 of 5 scans first, the robot gets through (20 of 20).
+    # The free-space clearing (agent.memory_clear) forgets a phantom too once a ray returns from beyond it, so the
+    # memory without either protection is the one that silts up
     s = get_scenario("carton_room")
     spurious = {**s.params, "fault.range_spurious": 0.01}
     r = run_episode(s.with_(params=spurious, time_limit=40.0))
-    unfiltered = run_episode(s.with_(params={**spurious, "agent.confirm_k": 1}, time_limit=40.0))
+    bare = {**spurious, "agent.confirm_k": 1, "agent.memory_clear": False}
+    unfiltered = run_episode(s.with_(params=bare, time_limit=40.0))
+    cleared = run_episode(s.with_(params={**bare, "agent.memory_clear": True}, time_limit=40.0))
     assert r.outcome == "reached" and r.collisions == 0
     assert unfiltered.outcome == "stuck"
+    assert cleared.outcome == "reached" and cleared.collisions == 0
 
 
 def test_a_stalled_right_wheel_ends_stuck_without_a_collision() -> None:
