@@ -67,12 +67,15 @@ Profiles (:data:`PROFILES`):
     rule's (0.6 m = the Kinect's 0.5 m + 0.1 m), so the static maps keep exactly what they kept; the moving
     scenes' laser ring (0.15 m) keeps 0.25 m instead of 0.6 m (DynaBARN at time scale 0.7: 0.40 -> 0.50).
   * ``memory_clear`` (issue 19, w19m): free-space clearing, no number of its own (a ray passes a hit when it
-    returns more than one 0.05 m memory cell beyond it, within half a cell of the ray's line). Chosen from
-    DynaBARN's time scale 0.7 diagnosis (worlds 12 and 18 stuck), checked everywhere: DynaBARN 0.7 success
-    0.50 -> 0.60 (robot closing in 1, world 24, as before), as published 0.45 -> 0.45 (closing in 0 -> 1:
-    world 54, the same cylinder hits it as before, the robot now moving at 0.27 m/s); rooms 20/20 both
-    planners, BARN seed 0 50/50 both planners; ``bench robust`` faults 20/20 (stalled wheel 0/20 as before),
-    crossing and overtaking 0 in 60, head-on 0 in 90, all reached.
+    returns more than one 0.05 m memory cell beyond it, within half a cell of the ray's line; hits on the map's
+    obstacles are kept). Chosen from DynaBARN's time scale 0.7 diagnosis (worlds 12 and 18 stuck), checked
+    everywhere: DynaBARN 0.7 success 0.50 -> 0.60 (robot closing in 1, world 24, as before), as published
+    0.45 -> 0.45 (closing in 0 -> 1: world 54, the same cylinder hits it as before, the robot now moving at
+    0.27 m/s); BARN seed 0 exactly as without it (150 runs; clearing the map's hits too cost ``dwa-fixed``
+    2 -> 12 collisions); ``bench robust`` faults 20/20 (stalled wheel 0/20 as before), crossing and
+    overtaking 0 in 60, head-on 0 in 90, all reached; ``bench noise``'s 10 cm / 50 % dropout 6 -> 13 of 20
+    (stuck 5 -> 0), with 2 % phantoms 2 -> 5 of 20 (measured before the map rule); the late head-on walkers
+    (start delays 8-19.5 s) 31 -> 34 collisions in 144 (carton room 28 -> 31, the same band of delays).
   * not in it: the re-plan (``agent.replan_after``), which ``corridor_blocked`` turns on as a scenario
     parameter. In qbot (3 s) it cost rooms 5 and 3 of 20 worlds (re-plans started by door frames' hits, on the
     same map); with ``agent.replan_unmapped`` (only hits the map does not hold count) rooms 20/20 both planners,
