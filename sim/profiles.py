@@ -71,11 +71,11 @@ Profiles (:data:`PROFILES`):
     obstacles are kept). Chosen from DynaBARN's time scale 0.7 diagnosis (worlds 12 and 18 stuck), checked
     everywhere: DynaBARN 0.7 success 0.50 -> 0.60 (robot closing in 1, world 24, as before), as published
     0.45 -> 0.45 (closing in 0 -> 1: world 54, the same cylinder hits it as before, the robot now moving at
-    0.27 m/s); BARN seed 0 exactly as without it (150 runs; clearing the map's hits too cost ``dwa-fixed``
-    2 -> 12 collisions); ``bench robust`` faults 20/20 (stalled wheel 0/20 as before), crossing and
-    overtaking 0 in 60, head-on 0 in 90, all reached; ``bench noise``'s 10 cm / 50 % dropout 6 -> 13 of 20
-    (stuck 5 -> 0), with 2 % phantoms 2 -> 5 of 20 (measured before the map rule); the late head-on walkers
-    (start delays 8-19.5 s) 31 -> 34 collisions in 144 (carton room 28 -> 31, the same band of delays).
+    0.27 m/s); rooms (40 runs) and BARN seed 0 (150 runs) exactly as without it (clearing the map's hits too
+    cost BARN's ``dwa-fixed`` 2 -> 12 collisions); ``bench robust`` faults 20/20 (stalled wheel 0/20 as
+    before), crossing and overtaking 0 in 60, head-on 0 in 90, all reached; ``bench noise``'s 10 cm / 50 %
+    dropout 6 -> 12 of 20 (stuck 5 -> 0), with 2 % phantoms 2 -> 3 of 20 (stuck 6 -> 2); the late head-on
+    walkers (start delays 8-19.5 s, 144 runs) exactly as without it (31 collisions).
   * not in it: the re-plan (``agent.replan_after``), which ``corridor_blocked`` turns on as a scenario
     parameter. In qbot (3 s) it cost rooms 5 and 3 of 20 worlds (re-plans started by door frames' hits, on the
     same map); with ``agent.replan_unmapped`` (only hits the map does not hold count) rooms 20/20 both planners,
