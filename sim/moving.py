@@ -239,6 +239,9 @@ class MotionPredictor:
         min_speed: Slower clusters count as standing still [m/s].
         smoothing: Weight of the newest velocity estimate [-].
         min_hits: A still cluster of fewer hits (a stray hit) is not counted in :attr:`standing`.
+        speed_max: The fastest mover expected [m/s] (0: off). With it, the gate is what such a mover covers
+            in the scan interval plus ``gap`` (a hit gained or lost at a cluster's end moves its centroid by
+            less than the hits' spacing, at most ``gap``) instead of ``match``.
         standing: After each :meth:`moving_points`: ``(N,)`` bool over its points, the hits of clusters that
             could move (no wider than ``max_extent``, at least ``min_hits`` hits) but stand still: a person
             standing, say, who may start to walk.
@@ -252,6 +255,7 @@ class MotionPredictor:
     min_speed: float = 0.1  # [m/s]
     smoothing: float = 0.5  # [-]
     min_hits: int = 3
+    speed_max: float = 0.0  # [m/s]
     standing: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     _prev: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)  # (centroid, velocity)
     _t: float = -math.inf
@@ -278,6 +282,7 @@ class MotionPredictor:
         current: list[tuple[np.ndarray, np.ndarray]] = []
         ends: list[tuple[np.ndarray, np.ndarray, bool, bool]] = []
         out: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        gate = self.match if self.speed_max <= 0 else self.speed_max * dt + self.gap
         for g in groups:
             c = pts[g]
             extent = float(np.hypot(*(c.max(axis=0) - c.min(axis=0))))
@@ -288,7 +293,7 @@ class MotionPredictor:
             if self._prev and 0 < dt <= 0.5:
                 d = [float(np.hypot(*(centre - pc))) for pc, _ in self._prev]
                 k = int(np.argmin(d))
-                if d[k] <= self.match:
+                if d[k] <= gate:
                     shift = centre - self._prev[k][0]
                     o0, o1 = bool(occ[g[0], 0]), bool(occ[g[-1], 1])
                     if (o0 or o1) and k < len(self._ends):

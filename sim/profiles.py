@@ -59,7 +59,7 @@ Profiles (:data:`PROFILES`):
     head-on 0 in 90 (all reached); DynaBARN (20 worlds, iaco-dwa): as published success 0.45 (``moving``:
     0.45), collisions with the robot closing in 0 (4); time scale 0.7: 0.50 (``moving``: 0.60-0.65; worlds 12
     and 18 stuck 0.3 m from the start: hits of a cylinder that went away stay remembered 0.22-0.25 m in
-    front of the robot, inside the 0.25 m keep radius). Not met there: issue 19's 0.6 at time scale 0.7.
+    front of the robot, inside the 0.25 m keep radius; with ``memory_clear``, below: 0.60).
   * ``pass_standing``: chosen on corridor_headon (w19l, issue 19): a person standing on the goal who sets off
     20-22 s late walked into the robot that had crept up to them (15/15); now 30/30 reached in the corridor
     and the carton room at 0.2/0.35/0.5 m/s, and 96/96 for start delays 0-7.5 s.
@@ -84,6 +84,16 @@ Profiles (:data:`PROFILES`):
     0.5 m radius cylinder or a person with a trolley shows the scan up to ~1 m; wider ones are walls.
     DynaBARN ran it before as a benchmark parameter; on the other benchmarks (figures above) it changes no
     outcome, and the fingerprint's static, fault and moving-scene lines stay identical.
+  * ``memory_clear`` (issue 19, w19m): free-space clearing, no number of its own (a ray passes a hit when it
+    returns more than one 0.05 m memory cell beyond it, within half a cell of the ray's line; hits on the map's
+    obstacles are kept). Chosen from DynaBARN's time scale 0.7 diagnosis (worlds 12 and 18 stuck), checked
+    everywhere: DynaBARN 0.7 success 0.50 -> 0.60 (robot closing in 1, world 24, as before), as published
+    0.45 -> 0.45 (closing in 0 -> 1: world 54, the same cylinder hits it as before, the robot now moving at
+    0.27 m/s); rooms (40 runs) and BARN seed 0 (150 runs) exactly as without it (clearing the map's hits too
+    cost BARN's ``dwa-fixed`` 2 -> 12 collisions); ``bench robust`` faults 20/20 (stalled wheel 0/20 as
+    before), crossing and overtaking 0 in 60, head-on 0 in 90, all reached; ``bench noise``'s 10 cm / 50 %
+    dropout 6 -> 12 of 20 (stuck 5 -> 0), with 2 % phantoms 2 -> 3 of 20 (stuck 6 -> 2); the late head-on
+    walkers (start delays 8-19.5 s, 144 runs) exactly as without it (31 collisions).
 - ``paper``: the paper's IDWA as published (with the QBot's turn-rate limit of
   :data:`sim.agents.config.QBOT_DWA`): no overrides. Tables 1-6 use it.
 - ``barn``: what ``sim.scenarios.BARN_PARAMS`` held for the robot (wider plan margin, the turn on the spot).
@@ -264,6 +274,11 @@ _QBOT = Profile(
         # clusters up to 1.2 m wide may move: a 0.5 m radius cylinder or a person with a trolley shows the
         # scan up to ~1 m; wider ones are walls (DynaBARN's cylinders)
         "agent.predict_extent": 1.2,
+        # forget a remembered hit that a ray of the scan now passes (its return lies beyond it), as an
+        # occupancy grid clears the cells a beam crossed; a ray without a return clears nothing. A cylinder's
+        # hits left 0.22 m ahead of the robot, inside the keep radius, held it at the start (DynaBARN 0.7,
+        # worlds 12 and 18)
+        "agent.memory_clear": True,
     },
 )
 

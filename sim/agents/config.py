@@ -116,6 +116,8 @@ class PredictionConfig:
         standing_berth: Extra berth [m] from people standing off the map (0: off; ``agent.standing_berth``).
         extent: Widest cluster of hits [m] that is tracked as possibly moving
             (:attr:`sim.moving.MotionPredictor.max_extent`; ``agent.predict_extent``).
+        speed_max: The fastest mover expected [m/s] (:attr:`sim.moving.MotionPredictor.speed_max`;
+            ``agent.predict_speed_max``; 0: the fixed gate).
     """
 
     horizon: float = 0.0  # [s]
@@ -125,6 +127,7 @@ class PredictionConfig:
     occlusion: bool = False
     standing_berth: float = 0.0  # [m]
     extent: float = 0.8  # [m]
+    speed_max: float = 0.0  # [m/s]
 
     def __post_init__(self) -> None:
         if self.mode not in ("strip", "velocity"):
@@ -275,6 +278,13 @@ class AgentConfig:
         memory_blind_sensor: Keep hits whatever their age within ``sensor_min_range + memory_blind`` [m]: the
             zone the sensor cannot see again follows the sensor (the Kinect's 0.5 m, a laser ring's 0.15 m),
             so a walker that passed 0.3 m from a robot with a laser ring is not remembered there for ever.
+        memory_clear: Forget a remembered hit that a ray of the current scan passes (a return more than a
+            memory cell beyond it, within half a cell of the ray's line; :mod:`sim.agents.clearing`), at any
+            age and distance, as an occupancy grid clears the cells a beam crossed. A ray without a return
+            clears nothing (a dropout, nothing in range and an obstacle nearer than the minimum range look
+            the same), and hits on the map's obstacles (within ``predict_map_margin``) are never cleared: they
+            are there for good, and a ray grazing past a box's corner returns beyond the corner's hit
+            (clearing those too let BARN's ``dwa-fixed`` graze boxes: 2 -> 12 collisions in 50).
         sensor_min_range: The range sensor's minimum range [m] (set by the episode from ``scan.min_range``,
             as ``robot_radius`` from the robot).
         confirm_k: A hit enters the memory only once its cell of ``confirm_cell`` [m] or a neighbour held a hit
@@ -350,6 +360,14 @@ class AgentConfig:
             its centroid: a walker stepping out from behind a carton shows more of itself every scan, and its
             centroid runs towards the robot (carton_crossing at 0.5 m/s: first estimates of (-0.4, +0.25)
             m/s for a walker going (0, +0.5)).
+        predict_speed_max: The fastest thing expected to move [m/s]: a cluster is the same as one of the
+            previous scan when its centroid lies within ``predict_speed_max * dt + `` the cluster gap of it
+            (what it can have moved in the scan interval ``dt``, plus the jump of a centroid when a hit is
+            gained or lost at an end; :attr:`sim.moving.MotionPredictor.speed_max`). 0 (the default, and
+            qbot's): the fixed 0.3 m gate (a 2.2 m/s cylinder, 0.22 m a scan, was lost and taken up again
+            standing, DynaBARN world 42). 2.5 m/s (a person hurrying, above DynaBARN's fastest cylinder):
+            DynaBARN 0.55 as published (0.45) but 2 collisions with the robot closing in (1) and one with a
+            wall, 0.60 at time scale 0.7 (0.60), so it stays off.
         standing_berth: In ``"velocity"`` mode, keep this much further [m] from the still clusters off the map
             that could move (:attr:`sim.moving.MotionPredictor.standing`: a person standing) while some
             candidate that keeps it drives on at ``dwa.berth_speed`` or faster (0: off; not part of the
@@ -410,6 +428,7 @@ class AgentConfig:
     memory_s: float = limited(10.0, 0, 3600, "s", WHY_TIME)  # [s]
     memory_blind: float = limited(0.6, 0, 100, "m", WHY_DISTANCE)  # [m]
     memory_blind_sensor: bool = False
+    memory_clear: bool = False
     sensor_min_range: float = limited(0.5, 0, 100, "m", WHY_DISTANCE)  # [m]
     confirm_k: int = limited(1, 1, 100, "-", "scans of 10 s at 10 Hz")
     confirm_n: int = limited(1, 1, 100, "-", "scans of 10 s at 10 Hz")
@@ -432,6 +451,7 @@ class AgentConfig:
     predict_extent: float = limited(0.8, 0, 10, "m", WHY_SIZE)  # [m]
     predict_map_margin: float = limited(0.1, 0, 10, "m", WHY_SIZE)  # [m]
     predict_occlusion: bool = False
+    predict_speed_max: float = limited(0.0, 0, 20, "m/s", WHY_SPEED)  # [m/s]
     occlusion_reaction: float = limited(
         0.0, 0, 60, "s", "a reaction time of a minute stops the robot at every corner"
     )
@@ -503,7 +523,7 @@ class AgentConfig:
         """The moving obstacles' group (``predict_*``, ``standing_berth``)."""
         return PredictionConfig(
             self.predict_s, self.predict_mode, self.predict_margin, self.predict_map_margin,
-            self.predict_occlusion, self.standing_berth, self.predict_extent,
+            self.predict_occlusion, self.standing_berth, self.predict_extent, self.predict_speed_max,
         )  # fmt: skip
 
     @property

@@ -62,9 +62,15 @@ class Perception:
         if self.config.horizon > 0:
             from sim.moving import MotionPredictor
 
-            self._predictor = MotionPredictor(horizon=self.config.horizon, max_extent=self.config.extent)
+            self._predictor = MotionPredictor(
+                horizon=self.config.horizon, max_extent=self.config.extent, speed_max=self.config.speed_max
+            )
             self._mapped = mapped_occupancy(grid, self.config.map_margin)
         self._memory = ObstacleMemory(keep_s=cfg.memory_s, blind=cfg.memory_blind_radius)
+        self._clear = cfg.memory_clear
+        # the map's obstacles are there for good: their hits are never cleared (a ray grazing past a box's
+        # corner returns beyond the corner's hit; forgetting such hits let BARN's dwa-fixed graze boxes)
+        self._fixed = mapped_occupancy(grid, cfg.predict_map_margin) if self._clear else None
         self._confirm = (
             None if cfg.confirm_k <= 1 else HitConfirmation(cfg.confirm_k, cfg.confirm_n, cfg.confirm_cell)
         )
@@ -75,6 +81,8 @@ class Perception:
         """The percept of the scan ``scan_points`` ``(N, 2)`` taken at ``t`` [s] from ``xy`` (world [m])."""
         if self._predictor is not None and self.config.mode == "velocity":
             return self._moving_percept(t, scan_points, xy, subgoal)
+        if self._clear:
+            self._memory.clear(xy, scan_points, self._fixed_hits)
         now = self._confirmed(scan_points)
         remembered = self._memory.update(t, now, xy)
         seen = remembered
@@ -99,6 +107,8 @@ class Perception:
         hits, vel, is_moving = self._predictor.moving_points(t, pts[off], occl)
         keep = np.ones(len(pts), dtype=bool)
         keep[np.flatnonzero(off)[is_moving]] = False
+        if self._clear:  # every return, a mover's too, shows the free space in front of it
+            self._memory.clear((x, y), pts, self._fixed_hits)
         now = self._confirmed(pts[keep])
         remembered = self._memory.update(t, now, (x, y))
         still = pts[off][self._predictor.standing] if self.config.standing_berth > 0 else np.zeros((0, 2))
@@ -140,6 +150,12 @@ class Perception:
                             np.concatenate([vel, vel[wall], np.zeros_like(still)]), self.config.margin,
                             np.concatenate([stop, stop[wall], np.full(n2, math.inf)]), turn_back, berth,
                             np.concatenate([not_head_on, not_head_on[wall], np.ones(n2, dtype=bool)]))  # fmt: skip
+
+    def _fixed_hits(self, pts: np.ndarray) -> np.ndarray:
+        """``(N,)`` bool: which remembered points lie on the map's obstacles (within ``predict_map_margin``), or
+        off the grid: those the clearing keeps."""
+        assert self._fixed is not None
+        return on_map(self._grid, self._fixed, pts)
 
     def _confirmed(self, pts: np.ndarray) -> np.ndarray:
         """The hits that may enter the memory: all of them, or those :class:`HitConfirmation` confirms."""
