@@ -63,14 +63,17 @@ def test_no_scene_or_benchmark_turns_a_robot_behaviour_on() -> None:
 def test_a_person_who_stood_in_the_corridor_starts_no_replan() -> None:
     # corridor head-on, walker at 0.35 m/s setting off 5 s late (+ 2 s, seed 4): the robot waits in its lane while
     # the walker passes (no progress for 3 s); the memory still holds the hits where the walker stood, on the
-    # goal. Counting remembered hits, the re-plan walled the goal in and the robot ended stuck beside it; counting
-    # only what the scan sees now, nothing blocks the path and it reaches.
+    # goal (unless the free-space clearing has forgotten them). Counting remembered hits, with the clearing off,
+    # the re-plan walled the goal in and the robot ended stuck beside it; counting only what the scan sees now,
+    # nothing blocks the path and it reaches.
     s = moving_scenario("corridor_headon", 0.35)
     obs = [[*o[:6], o[6] + 0.5 * 4] for o in s.params["moving.obstacles"]]
     s = s.with_(params={**s.params, "moving.obstacles": obs, "moving.start_delay": 5.0})
     r = run_episode(s, seed=4)
     assert r.outcome == "reached" and r.collisions == 0 and "replan" not in r.behaviours
-    old = run_episode(s.with_(params={**s.params, "agent.replan_unmapped": False}), seed=4)
+    old = run_episode(
+        s.with_(params={**s.params, "agent.replan_unmapped": False, "agent.memory_clear": False}), seed=4
+    )
     assert old.outcome == "stuck" and old.behaviours.get("replan", 0) > 0
 
 
