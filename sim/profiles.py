@@ -187,6 +187,9 @@ _MOVING = Profile(
         # and take that lane already while a person stands in the robot's way, who may start to walk at any
         # moment; wait on it, outside their berth, when they stand on the goal (issue 19's late walker)
         "agent.pass_standing": True,
+        # and wait beside the way before a narrow passage such a person could walk into before the robot is
+        # through it (sim.agents.narrow; issue 19's carton room walker setting off 10-14 s late)
+        "agent.pass_narrow": True,
         # as qbot: a sub-goal out of sight pulls the aim back onto its leg
         "subgoal.reacquire": True,
     },
@@ -251,6 +254,9 @@ _QBOT = Profile(
         # take the lane beside a person standing in the robot's way (they may start to walk at any moment),
         # and wait there, outside their berth, when they stand on the goal (issue 19's late walker)
         "agent.pass_standing": True,
+        # wait beside the way before a narrow passage a person standing ahead could walk into before the
+        # robot is through it (sim.agents.narrow; issue 19's carton room walker setting off 10-14 s late)
+        "agent.pass_narrow": True,
         # keep old hits only where the sensor cannot see again: 0.1 m beyond its minimum range (the Kinect's
         # 0.5 m: 0.6 m as before; the moving scenes' laser ring, 0.15 m: 0.25 m). A cylinder that passed
         # 0.3 m from the waiting robot stayed in its memory for ever (DynaBARN at time scale 0.7)

@@ -51,6 +51,7 @@ __all__ = [
 #: The name of every behaviour an IDWA agent reports in :attr:`sim.agents.Action.behaviour`.
 BEHAVIOURS = (
     "follow_subgoals", "keep_side", "slow_for_occlusion", "turn_on_spot", "standstill_recovery", "replan",
+    "hold_before_narrow",
 )  # fmt: skip
 
 

@@ -19,6 +19,7 @@ from iaco_dwa.follower import FollowerParams
 from iaco_dwa.hybrid import SubgoalParams
 
 if TYPE_CHECKING:
+    from sim.agents.narrow import NarrowConfig
     from sim.agents.passing import PassingConfig
 from iaco_dwa.limits import (
     SPEED,
@@ -366,6 +367,9 @@ class AgentConfig:
             when passing.
         pass_standing: Also keep to a side of people standing in the robot's way (the still clusters of
             ``standing_berth``, which must be > 0), who may start to walk towards it (not part of the paper).
+        pass_narrow: Wait beside the way before a narrow passage a person standing ahead could walk into before
+            the robot is through it (:class:`sim.agents.narrow.HoldBeforeNarrow`, behaviour
+            ``hold_before_narrow``; the person's speed and radius are ``phantom_speed`` and ``phantom_radius``).
 
     Slow for occlusions (:class:`OcclusionConfig`, behaviour ``slow_for_occlusion``):
         occlusion_reaction: Occlusion-aware speed (the "phantom obstacle"; 0: off): where the scan jumps by
@@ -447,6 +451,7 @@ class AgentConfig:
     pass_side: str = "off"
     pass_gap: float = limited(0.15, 0, 5, "m", WHY_SIZE)  # [m]
     pass_standing: bool = False
+    pass_narrow: bool = False
 
     def __post_init__(self) -> None:
         self.groups()  # every behaviour's group validates its own fields
@@ -515,6 +520,16 @@ class AgentConfig:
         return PassingConfig(
             self.pass_side, self.pass_gap, self.dwa.v_max * self.dwa.horizon, self.robot_radius,
             standing=self.pass_standing, extent=self.predict_extent,
+        )  # fmt: skip
+
+    @property
+    def narrow_config(self) -> NarrowConfig:
+        """Waiting before a narrow passage (``pass_narrow``, ``pass_gap``, ``pass_side``, ``phantom_*``)."""
+        from sim.agents.narrow import NarrowConfig
+
+        return NarrowConfig(
+            self.pass_narrow, self.robot_radius, self.pass_gap, self.phantom_radius, self.phantom_speed,
+            self.dwa.v_max, self.pass_side, self.predict_extent,
         )  # fmt: skip
 
     @property

@@ -24,6 +24,7 @@ from sim.agents.behaviours import (
 )
 from sim.agents.config import AgentConfig
 from sim.agents.observation import Action, Observation
+from sim.agents.narrow import HoldBeforeNarrow
 from sim.agents.passing import KeepSide
 from sim.agents.perception import Perception
 from sim.agents.planning import plan_global, route_waypoints
@@ -74,6 +75,7 @@ class IdwaAgent:
         self._follow = FollowSubgoals(self._idwa)
         free = lambda p, q: grid.line_of_sight(p, q, clearance=cfg.robot_radius)  # noqa: E731
         self._passing = KeepSide(cfg.passing_config, free, goal=self._goal)
+        self._narrow = HoldBeforeNarrow(cfg.narrow_config, free)
         self._occlusion = OcclusionSlowdown.from_config(cfg)
         planner = None if algo is None else (lambda g, xy: plan_global(algo, g, xy, self._goal, cfg, rng))
         self._replan = Replan(cfg.replan_config, cfg.robot_radius, planner, self._goal, cfg.dwa.w_max)
@@ -105,8 +107,10 @@ class IdwaAgent:
         aim = tracker.target((x, y), can_see=self._can_see)
         if percept is not None:
             aim = self._passing.aim(obs.t, state, aim, percept.moving)
-        tick = Tick(obs.t, state, aim, upd.subgoal, None if percept is None else percept.moving)
         v_cap = math.inf if percept is None else self._occlusion.cap(obs, percept.mover_hits, percept.moving)
+        if percept is not None:
+            aim = self._narrow.aim(obs.t, state, aim, percept.moving, v_cap)
+        tick = Tick(obs.t, state, aim, upd.subgoal, None if percept is None else percept.moving)
         obstacles = self._truth if percept is None else percept.obstacles
         assert obstacles is not None
         keep = self.log_candidates and self.cfg.max_candidates_logged > 0
@@ -119,6 +123,7 @@ class IdwaAgent:
         d = step.decision
         slowed = v_cap < math.inf and self._occlusion.binds(tick.state, v_cap)
         follow = self._passing.name if self._passing.side else self._follow.name
+        follow = self._narrow.name if self._narrow.holding else follow
         cmd = Command(float(d.v), float(d.w), self._occlusion.name if slowed else follow)
         for b in self._overrides:
             cmd = b.drive(tick, cmd) or cmd
