@@ -23,8 +23,8 @@ from sim.agents.behaviours import (
     Tick,
 )
 from sim.agents.config import AgentConfig
-from sim.agents.observation import Action, Observation
 from sim.agents.narrow import HoldBeforeNarrow
+from sim.agents.observation import Action, Observation
 from sim.agents.passing import KeepSide
 from sim.agents.perception import Perception
 from sim.agents.planning import plan_global, route_waypoints

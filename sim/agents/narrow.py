@@ -22,7 +22,9 @@ and the planning grid), along the straight way to the aim point, sampled every :
 3. if the robot is slower (or the passage runs on past the aim point), the aim point becomes the last point
    before the passage that, moved ``robot_radius + gap + person_radius`` aside on a side the disc can slide to
    (the preferred ``pass_side`` first), is not narrow itself; once the robot is in a passage, it goes on. The
-   wait point is kept ``hold`` while no standing person is seen; a person who sets off releases it.
+   wait point is kept ``hold`` after the last tick that saw a standing person (the tracker loses them or calls
+   them moving for a scan or two): a person who sets off releases it then, and the walker coming through the
+   passage is :class:`KeepSide`'s and the DWA's.
 """
 
 from __future__ import annotations
@@ -57,8 +59,8 @@ class NarrowConfig:
         side: The preferred side to wait on, ``"right"`` / ``"left"`` / ``"off"`` (``agent.pass_side``).
         extent: Still hits within this [m] of a still hit of the tick before are the same standing person
             (``agent.predict_extent``).
-        hold: The wait point is kept this long [s] when no standing person is seen (the tracker loses them or
-            calls them moving for a scan or two; :attr:`sim.agents.passing.PassingConfig.hold`).
+        hold: The wait point is kept this long [s] after the last tick that saw a standing person (the tracker
+            loses them or calls them moving for a scan or two; as :attr:`sim.agents.passing.PassingConfig.hold`).
     """
 
     on: bool = False
@@ -100,7 +102,8 @@ class HoldBeforeNarrow:
         if wait is not None:
             self._wait, self._since = wait, t
         elif people is not None or t - self._since > self.config.hold:
-            self._wait = None  # (kept ``hold`` while the tracker loses the person for a scan or two)
+            self._wait = None  # (kept ``hold`` after the last standing sight: the tracker loses them or calls
+            # them moving for a scan or two)
         self.holding = self._wait is not None
         return aim if self._wait is None else (float(self._wait[0]), float(self._wait[1]))
 
@@ -169,7 +172,9 @@ class HoldBeforeNarrow:
         reach = float(np.hypot(*(people - exit_).T).min()) - c.robot_radius - c.person_radius
         return speed * max(reach, 0.0) >= c.person_speed * float(np.hypot(*(exit_ - entry)))
 
-    def _aside(self, before: np.ndarray, entry: np.ndarray, e: np.ndarray, people: np.ndarray) -> np.ndarray | None:
+    def _aside(
+        self, before: np.ndarray, entry: np.ndarray, e: np.ndarray, people: np.ndarray
+    ) -> np.ndarray | None:
         """The wait point: of the way's points ``before`` the passage (nearest first), the first that, moved
         ``_clear()`` off the person's line (from the nearest person straight through the passage's ``entry``,
         as people walk on; right of the way ``e`` first, with ``pass_side`` right), is not in a passage itself
