@@ -23,7 +23,7 @@ def test_every_registered_scene_runs_the_default_profile() -> None:
     # what acts on tracked movers and occlusions is the moving profile's (chosen on the moving scenes)
     for key in ("agent.predict_s", "agent.predict_mode", "agent.predict_occlusion", "agent.occlusion_reaction",
                 "agent.sharp_turn_moving_gap", "dwa.moving_rest", "agent.standing_berth", "agent.pass_side",
-                "dwa.v_min", "agent.pass_standing"):  # fmt: skip
+                "dwa.v_min", "agent.pass_standing", "agent.pass_narrow"):  # fmt: skip
         assert qbot[key] == moving[key], key
     # 0.2 m from still obstacles (the static maps' margin), the moving profile's 0.175 m from movers
     assert qbot["dwa.robot_radius"] == 0.2
