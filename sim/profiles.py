@@ -63,6 +63,12 @@ Profiles (:data:`PROFILES`):
   * ``pass_standing``: chosen on corridor_headon (w19l, issue 19): a person standing on the goal who sets off
     20-22 s late walked into the robot that had crept up to them (15/15); now 30/30 reached in the corridor
     and the carton room at 0.2/0.35/0.5 m/s, and 96/96 for start delays 0-7.5 s.
+  * ``pass_narrow``: chosen on carton_headon (w19n, issue 19): the walker standing 1.3 m beyond the carton
+    room's 1 m gap who sets off 8-22 s late, at 0.2/0.35/0.5 m/s: 7 collisions in 24 (delays 10-14 s: the robot
+    was in the gap, backed off slower than the walker walked) -> 24/24 reached; the price: it waits beside the
+    way until they have set off and passed (delays 16-22 s: 22.5-22.8 s before, 44-58 s now); corridor 24/24
+    before and after. No new number: the person's speed and radius are the occlusion part's phantom's, the
+    room beside the line body + ``pass_gap`` + person.
   * ``memory_blind`` 0.1 beyond the sensor's minimum range (``memory_blind_sensor``): the 0.1 m is the old
     rule's (0.6 m = the Kinect's 0.5 m + 0.1 m), so the static maps keep exactly what they kept; the moving
     scenes' laser ring (0.15 m) keeps 0.25 m instead of 0.6 m (DynaBARN at time scale 0.7: 0.40 -> 0.50).
