@@ -67,8 +67,9 @@ Profiles (:data:`PROFILES`):
     room's 1 m gap who sets off 8-22 s late, at 0.2/0.35/0.5 m/s: 7 collisions in 24 (delays 10-14 s: the robot
     was in the gap, backed off slower than the walker walked) -> 24/24 reached; the price: it waits beside the
     way until they have set off and passed (delays 16-22 s: 22.5-22.8 s before, 44-58 s now); corridor 24/24
-    before and after. No new number: the person's speed and radius are the occlusion part's phantom's, the
-    room beside the line body + ``pass_gap`` + person.
+    before and after; delays 8.5, 9.5, ..., 21.5 s: 40/42 reached, 0 collisions, 2 ``stuck`` (0.35 m/s, 15.5 and
+    16.5 s: the robot stood at its wait point for 15 s, the task's stuck rule). No new number: the person's
+    speed and radius are the occlusion part's phantom's, the room beside the line body + ``pass_gap`` + person.
   * ``memory_blind`` 0.1 beyond the sensor's minimum range (``memory_blind_sensor``): the 0.1 m is the old
     rule's (0.6 m = the Kinect's 0.5 m + 0.1 m), so the static maps keep exactly what they kept; the moving
     scenes' laser ring (0.15 m) keeps 0.25 m instead of 0.6 m (DynaBARN at time scale 0.7: 0.40 -> 0.50).
