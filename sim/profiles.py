@@ -63,6 +63,13 @@ Profiles (:data:`PROFILES`):
   * ``pass_standing``: chosen on corridor_headon (w19l, issue 19): a person standing on the goal who sets off
     20-22 s late walked into the robot that had crept up to them (15/15); now 30/30 reached in the corridor
     and the carton room at 0.2/0.35/0.5 m/s, and 96/96 for start delays 0-7.5 s.
+  * ``pass_narrow``: chosen on carton_headon (w19n, issue 19): the walker standing 1.3 m beyond the carton
+    room's 1 m gap who sets off 8-22 s late, at 0.2/0.35/0.5 m/s: 7 collisions in 24 (delays 10-14 s: the robot
+    was in the gap, backed off slower than the walker walked) -> 24/24 reached; the price: it waits beside the
+    way until they have set off and passed (delays 16-22 s: 22.5-22.8 s before, 44-58 s now); corridor 24/24
+    before and after; delays 8.5, 9.5, ..., 21.5 s: 40/42 reached, 0 collisions, 2 ``stuck`` (0.35 m/s, 15.5 and
+    16.5 s: the robot stood at its wait point for 15 s, the task's stuck rule). No new number: the person's
+    speed and radius are the occlusion part's phantom's, the room beside the line body + ``pass_gap`` + person.
   * ``memory_blind`` 0.1 beyond the sensor's minimum range (``memory_blind_sensor``): the 0.1 m is the old
     rule's (0.6 m = the Kinect's 0.5 m + 0.1 m), so the static maps keep exactly what they kept; the moving
     scenes' laser ring (0.15 m) keeps 0.25 m instead of 0.6 m (DynaBARN at time scale 0.7: 0.40 -> 0.50).
@@ -197,6 +204,9 @@ _MOVING = Profile(
         # and take that lane already while a person stands in the robot's way, who may start to walk at any
         # moment; wait on it, outside their berth, when they stand on the goal (issue 19's late walker)
         "agent.pass_standing": True,
+        # and wait beside the way before a narrow passage such a person could walk into before the robot is
+        # through it (sim.agents.narrow; issue 19's carton room walker setting off 10-14 s late)
+        "agent.pass_narrow": True,
         # as qbot: a sub-goal out of sight pulls the aim back onto its leg
         "subgoal.reacquire": True,
     },
@@ -261,6 +271,9 @@ _QBOT = Profile(
         # take the lane beside a person standing in the robot's way (they may start to walk at any moment),
         # and wait there, outside their berth, when they stand on the goal (issue 19's late walker)
         "agent.pass_standing": True,
+        # wait beside the way before a narrow passage a person standing ahead could walk into before the
+        # robot is through it (sim.agents.narrow; issue 19's carton room walker setting off 10-14 s late)
+        "agent.pass_narrow": True,
         # keep old hits only where the sensor cannot see again: 0.1 m beyond its minimum range (the Kinect's
         # 0.5 m: 0.6 m as before; the moving scenes' laser ring, 0.15 m: 0.25 m). A cylinder that passed
         # 0.3 m from the waiting robot stayed in its memory for ever (DynaBARN at time scale 0.7)
