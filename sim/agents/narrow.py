@@ -36,13 +36,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from iaco_dwa.dwa import MovingPoints, RobotState
+from sim.agents.passing import standing
 
 __all__ = ["STEP", "HoldBeforeNarrow", "NarrowConfig"]
 
 #: Sample spacing [m] along the way: the planning grid's 0.05 m cells twice (a passage is a robot width long).
 STEP = 0.1
-#: Hits slower than this [m/s] count as standing (:data:`sim.agents.passing.MIN_SPEED`).
-STILL = 0.1
 
 
 @dataclass(frozen=True)
@@ -137,8 +136,7 @@ class HoldBeforeNarrow:
         last, self._last = self._last, None
         if moving is None or not len(moving.points) or moving.berth is None:
             return None
-        pts, vel = np.asarray(moving.points, dtype=float), np.asarray(moving.velocities, dtype=float)
-        still = pts[(np.hypot(vel[:, 0], vel[:, 1]) < STILL) & (np.asarray(moving.berth) > 0)]
+        still = np.asarray(moving.points, dtype=float)[standing(moving)]
         self._last = still
         if last is None or not len(still) or not len(last):
             return None

@@ -34,7 +34,7 @@ import numpy as np
 from iaco_dwa.dwa import MovingPoints, RobotState
 from iaco_dwa.errors import ParameterError
 
-__all__ = ["MIN_SPEED", "KeepSide", "PassingConfig"]
+__all__ = ["MIN_SPEED", "KeepSide", "PassingConfig", "standing"]
 
 #: Hits slower than this [m/s] are not walkers for the side choice: the tracker's velocity noise on still
 #: things stays below it, the slowest walk (0.2 m/s in the robust bench) above it.
@@ -149,8 +149,8 @@ class KeepSide:
             return None
         e = self._way if self._way is not None else to_aim / float(np.hypot(*to_aim))
         n = np.array([-e[1], e[0]])
-        pts, vel = np.asarray(moving.points, dtype=float), np.asarray(moving.velocities, dtype=float)
-        still = (np.hypot(vel[:, 0], vel[:, 1]) < MIN_SPEED) & (np.asarray(moving.berth) > 0)
+        pts = np.asarray(moving.points, dtype=float)
+        still = standing(moving)
         along, across = (pts - r) @ e, (pts - r) @ n
         half = self.config.robot_radius + self.config.gap + float(moving.radius)
         # in the way: the robot going straight on would pass them nearer than ``gap``; once a side is kept,
@@ -238,3 +238,10 @@ class KeepSide:
             if self.free(r, p):
                 return side
         return 0
+
+
+def standing(moving: MovingPoints) -> np.ndarray:
+    """``(M,)`` bool over ``moving``'s points: the still ones (slower than :data:`MIN_SPEED`) that ask for a berth
+    (:attr:`MovingPoints.berth` > 0, the perception's ``standing_berth``): people standing, who may set off."""
+    vel = np.asarray(moving.velocities, dtype=float)
+    return (np.hypot(vel[:, 0], vel[:, 1]) < MIN_SPEED) & (np.asarray(moving.berth) > 0)

@@ -65,12 +65,12 @@ class Perception:
             self._predictor = MotionPredictor(
                 horizon=self.config.horizon, max_extent=self.config.extent, speed_max=self.config.speed_max
             )
-            self._mapped = mapped_occupancy(grid, self.config.map_margin)
         self._memory = ObstacleMemory(keep_s=cfg.memory_s, blind=cfg.memory_blind_radius)
+        # the map's obstacles are there for good: the clearing never forgets their hits (a ray grazing past a
+        # box's corner returns beyond the corner's hit; forgetting such hits let BARN's dwa-fixed graze boxes)
         self._clear = cfg.memory_clear
-        # the map's obstacles are there for good: their hits are never cleared (a ray grazing past a box's
-        # corner returns beyond the corner's hit; forgetting such hits let BARN's dwa-fixed graze boxes)
-        self._fixed = mapped_occupancy(grid, cfg.predict_map_margin) if self._clear else None
+        if self._predictor is not None or self._clear:  # the tracker's and the clearing's "on the map"
+            self._mapped = mapped_occupancy(grid, self.config.map_margin)
         self._confirm = (
             None if cfg.confirm_k <= 1 else HitConfirmation(cfg.confirm_k, cfg.confirm_n, cfg.confirm_cell)
         )
@@ -82,7 +82,7 @@ class Perception:
         if self._predictor is not None and self.config.mode == "velocity":
             return self._moving_percept(t, scan_points, xy, subgoal)
         if self._clear:
-            self._memory.clear(xy, scan_points, self._fixed_hits)
+            self._memory.clear(xy, scan_points, self._on_map)
         now = self._confirmed(scan_points)
         remembered = self._memory.update(t, now, xy)
         seen = remembered
@@ -108,7 +108,7 @@ class Perception:
         keep = np.ones(len(pts), dtype=bool)
         keep[np.flatnonzero(off)[is_moving]] = False
         if self._clear:  # every return, a mover's too, shows the free space in front of it
-            self._memory.clear((x, y), pts, self._fixed_hits)
+            self._memory.clear((x, y), pts, self._on_map)
         now = self._confirmed(pts[keep])
         remembered = self._memory.update(t, now, (x, y))
         still = pts[off][self._predictor.standing] if self.config.standing_berth > 0 else np.zeros((0, 2))
@@ -151,18 +151,13 @@ class Perception:
                             np.concatenate([stop, stop[wall], np.full(n2, math.inf)]), turn_back, berth,
                             np.concatenate([not_head_on, not_head_on[wall], np.ones(n2, dtype=bool)]))  # fmt: skip
 
-    def _fixed_hits(self, pts: np.ndarray) -> np.ndarray:
-        """``(N,)`` bool: which remembered points lie on the map's obstacles (within ``predict_map_margin``), or
-        off the grid: those the clearing keeps."""
-        assert self._fixed is not None
-        return on_map(self._grid, self._fixed, pts)
-
     def _confirmed(self, pts: np.ndarray) -> np.ndarray:
         """The hits that may enter the memory: all of them, or those :class:`HitConfirmation` confirms."""
         return pts if self._confirm is None else self._confirm.filter(pts)
 
     def _on_map(self, pts: np.ndarray) -> np.ndarray:
-        """``(N,)`` bool: which world points lie off the map or within ``predict_map_margin`` of its obstacles."""
+        """``(N,)`` bool: which world points lie off the map or within ``predict_map_margin`` of its obstacles
+        (the tracker leaves them to the memory, the clearing keeps them)."""
         return on_map(self._grid, self._mapped, pts)
 
     def _stop_at_map(self, hits: np.ndarray, vel: np.ndarray) -> np.ndarray:
