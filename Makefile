@@ -17,8 +17,8 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
 
-$(STAMP): pyproject.toml Makefile | $(BIN)/python
-	$(BIN)/pip install -q -e '.[test,ray,gym]'
+$(STAMP): pyproject.toml constraints.txt Makefile | $(BIN)/python
+	$(BIN)/pip install -q -c constraints.txt -e '.[test,ray,gym]'
 	touch $(STAMP)
 
 # The numba kernels compiled ahead of time (iaco_dwa/aot.py): no command pays numba's import and first call.
@@ -69,7 +69,7 @@ bench: setup
 
 MUTATE_STAMP := $(VENV)/.mutate-installed
 $(MUTATE_STAMP): pyproject.toml | $(STAMP)
-	$(BIN)/pip install -q -e '.[test,ray,mutate]'
+	$(BIN)/pip install -q -c constraints.txt -e '.[test,ray,mutate]'
 	touch $(MUTATE_STAMP)
 
 # MUTATE_ARGS: e.g. "fuzzy barn" (groups), "--workers 1", "--named-only"
