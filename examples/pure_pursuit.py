@@ -54,8 +54,9 @@ class PurePursuit:
         else:
             v, w = p.speed, 2.0 * p.speed * math.sin(alpha) / max(math.hypot(tx - x, ty - y), 1e-6)
         rel = np.asarray(obs.scan_points, dtype=float).reshape(-1, 2) - (x, y)
-        fwd = rel @ (math.cos(yaw), math.sin(yaw))
-        side = rel @ (-math.sin(yaw), math.cos(yaw))
+        # (written out, not ``rel @ ...``: BLAS sums in an order that depends on the CPU)
+        fwd = rel[:, 0] * math.cos(yaw) + rel[:, 1] * math.sin(yaw)
+        side = rel[:, 1] * math.cos(yaw) - rel[:, 0] * math.sin(yaw)
         blocked = bool(
             np.any((fwd > 0) & (fwd < self.radius + p.stop_distance) & (abs(side) < self.radius + 0.05))
         )

@@ -213,7 +213,7 @@ class FuzzyWeights:
         moment[1:] += 0.5 * dx * out_u[:-1] + dx * dx / 3.0
         area[:-1] += 0.5 * dx
         area[1:] += 0.5 * dx
-        object.__setattr__(self, "_centroid_w", np.stack([moment, area], axis=1))  # (U, 2)
+        object.__setattr__(self, "_centroid_w", np.stack([moment, area]))  # (2, U)
 
     def _tables(self) -> tuple[tuple[str, ...], ...]:
         return (self.f1_alpha1, self.f1_gamma1, self.f2_beta2, self.f2_gamma2, self.f3_c)
@@ -242,7 +242,8 @@ class FuzzyWeights:
         agg = np.minimum(np.array(term_act)[:, :, None], self._out_curves).max(axis=1)
         # Centroid of the piecewise-linear aggregate as skfuzzy.defuzzify.centroid integrates it: moment and area
         # are linear in the samples, so both are one product with precomputed weights.
-        ma = agg @ self._centroid_w  # (5, 2)
+        # (summed by numpy over the last axis, not by BLAS, whose order depends on the CPU: iaco_dwa.dots)
+        ma = (agg[:, None, :] * self._centroid_w).sum(axis=2)  # (5, 2)
         return ma[:, 0] / np.maximum(ma[:, 1], np.finfo(float).eps)
 
     def evaluate(self, gd: float, hd: float, od: float) -> FuzzyOutput:

@@ -390,9 +390,9 @@ def segment_box_distances(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.n
     ends = np.minimum(point_box(a), point_box(b))
     corners = np.stack([lo, hi, np.stack([lo[:, 0], hi[:, 1]], 1), np.stack([hi[:, 0], lo[:, 1]], 1)], 1)
     rel = corners - a[:, None, :]  # (P, 4, 2)
-    dd = np.einsum("ij,ij->i", d, d)
+    dd = d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1]
     with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.clip(np.einsum("icj,ij->ic", rel, d) / dd[:, None], 0.0, 1.0)
+        t = np.clip((rel[..., 0] * d[:, None, 0] + rel[..., 1] * d[:, None, 1]) / dd[:, None], 0.0, 1.0)
     t = np.where(dd[:, None] > 0, t, 0.0)
     foot = t[..., None] * d[:, None, :]
     cd = np.hypot(rel[..., 0] - foot[..., 0], rel[..., 1] - foot[..., 1]).min(axis=1)

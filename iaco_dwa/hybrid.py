@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from iaco_dwa.dots import vdot
 from iaco_dwa.errors import ParameterError
 from iaco_dwa.limits import WHY_DISTANCE, check_limits, limited
 
@@ -193,7 +194,7 @@ class SubgoalTracker:
         a = wp[self.index]
         ln = float(np.hypot(*(cur - a)))
         # never back along the leg: from the robot's foot on it towards the sub-goal
-        lo = min(max(float((p - a) @ (cur - a)) / (ln * ln), 0.0), 1.0) if ln > 0 else 1.0
+        lo = min(max(vdot(p - a, cur - a) / (ln * ln), 0.0), 1.0) if ln > 0 else 1.0
         if not can_see(p, a + lo * (cur - a)):
             return (float(cur[0]), float(cur[1]))
         hi = 1.0  # fractions of the leg: lo (visible) .. cur (not)
@@ -258,7 +259,7 @@ class SubgoalTracker:
             if self.params.pass_by and visible:
                 seg = nxt - g
                 # past g along the next segment, and nearer the next sub-goal than g is
-                beyond = float((p - g) @ seg) > 0.0
+                beyond = vdot(p - g, seg) > 0.0
                 if (
                     beyond
                     and d <= 2 * self.params.switch_radius

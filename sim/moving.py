@@ -28,6 +28,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from iaco_dwa.dots import vdot
 from iaco_dwa.errors import ParameterError
 from iaco_dwa.grid import GridMap
 from iaco_dwa.limits import check_limits, limited
@@ -440,6 +441,6 @@ def moving_contact(
         u = (p - (x, y)) / max(float(np.hypot(*(p - (x, y)))), 1e-9)  # robot -> obstacle
         rc.append(v * (math.cos(yaw) * u[0] + math.sin(yaw) * u[1]))
         vel = (positions_at(params, float(t) + 0.05)[k] - positions_at(params, float(t) - 0.05)[k]) / 0.1
-        oc.append(-float(vel @ u))
+        oc.append(-vdot(vel, u))
     robot_closing, obstacle_closing = float(np.mean(rc)), float(np.mean(oc))
     return MovingContact(k, float(gaps[k]), robot_closing, obstacle_closing, robot_closing <= still)

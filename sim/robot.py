@@ -18,6 +18,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from iaco_dwa.dots import dot
 from iaco_dwa.errors import ParameterError
 from iaco_dwa.limits import SPEED, TURN, WHY_SIZE, WHY_SPEED, WHY_TURN, check_limits, limited
 
@@ -177,7 +178,7 @@ class QBot:
         qd = self.data.qvel[self._dadr : self._dadr + 6]
         rot = np.empty(9)
         mujoco.mju_quat2Mat(rot, self.data.qpos[self._qadr + 3 : self._qadr + 7])
-        v_body = rot.reshape(3, 3).T @ qd[:3]
+        v_body = dot(rot.reshape(3, 3).T, qd[:3])  # R^T v, as on every CPU (iaco_dwa.dots)
         return float(v_body[0]), float(qd[5])
 
     def wheel_speeds(self) -> tuple[float, float]:

@@ -28,6 +28,7 @@ import mujoco
 import numpy as np
 
 from iaco_dwa._kernels import HAVE_NUMBA, scan_hits
+from iaco_dwa.dots import matvec_rows
 from iaco_dwa.errors import ParameterError
 from iaco_dwa.limits import WHY_DISTANCE, check_limits, limited
 from sim.robot import element_id, raw_mujoco, robot_prefix
@@ -224,7 +225,7 @@ class RangeScanner:
         """
         d = self.data
         rot = d.xmat[self.base_id].reshape(3, 3)
-        dirs = self._dirs_body @ rot.T
+        dirs = matvec_rows(self._dirs_body, rot.T)  # as on every CPU (iaco_dwa.dots)
         origin = d.site_xpos[self.origin_site].copy()
         if self.method == "multiray":
             mujoco.mj_multiRay(

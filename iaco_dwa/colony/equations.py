@@ -8,6 +8,8 @@ import math
 
 import numpy as np
 
+from iaco_dwa.dots import dot
+
 __all__ = [
     "adaptive_q0",
     "adaptive_rho",
@@ -46,7 +48,7 @@ def line_factor(
     nj = np.hypot(jt[:, 0], jt[:, 1])
     ns = math.hypot(st[0], st[1])
     with np.errstate(invalid="ignore", divide="ignore"):
-        cos = np.where((nj > 0) & (ns > 0), (jt @ st) / np.where(nj > 0, nj, 1.0) / max(ns, 1e-300), 1.0)
+        cos = np.where((nj > 0) & (ns > 0), dot(jt, st) / np.where(nj > 0, nj, 1.0) / max(ns, 1e-300), 1.0)
     return np.maximum(cos, mu_min)
 
 

@@ -17,6 +17,7 @@ import numpy as np
 
 from iaco_dwa._kernels import HAVE_NUMBA
 from iaco_dwa._kernels import normalise as kernel_normalise
+from iaco_dwa.dots import dot
 from iaco_dwa.dwa.params import DWAWeights, wrap_angle
 from iaco_dwa.dwa.parts import Admissibility, Critic, CriticContext, CriticScore, Evaluation, Rollouts
 
@@ -119,7 +120,7 @@ def evaluate(
     wts = tuple(critic.weight(weights) for critic in critics)
     raw = np.stack([critic.score(ctx) for critic in critics])  # (K, N)
     norm = normalise(raw, mask, inp.params.normalisation)
-    total = np.asarray(wts) @ norm
+    total = dot(norm.T, np.asarray(wts))  # sum_k w_k norm_k, as on every CPU (iaco_dwa.dots)
     total[~mask] = -np.inf
     raw[:, ~mask] = np.nan
     scores = tuple(

@@ -244,7 +244,9 @@ def _arc_point_distance(
     lin = lin.transpose(0, 2, 1)
     qa = np.empty((4, len(q)), dtype=np.float32)
     qa[0], qa[1], qa[2], qa[3] = q[:, 0], q[:, 1], 1.0, qq
-    g = lin.reshape(5 * n, 4).astype(np.float32) @ qa  # (5N, M)
+    # summed term by term in one order on every CPU, not by BLAS (iaco_dwa.dots)
+    l32 = lin.reshape(5 * n, 4).astype(np.float32)
+    g = l32[:, 0, None] * qa[0] + l32[:, 1, None] * qa[1] + l32[:, 2, None] * qa[2] + l32[:, 3, None] * qa[3]
     w_in = (g[:n] >= 0.0) & (g[n : 2 * n] >= 0.0)
     ar = (np.abs(rad) + 1e-30).astype(np.float32)[:, None]
     # | |q - c| - |rad| | = |num| / (|q - c| + |rad|); the square drops the sign.

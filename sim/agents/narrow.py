@@ -35,6 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from iaco_dwa.dots import dot, vdot
 from iaco_dwa.dwa import MovingPoints, RobotState
 from sim.agents.passing import standing
 
@@ -117,7 +118,7 @@ class HoldBeforeNarrow:
         if d_aim < STEP:
             return None
         e = to_aim / d_aim
-        people = people[(people - r) @ e > 0.0]  # ahead of the robot
+        people = people[dot(people - r, e) > 0.0]  # ahead of the robot
         if not len(people):
             return None
         q = r + np.arange(0.0, d_aim + 1e-9, STEP)[:, None] * e
@@ -181,9 +182,9 @@ class HoldBeforeNarrow:
         u = (entry - p) / max(float(np.hypot(*(entry - p))), 1e-9)
         n = np.array([-u[1], u[0]])
         right = -1.0 if self.config.side != "left" else 1.0
-        n = n if float(n @ np.array([-e[1], e[0]])) * right > 0 else -n  # the preferred side of the way first
+        n = n if vdot(n, np.array([-e[1], e[0]])) * right > 0 else -n  # the preferred side of the way first
         for q in before:
-            foot = p + u * float((q - p) @ u)
+            foot = p + u * vdot(q - p, u)
             for c in (foot + n * self._clear(), foot - n * self._clear()):
                 if self.free(q, c) and not self._narrow(c, people):
                     return c

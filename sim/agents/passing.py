@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from iaco_dwa.dots import dot, vdot
 from iaco_dwa.dwa import MovingPoints, RobotState
 from iaco_dwa.errors import ParameterError
 
@@ -151,13 +152,13 @@ class KeepSide:
         n = np.array([-e[1], e[0]])
         pts = np.asarray(moving.points, dtype=float)
         still = standing(moving)
-        along, across = (pts - r) @ e, (pts - r) @ n
+        along, across = dot(pts - r, e), dot(pts - r, n)
         half = self.config.robot_radius + self.config.gap + float(moving.radius)
         # in the way: the robot going straight on would pass them nearer than ``gap``; once a side is kept,
         # within ``gap`` more (the robot on its lane is just outside the band)
         band = half if self.side == 0 else half + self.config.gap
         in_way = still & (along > 0.0) & (np.abs(across) < band)
-        aim_along = float(to_aim @ e)
+        aim_along = vdot(to_aim, e)
         # a cluster seen for the first time has no velocity yet (the tracker needs two scans): still only if
         # someone stood in the way on the tick before too (a cylinder at 2 m/s was "standing" for one scan)
         settled, self._still = self._still, bool(in_way.any())
@@ -196,8 +197,8 @@ class KeepSide:
         pts, vel = np.asarray(moving.points, dtype=float), np.asarray(moving.velocities, dtype=float)
         speed = np.hypot(vel[:, 0], vel[:, 1])
         n = np.array([-e[1], e[0]])
-        along, across = (pts - r) @ e, (pts - r) @ n
-        towards = -(vel @ e)
+        along, across = dot(pts - r, e), dot(pts - r, n)
+        towards = -dot(vel, e)
         mine = (speed >= MIN_SPEED) & (towards >= math.cos(HEAD_ON) * speed) & (along > 0.0)
         if moving.turn_back is not None:
             mine &= ~np.asarray(moving.turn_back, dtype=bool)  # the copies turning back at a wall

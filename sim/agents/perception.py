@@ -123,7 +123,7 @@ class Perception:
         # walkers coming head-on down the robot's way to its sub-goal are left out of the check past the
         # horizon: anywhere the robot stood in a corridor they would reach it, so every path was refused
         way = math.atan2(subgoal[1] - y, subgoal[0] - x)
-        along = vel @ np.array([math.cos(way), math.sin(way)])
+        along = vel[:, 0] * math.cos(way) + vel[:, 1] * math.sin(way)
         not_head_on = along > -math.cos(math.radians(45.0)) * np.hypot(vel[:, 0], vel[:, 1])
         # the parts: the hits as tracked, their turning-back copies at a wall, and (with a standing berth, ``still``)
         # the still clusters off the map: whoever stands there may start to walk, keep a berth from them
