@@ -17,8 +17,10 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-# Prescott (SSE3) runs on every x86-64 CPU; Haswell needs AVX2
+# Prescott (SSE3) runs on every x86-64 CPU; Haswell needs AVX2. The first also turns numpy's own SIMD loops
+# above SSE4 off (its arctan2, hypot, ... differ from one instruction set to the next in the last bit).
 CORES = ("Prescott", "Haswell")
+NO_SIMD = "X86_V3 X86_V4 AVX512_ICL AVX512_SPR"
 
 PROBE = """
 import numpy as np
@@ -41,8 +43,10 @@ def _avx2() -> bool:
         return False
 
 
-def _run(code: str, core: str) -> str:
+def _run(code: str, core: str, simd: bool = True) -> str:
     env = {**os.environ, "OPENBLAS_CORETYPE": core, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    if not simd:
+        env["NPY_DISABLE_CPU_FEATURES"] = NO_SIMD
     env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr[-2000:]
@@ -61,8 +65,8 @@ def test_the_two_core_types_sum_a_blas_dot_differently() -> None:
 
 
 @needs_x86
-def test_episodes_are_the_same_bits_with_either_cores_blas() -> None:
-    a, b = (_run(EPISODES, c) for c in CORES)
+def test_episodes_are_the_same_bits_with_either_cores_blas_and_numpys_simd() -> None:
+    a, b = _run(EPISODES, CORES[0], simd=False), _run(EPISODES, CORES[1])
     assert len(a.splitlines()) == 3 and a == b
 
 
