@@ -30,7 +30,7 @@ __all__ = ["KERNELS", "SOURCES", "Kernel", "build", "load", "njit_globals", "sou
 HERE = Path(__file__).resolve().parent
 MODULE = "_aot_kernels"
 #: The files whose code is compiled (and this one, which holds the signatures), relative to the package.
-SOURCES = ("aot.py", "_kernels.py", "_map_kernels.py", "colony/walk.py")
+SOURCES = ("aot.py", "_kernels.py", "_map_kernels.py", "_clear_kernels.py", "colony/walk.py")
 
 #: name -> (module, function, result type, argument types). ``f8``/``i8``/``i4``/``b1``: float64, int64,
 #: int32, bool; ``[:]``/``[:,:]``: a C-contiguous array of one or two dimensions; ``gen``: a numpy Generator.
@@ -136,6 +136,12 @@ KERNELS: dict[str, tuple[str, str, str, tuple[str, ...]]] = {
         "_on_map_py",
         "void",
         ("f8[:,:]", "f8", "f8", "f8", "i8", "b1[:,:]", "b1[:]"),
+    ),
+    "seen_through": (
+        "iaco_dwa._clear_kernels",
+        "_seen_through_py",
+        "i8",
+        ("f8[:,:]", "f8", "f8", "f8[:,:]", "f8", "f8", "f8", "b1[:]"),
     ),
 }
 

@@ -16,7 +16,11 @@ import math
 
 import numpy as np
 
-__all__ = ["seen_through"]
+from iaco_dwa._clear_kernels import EPS
+from iaco_dwa._clear_kernels import seen_through as compiled_seen_through
+from iaco_dwa._kernels import HAVE_NUMBA
+
+__all__ = ["passed", "seen_through", "seen_through_numpy"]
 
 
 def seen_through(
@@ -24,7 +28,32 @@ def seen_through(
 ) -> np.ndarray:
     """``(K,)`` bool: which remembered ``points`` ``(K, 2)`` [m] a ray from ``origin`` to one of the scan's
     ``hits`` ``(N, 2)`` [m] passes: within ``lateral`` [m] of the ray's line, ahead of the origin, and at least
-    ``beyond`` [m] nearer than the ray's return.
+    ``beyond`` [m] nearer than the ray's return (:func:`seen_through_numpy`'s answer, see :func:`passed`)."""
+    return passed(points, origin, hits, lateral, beyond)[0]
+
+
+def passed(
+    points: np.ndarray, origin: tuple[float, float], hits: np.ndarray, lateral: float, beyond: float
+) -> tuple[np.ndarray, int]:
+    """:func:`seen_through` and how many points it marks: by one compiled loop
+    (:mod:`iaco_dwa._clear_kernels`, the same answer) with numba, and by :func:`seen_through_numpy` without it
+    or when the loop leaves a point to numpy's bearings (a ray on the edge of its window)."""
+    if HAVE_NUMBA:
+        pts = np.ascontiguousarray(points, dtype=float).reshape(-1, 2)
+        out = np.empty(len(pts), dtype=bool)
+        n = compiled_seen_through(pts, float(origin[0]), float(origin[1]),
+                                  np.ascontiguousarray(hits, dtype=float).reshape(-1, 2), float(lateral),
+                                  float(beyond), EPS, out)  # fmt: skip
+        if n >= 0:
+            return out, int(n)
+    out = seen_through_numpy(points, origin, hits, lateral, beyond)
+    return out, int(np.count_nonzero(out))
+
+
+def seen_through_numpy(
+    points: np.ndarray, origin: tuple[float, float], hits: np.ndarray, lateral: float, beyond: float
+) -> np.ndarray:
+    """:func:`seen_through` in numpy (the reference the compiled loop is tested against).
 
     Each point is compared only with the hits whose bearing lies within ``asin(lateral / distance)`` of its own
     (the same test as the distance from the line: ``distance * sin(bearing difference) < lateral``), found by

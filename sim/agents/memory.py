@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from iaco_dwa._kernels import HAVE_NUMBA, memory_keep
-from sim.agents.clearing import seen_through
+from sim.agents.clearing import passed
 
 __all__ = ["ObstacleMemory"]
 
@@ -69,12 +69,16 @@ class ObstacleMemory:
         ``fixed`` (points ``(K, 2)`` -> ``(K,)`` bool) marks hits that are never cleared (the map's obstacles)."""
         if not len(self._pts):
             return
-        gone = seen_through(self._pts, origin, np.asarray(hits, dtype=float).reshape(-1, 2), 0.5 * self.voxel,
-                            self.voxel)  # fmt: skip
-        if gone.any() and fixed is not None:
-            gone &= ~fixed(self._pts)
-        if gone.any():
-            self._pts, self._t = self._pts[~gone], self._t[~gone]
+        gone, n = passed(self._pts, origin, hits, 0.5 * self.voxel, self.voxel)
+        if not n:
+            return
+        if fixed is not None:  # (asked of the passed points only: the same answer for them)
+            idx = np.flatnonzero(gone)
+            gone[idx[fixed(self._pts[idx])]] = False
+            if not gone.any():
+                return
+        keep = ~gone
+        self._pts, self._t = self._pts[keep], self._t[keep]
 
 
 def _first_per_key(keys: np.ndarray) -> np.ndarray:
