@@ -367,7 +367,7 @@ def _memory_keep_py(
     ``new`` (seen at ``t``) followed by ``old`` (seen at ``old_t``), those seen at ``since`` or later or within
     ``blind`` of the robot ``(rx, ry)``, and within ``keep_range`` of it, the first of each ``voxel`` cell,
     in their order, written to ``out`` ``(K, 2)`` and ``out_t`` ``(K,)``; returns ``K``. The same float
-    operations as the numpy code (``hypot``, ``floor`` of a quotient), the same keys, the same stable sort."""
+    operations as the numpy code (``hypot``, ``floor`` of a quotient), the same keys, the same first of each."""
     n_new = new.shape[0]
     n = n_new + old.shape[0]
     idx = np.empty(n, dtype=np.int64)
@@ -383,14 +383,26 @@ def _memory_keep_py(
             idx[m] = i
             keys[m] = np.int64(math.floor(x / voxel)) * 1_000_003 + np.int64(math.floor(y / voxel))
             m += 1
-    order = np.argsort(keys[:m], kind="mergesort")  # stable: the first of equal keys is the first kept
+    # the first of each key, in order (what a stable sort of the keys gives, sorted back), by an open-addressing
+    # table: one probe or so a point instead of two sorts
+    cap = 16
+    while cap < 2 * m:
+        cap *= 2
+    mask = cap - 1
+    used = np.zeros(cap, dtype=np.bool_)
+    table = np.empty(cap, dtype=np.int64)
     first = np.empty(m, dtype=np.int64)
     k = 0
     for j in range(m):
-        if j == 0 or keys[order[j]] != keys[order[j - 1]]:
-            first[k] = idx[order[j]]
+        key = keys[j]
+        h = (key ^ (key >> 17)) & mask
+        while used[h] and table[h] != key:
+            h = (h + 1) & mask
+        if not used[h]:
+            used[h] = True
+            table[h] = key
+            first[k] = idx[j]
             k += 1
-    first = np.sort(first[:k])
     for j in range(k):
         i = first[j]
         if i < n_new:
