@@ -365,8 +365,8 @@ def _loop(
     behaviour = ""
     while True:
         t = float(physics.data.time)
-        pose = tuple(float(v) for v in ts.observation["pose"])
-        vel = tuple(float(v) for v in ts.observation["velocity"])
+        pose = tuple(ts.observation["pose"].tolist())  # (the same floats as float() of each)
+        vel = tuple(ts.observation["velocity"].tolist())
         obs = Observation(t, (pose[0], pose[1], pose[2]), (vel[0], vel[1]), ts.observation["scan_points"])
         act: Action = ag.act(obs)
         trace.add(

@@ -163,10 +163,10 @@ class QBot:
     # ------------------------------------------------------------------ state
     def pose(self) -> tuple[float, float, float]:
         """Planar pose ``(x [m], y [m], yaw [rad])`` of the body frame in the world, yaw in (-pi, pi]."""
-        q = self.data.qpos[self._qadr : self._qadr + 7]
-        w, qx, qy, qz = q[3], q[4], q[5], q[6]
+        a = self._qadr  # plain floats: the same products as numpy's scalars
+        x, y, _, w, qx, qy, qz = self.data.qpos[a : a + 7].tolist()
         yaw = math.atan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-        return float(q[0]), float(q[1]), yaw
+        return x, y, yaw
 
     def velocity(self) -> tuple[float, float]:
         """Body-frame forward speed ``v`` [m/s] and yaw rate ``w`` [rad/s].

@@ -139,18 +139,31 @@ class NavigationPhysics(dm_mujoco.Physics):
         stepping_mode("")  # a bad $IACO_DWA_STEPPING stops the episode before anything is built on it
 
     def step(self, nstep: int = 1) -> None:
-        with self.check_invalid_state():
-            why = self._python_reason()
-            if not why:
-                stepper = self._native_stepper()
-                if stepper is None:
-                    why = "every native stepping slot is in use"
-                elif not stepper.tick(self, nstep):
-                    why = "another mjcb_control callback is installed"
-            self.python_reason = why
-            self.native_backend = "" if why else stepper.backend
-            if why:
-                self._python_step(nstep)
+        # dm_control's check_invalid_state() inline (its context manager cost ~5 us a tick): MuJoCo's warning
+        # counters before, and after the steps whether one grew; only then its own code runs, to say which
+        np.copyto(self._warnings_before, self._warnings)
+        why = self._python_reason()
+        if not why:
+            stepper = self._native_stepper()
+            if stepper is None:
+                why = "every native stepping slot is in use"
+            elif not stepper.tick(self, nstep):
+                why = "another mjcb_control callback is installed"
+        self.python_reason = why
+        self.native_backend = "" if why else stepper.backend
+        if why:
+            self._python_step(nstep)
+        if np.greater(self._warnings, self._warnings_before, out=self._new_warnings).any():
+            self._invalid_state()
+
+    def _invalid_state(self) -> None:
+        """dm_control's own ending of ``check_invalid_state`` for the steps just run: a ``PhysicsError`` naming
+        the warnings that grew (or a logged warning inside ``suppress_physics_errors``)."""
+        before = self._warnings_before.copy()
+        check = self.check_invalid_state()
+        check.__enter__()  # (copies the counters now into the "before" ones: put those of before the steps back)
+        np.copyto(self._warnings_before, before)
+        check.__exit__(None, None, None)
 
     def _python_step(self, nstep: int) -> None:
         m, d = self.model.ptr, self.data.ptr

@@ -53,9 +53,13 @@ def _edge_scan(rng: np.random.Generator) -> tuple[np.ndarray, tuple[float, float
     return pts, origin, hits
 
 
-def _kernel(points: np.ndarray, origin: tuple[float, float], hits: np.ndarray, fn: Any) -> tuple[int, np.ndarray]:
+def _kernel(
+    points: np.ndarray, origin: tuple[float, float], hits: np.ndarray, fn: Any
+) -> tuple[int, np.ndarray]:
     out = np.empty(len(points), dtype=bool)
-    n = fn(np.ascontiguousarray(points), origin[0], origin[1], np.ascontiguousarray(hits), LAT, BEYOND, EPS, out)
+    n = fn(
+        np.ascontiguousarray(points), origin[0], origin[1], np.ascontiguousarray(hits), LAT, BEYOND, EPS, out
+    )
     return int(n), out
 
 
@@ -112,7 +116,8 @@ def test_memory_clear_keeps_what_the_numpy_clearing_kept() -> None:
     rng = np.random.default_rng(5)
     for _ in range(20):
         points, origin, hits = _scan(rng)
-        fixed = lambda p: p[:, 0] > origin[0]  # noqa: E731 - half the plane "on the map"
+        x0 = origin[0]
+        fixed = lambda p, x0=x0: p[:, 0] > x0  # noqa: E731 - half the plane "on the map"
         mem = ObstacleMemory(keep_s=10.0, blind=0.25)
         mem._pts, mem._t = points.copy(), np.arange(len(points), dtype=float)
         mem.clear(origin, hits, fixed)
