@@ -115,8 +115,10 @@ class IdwaAgent:
         assert obstacles is not None
         keep = self.log_candidates and self.cfg.max_candidates_logged > 0
         step = self._follow.step(tick, obstacles, tracker.remaining((x, y)), v_cap, keep)
-        act = self._action(step, upd, self._drive(tick, step, v_cap), replanned=new is not None)
-        return act if percept is None else _with_percept(act, percept.remembered, percept.moving)
+        cmd = self._drive(tick, step, v_cap)
+        if percept is None:
+            return self._action(step, upd, cmd, new is not None)
+        return self._action(step, upd, cmd, new is not None, percept.remembered, _movers(percept.moving))
 
     def _drive(self, tick: Tick, step: IDWAStep, v_cap: float) -> Command:
         """The command of the behaviour that drives this tick: the IDWA's, unless one takes it over."""
@@ -129,7 +131,17 @@ class IdwaAgent:
             cmd = b.drive(tick, cmd) or cmd
         return cmd
 
-    def _action(self, step: IDWAStep, upd: SubgoalUpdate, cmd: Command, replanned: bool) -> Action:
+    def _action(
+        self,
+        step: IDWAStep,
+        upd: SubgoalUpdate,
+        cmd: Command,
+        replanned: bool,
+        memory: np.ndarray | None = None,
+        movers: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> Action:
+        """The tick's action; with what the DWA saw (``memory``, ``movers``: see :func:`_movers`), made in one
+        go (a ``dataclasses.replace`` of it afterwards cost ~5 us a tick)."""
         d = step.decision
         fuzzy = {"gd": step.gd, "hd": step.hd, "od": step.od}
         if step.fuzzy is not None:
@@ -148,20 +160,21 @@ class IdwaAgent:
             replanned=replanned,
             behaviour=cmd.behaviour,
             reason=str(d.reason),
+            memory=memory,
+            movers=movers,
         )
 
 
-def _with_percept(act: Action, remembered: np.ndarray, moving: MovingPoints | None) -> Action:
-    """The action with what the DWA saw: the remembered still points and the tracked movers (the moving
-    points that do move; the standing ones and the turning-back copies are left out)."""
-    movers = None
-    if moving is not None and len(moving.points):
-        speed = np.hypot(moving.velocities[:, 0], moving.velocities[:, 1])
-        keep = speed > 0
-        if moving.turn_back is not None:
-            keep &= ~np.asarray(moving.turn_back, dtype=bool)
-        movers = (moving.points[keep], moving.velocities[keep])
-    return replace(act, memory=remembered, movers=movers)
+def _movers(moving: MovingPoints | None) -> tuple[np.ndarray, np.ndarray] | None:
+    """The tracked movers the action carries: the moving points that do move (the standing ones and the
+    turning-back copies are left out), or None."""
+    if moving is None or not len(moving.points):
+        return None
+    speed = np.hypot(moving.velocities[:, 0], moving.velocities[:, 1])
+    keep = speed > 0
+    if moving.turn_back is not None:
+        keep &= ~np.asarray(moving.turn_back, dtype=bool)
+    return (moving.points[keep], moving.velocities[keep])
 
 
 def _logged_candidates(d: DWADecision, most: int) -> np.ndarray | None:
