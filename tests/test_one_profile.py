@@ -108,9 +108,14 @@ def test_rooms_world_that_crept_into_a_door_jamb_reaches() -> None:
     # Eq (10)'s ever smaller admissible speeds (the deadlock escape's "forward" candidates at 0.008 m/s) until
     # the stuck rule ended it. With the aim margin (the aim line keeps 0.225 m) and the occlusion-aware speed
     # waiting for a walker it reaches.
-    s = get_scenario("rooms:11")
-    r = run_episode(s)
+    # That trace was taken where numpy's BLAS ran its SkylakeX kernels; since no result goes through BLAS
+    # (iaco_dwa/dots.py) world 11 reaches without the two parts as well (56.0 s), and of the 20 rooms worlds
+    # world 18 is the one that ends stuck without them (turning in place, 0.3 m in its last 15 s)
+    # while each part alone, and the default profile, reach.
+    r = run_episode(get_scenario("rooms:11"))
     assert r.profile == DEFAULT_PROFILE and r.outcome == "reached" and r.collisions == 0
+    s = get_scenario("rooms:18")
+    assert run_episode(s).outcome == "reached"
     old = run_episode(s.with_(params={"agent.aim_margin": 0.0, "agent.occlusion_movers_seen": False}))
     assert old.outcome == "stuck"
 
