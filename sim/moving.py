@@ -242,6 +242,11 @@ class MotionPredictor:
         speed_max: The fastest mover expected [m/s] (0: off). With it, the gate is what such a mover covers
             in the scan interval plus ``gap`` (a hit gained or lost at a cluster's end moves its centroid by
             less than the hits' spacing, at most ``gap``) instead of ``match``.
+        first_measured: A track's first velocity is its first measured shift over the scan interval, not that
+            shift averaged (``smoothing``) with the zero of the scan before, when the cluster was new and
+            its velocity unknown: the zero is no estimate, and the average showed every mover the scan had
+            just begun to follow (or had lost for a scan and taken up again) at half its speed, then at
+            three quarters.
         standing: After each :meth:`moving_points`: ``(N,)`` bool over its points, the hits of clusters that
             could move (no wider than ``max_extent``, at least ``min_hits`` hits) but stand still: a person
             standing, say, who may start to walk.
@@ -256,8 +261,10 @@ class MotionPredictor:
     smoothing: float = 0.5  # [-]
     min_hits: int = 3
     speed_max: float = 0.0  # [m/s]
+    first_measured: bool = False
     standing: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     _prev: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)  # (centroid, velocity)
+    _known: list[bool] = field(default_factory=list)  # has the velocity of _prev[k] been measured
     _t: float = -math.inf
 
     _ends: list[tuple[np.ndarray, np.ndarray, bool, bool]] = field(default_factory=list)
@@ -281,6 +288,7 @@ class MotionPredictor:
         occ = np.zeros((len(pts), 2), dtype=bool) if occluded is None else np.asarray(occluded, dtype=bool)
         current: list[tuple[np.ndarray, np.ndarray]] = []
         ends: list[tuple[np.ndarray, np.ndarray, bool, bool]] = []
+        known_now: list[bool] = []
         out: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         gate = self.match if self.speed_max <= 0 else self.speed_max * dt + self.gap
         for g in groups:
@@ -290,6 +298,7 @@ class MotionPredictor:
                 continue
             centre = c.mean(axis=0)
             vel = np.zeros(2)
+            known = False
             if self._prev and 0 < dt <= 0.5:
                 d = [float(np.hypot(*(centre - pc))) for pc, _ in self._prev]
                 k = int(np.argmin(d))
@@ -302,11 +311,15 @@ class MotionPredictor:
                             shift = c[0] - p0
                         elif not o1 and not q1:
                             shift = c[-1] - p1
-                    vel = self.smoothing * shift / dt + (1 - self.smoothing) * self._prev[k][1]
+                    a = self.smoothing if not (self.first_measured and not self._known[k]) else 1.0
+                    vel = a * shift / dt + (1 - a) * self._prev[k][1]
+                    known = True
             current.append((centre, vel))
+            known_now.append(known)
             ends.append((c[0], c[-1], bool(occ[g[0], 0]), bool(occ[g[-1], 1])))
             out.append((g, c, vel))
         self._prev = current
+        self._known = known_now
         self._ends = ends
         return out
 

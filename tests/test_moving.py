@@ -238,3 +238,30 @@ def test_crossings_that_hit_a_robot_not_closing_in_are_now_avoided(
     r = run_episode(s, seed=seed)
     assert r.outcome == "reached" and r.collisions == 0
     assert _gap_to_movers(s, r).min() > 0.0
+
+
+@pytest.mark.parametrize("first_measured", [False, True])
+def test_a_new_track_reads_its_first_measured_speed_not_half_of_it(first_measured: bool) -> None:
+    # a blob at 1.2 m/s (12 cm a scan): the first scan takes it up (velocity unknown), the second measures the
+    # shift. Averaged (smoothing 0.5) with the unknown's zero it read 0.6 m/s, then 0.9; measured: 1.2 at once.
+    pred = MotionPredictor(smoothing=0.5, first_measured=first_measured)
+    blob = np.array([[2.0, 0.0], [2.0, 0.05], [2.0, 0.1]])
+    step = np.array([0.0, 0.12])
+    speeds = []
+    for k in range(4):
+        _, vel, _ = pred.moving_points(0.1 * k, blob + k * step)
+        speeds.append(float(np.hypot(*vel[0])) if len(vel) else 0.0)
+    want = [0.0, 1.2, 1.2, 1.2] if first_measured else [0.0, 0.6, 0.9, 1.05]
+    np.testing.assert_allclose(speeds, want, atol=1e-9)
+
+
+def test_a_track_lost_for_a_scan_starts_again_from_its_measurement() -> None:
+    pred = MotionPredictor(smoothing=0.5, first_measured=True)
+    blob = np.array([[2.0, 0.0], [2.0, 0.05], [2.0, 0.1]])
+    step = np.array([0.0, 0.12])
+    pred.moving_points(0.0, blob)
+    pred.moving_points(0.1, blob + step)  # measured: 1.2 m/s
+    pred.moving_points(0.2, np.zeros((0, 2)))  # lost (hidden for a scan)
+    pred.moving_points(0.3, blob + 3 * step)  # taken up again: unknown
+    _, vel, _ = pred.moving_points(0.4, blob + 4 * step + np.array([0.05, 0.0]))  # now turning east a little
+    np.testing.assert_allclose(vel[0], [0.5, 1.2], atol=1e-9)

@@ -119,6 +119,8 @@ class PredictionConfig:
             (:attr:`sim.moving.MotionPredictor.max_extent`; ``agent.predict_extent``).
         speed_max: The fastest mover expected [m/s] (:attr:`sim.moving.MotionPredictor.speed_max`;
             ``agent.predict_speed_max``; 0: the fixed gate).
+        first_measured: A new track's first velocity is its measured shift, not half of it
+            (:attr:`sim.moving.MotionPredictor.first_measured`; ``agent.predict_first_measured``).
     """
 
     horizon: float = 0.0  # [s]
@@ -129,6 +131,7 @@ class PredictionConfig:
     standing_berth: float = 0.0  # [m]
     extent: float = 0.8  # [m]
     speed_max: float = 0.0  # [m/s]
+    first_measured: bool = False
 
     def __post_init__(self) -> None:
         if self.mode not in ("strip", "velocity"):
@@ -369,6 +372,14 @@ class AgentConfig:
             standing, DynaBARN world 42). 2.5 m/s (a person hurrying, above DynaBARN's fastest cylinder):
             DynaBARN 0.55 as published (0.45) but 2 collisions with the robot closing in (1) and one with a
             wall, 0.60 at time scale 0.7 (0.60), so it stays off.
+        predict_first_measured: A track's first velocity is the centroid's first measured shift over the scan
+            interval instead of that shift averaged with the zero the tracker holds for a cluster it has just
+            begun to follow (:attr:`sim.moving.MotionPredictor.first_measured`): the zero is no measurement,
+            and averaging with it showed every newly followed mover (or one lost for a scan and taken up
+            again) at half its speed for the first scan and three quarters for the next. Off (the default, and
+            qbot's): on DynaBARN (seed 0, iaco-dwa) it gave 0.55 as published (0.45) with 0 collisions with the
+            robot closing in (1), but 0.50 at time scale 0.7 (0.60), so the default profile keeps it off
+            (issue 19, w19p's report).
         standing_berth: In ``"velocity"`` mode, keep this much further [m] from the still clusters off the map
             that could move (:attr:`sim.moving.MotionPredictor.standing`: a person standing) while some
             candidate that keeps it drives on at ``dwa.berth_speed`` or faster (0: off; not part of the
@@ -456,6 +467,7 @@ class AgentConfig:
     predict_map_margin: float = limited(0.1, 0, 10, "m", WHY_SIZE)  # [m]
     predict_occlusion: bool = False
     predict_speed_max: float = limited(0.0, 0, 20, "m/s", WHY_SPEED)  # [m/s]
+    predict_first_measured: bool = False
     occlusion_reaction: float = limited(
         0.0, 0, 60, "s", "a reaction time of a minute stops the robot at every corner"
     )
@@ -529,6 +541,7 @@ class AgentConfig:
         return PredictionConfig(
             self.predict_s, self.predict_mode, self.predict_margin, self.predict_map_margin,
             self.predict_occlusion, self.standing_berth, self.predict_extent, self.predict_speed_max,
+            self.predict_first_measured,
         )  # fmt: skip
 
     @property
