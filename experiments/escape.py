@@ -15,7 +15,8 @@ motors, later): the oracle is optimistic about the robot, so "no escape" is a st
 one. Merging states is the one approximation on the other side; ``exhaustive`` says whether the search also
 had to drop states beyond ``max_states`` (then "no escape" is not shown).
 
-CLI: ``python -m experiments.escape dynabarn:24@0.7 37.1 -2.89,0.14,177.0,0.44,0.18`` (yaw in degrees).
+CLI: ``python -m experiments.escape dynabarn:24@0.7 37.1 -- -2.89,0.14,177.0,0.44,0.18`` (yaw in degrees;
+``--`` before a state that starts with a minus sign).
 """
 
 from __future__ import annotations
@@ -108,7 +109,7 @@ def escape_exists(
         p = obs[k]
         d = np.hypot(s[:, None, 0] - p[None, :, 0], s[:, None, 1] - p[None, :, 1]) - radii[None] - lim.radius
         ok = (d > 0).all(axis=1) if len(radii) else np.ones(len(s), dtype=bool)
-        if blocked is not None:
+        if grid is not None and blocked is not None:
             c = grid.world_to_cell(s[:, :2]).reshape(-1, 2)
             hh, ww = blocked.shape
             inside = (c[:, 0] >= 0) & (c[:, 0] < hh) & (c[:, 1] >= 0) & (c[:, 1] < ww)
@@ -180,7 +181,9 @@ def main(argv: list[str] | None = None) -> int:
     body = a.world.split(":", 1)[-1]
     wid, _, scale = body.partition("@")
     x, y, yaw, v, w = (float(p) for p in a.state.split(","))
-    r = dynabarn_escape(int(wid), float(scale or 1.0), a.t0, (x, y, math.radians(yaw), v, w), horizon=a.horizon)
+    r = dynabarn_escape(
+        int(wid), float(scale or 1.0), a.t0, (x, y, math.radians(yaw), v, w), horizon=a.horizon
+    )
     print(r)
     return 0
 

@@ -14,7 +14,9 @@ def _one(p0: tuple[float, float], vel: tuple[float, float], r: float = 0.5):  # 
 
 
 def test_nothing_around_is_an_escape() -> None:
-    e = escape_exists(lambda t: np.zeros((0, 2)), np.zeros(0), 0.0, (0.0, 0.0, 0.0, 0.5, 0.0), horizon=0.3, rest=1.0)
+    e = escape_exists(
+        lambda t: np.zeros((0, 2)), np.zeros(0), 0.0, (0.0, 0.0, 0.0, 0.5, 0.0), horizon=0.3, rest=1.0
+    )
     assert e.escaped and e.exhaustive and e.survivors > 0
 
 
@@ -29,7 +31,9 @@ def test_a_cylinder_crossing_ahead_is_escaped_by_braking_but_not_at_full_speed_w
     # the robot at 0.5 m/s east; a cylinder crosses its line 1.2 m ahead at 1 m/s, reaching it at t = 1 s
     pos, radii = _one((1.2, -1.0), (0.0, 1.0))
     state = (0.0, 0.0, 0.0, 0.5, 0.0)
-    assert escape_exists(pos, radii, 0.0, state, horizon=2.0, rest=2.0, max_states=2000).escaped  # (an escape need not be exhaustive)
+    assert escape_exists(
+        pos, radii, 0.0, state, horizon=2.0, rest=2.0, max_states=2000
+    ).escaped  # (an escape need not be exhaustive)
     no_brake = EscapeLimits(accel_v=1e-6, accel_w=1e-6, v_min=0.5)  # it can only drive on as it goes
     assert not escape_exists(pos, radii, 0.0, state, limits=no_brake, horizon=2.0, rest=0.0).escaped
 
@@ -37,9 +41,13 @@ def test_a_cylinder_crossing_ahead_is_escaped_by_braking_but_not_at_full_speed_w
 def test_the_escape_must_also_stop_and_stand_clear_after_the_horizon() -> None:
     # a cylinder standing 1.0 m ahead of a robot at 0.7 m/s: with full braking (0.49 m) it stops short
     pos, radii = _one((1.0 + 0.675, 0.0), (0.0, 0.0))
-    assert escape_exists(pos, radii, 0.0, (0.0, 0.0, 0.0, 0.7, 0.0), horizon=0.5, rest=2.0, max_states=2000).escaped
+    assert escape_exists(
+        pos, radii, 0.0, (0.0, 0.0, 0.0, 0.7, 0.0), horizon=0.5, rest=2.0, max_states=2000
+    ).escaped
     weak = EscapeLimits(accel_v=0.1, accel_w=0.1)  # 2.45 m to stop, and turning away is too slow
-    assert not escape_exists(pos, radii, 0.0, (0.0, 0.0, 0.0, 0.7, 0.0), limits=weak, horizon=0.5, rest=4.0).escaped
+    assert not escape_exists(
+        pos, radii, 0.0, (0.0, 0.0, 0.0, 0.7, 0.0), limits=weak, horizon=0.5, rest=4.0
+    ).escaped
 
 
 def test_dynabarn_world_24_at_0_7_is_unavoidable_once_the_cylinder_turns_back() -> None:

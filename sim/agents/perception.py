@@ -63,7 +63,9 @@ class Perception:
             from sim.moving import MotionPredictor
 
             self._predictor = MotionPredictor(
-                horizon=self.config.horizon, max_extent=self.config.extent, speed_max=self.config.speed_max,
+                horizon=self.config.horizon,
+                max_extent=self.config.extent,
+                speed_max=self.config.speed_max,
                 first_measured=self.config.first_measured,
             )
         self._memory = ObstacleMemory(keep_s=cfg.memory_s, blind=cfg.memory_blind_radius)
