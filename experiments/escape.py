@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -171,20 +172,57 @@ def dynabarn_escape(wid: int, time_scale: float, t0: float, state: tuple[float, 
     return escape_exists(lambda t: positions_at(mp, t), mp.radii, t0, state, grid=sc.grid, **kw)  # type: ignore[arg-type]
 
 
+#: The longest search the command line runs [s]: the DWA looks 3 s ahead; 10 s of breadth-first search already
+#: needs ``max_states`` to cap it.
+MAX_HORIZON = 10.0
+#: The latest start time [s]: a DynaBARN trial lasts 100 s, a slowed world 100 s too (on its own clock).
+MAX_T0 = 1000.0
+
+
+def _parse(a: argparse.Namespace) -> tuple[int, float, tuple[float, float, float, float, float]]:
+    """The world id, the time scale and the state ``(x, y, yaw rad, v, w)``; ValueError with the reason."""
+    from iaco_dwa.benchmarks import load_dynabarn
+
+    kind, sep, body = a.world.partition(":")
+    wid, _, scale = body.partition("@")
+    if kind != "dynabarn" or not sep or not wid.isdigit():
+        raise ValueError(f"world must be dynabarn:ID or dynabarn:ID@SCALE, got {a.world!r}")
+    ids = sorted(w.id for w in load_dynabarn())
+    if int(wid) not in ids:
+        raise ValueError(f"no DynaBARN world {wid} (the worlds are {ids[0]}..{ids[-1]}: {len(ids)} in all)")
+    ts = float(scale) if scale else 1.0
+    if not (math.isfinite(ts) and 0.0 < ts <= 10.0):
+        raise ValueError(f"time scale must lie in (0, 10], got {scale}")
+    if not (math.isfinite(a.t0) and 0.0 <= a.t0 <= MAX_T0):
+        raise ValueError(f"t0 must lie in [0, {MAX_T0:g}] s, got {a.t0}")
+    if not (math.isfinite(a.horizon) and 0.0 < a.horizon <= MAX_HORIZON):
+        raise ValueError(f"--horizon must lie in (0, {MAX_HORIZON:g}] s, got {a.horizon}")
+    parts = a.state.split(",")
+    try:
+        vals = [float(p) for p in parts]
+    except ValueError:
+        vals = []
+    if len(vals) != 5 or not all(math.isfinite(p) for p in vals):
+        raise ValueError(f"state must be five finite numbers x,y,yaw_deg,v,w, got {a.state!r}")
+    x, y, yaw, v, w = vals
+    return int(wid), ts, (x, y, math.radians(yaw), v, w)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m experiments.escape", description=__doc__.split("\n\n")[0])
     ap.add_argument("world", help="dynabarn:ID or dynabarn:ID@SCALE")
-    ap.add_argument("t0", type=float, help="start time [s]")
-    ap.add_argument("state", help="x,y,yaw_deg,v,w of the robot at t0")
-    ap.add_argument("--horizon", type=float, default=3.0)
-    a = ap.parse_args(argv)
-    body = a.world.split(":", 1)[-1]
-    wid, _, scale = body.partition("@")
-    x, y, yaw, v, w = (float(p) for p in a.state.split(","))
-    r = dynabarn_escape(
-        int(wid), float(scale or 1.0), a.t0, (x, y, math.radians(yaw), v, w), horizon=a.horizon
+    ap.add_argument("t0", type=float, help=f"start time [s], 0..{MAX_T0:g}")
+    ap.add_argument("state", help="x,y,yaw_deg,v,w of the robot at t0 (m, m, deg, m/s, rad/s)")
+    ap.add_argument(
+        "--horizon", type=float, default=3.0, help=f"search horizon [s], up to {MAX_HORIZON:g} (default 3)"
     )
-    print(r)
+    a = ap.parse_args(argv)
+    try:
+        wid, ts, state = _parse(a)
+    except ValueError as e:
+        print(f"escape: error: {e}", file=sys.stderr)
+        return 2
+    print(dynabarn_escape(wid, ts, a.t0, state, horizon=a.horizon))
     return 0
 
 

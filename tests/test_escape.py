@@ -56,3 +56,14 @@ def test_dynabarn_world_24_at_0_7_is_unavoidable_once_the_cylinder_turns_back() 
     # through the robot's way; from 37.1 s no sequence within the QBot's limits avoids it
     e = dynabarn_escape(24, 0.7, 37.1, (-2.89, 0.14, math.radians(177.0), 0.44, 0.18))
     assert not e.escaped and e.exhaustive and e.survived_s < 1.0
+
+
+def test_the_command_line_ends_a_wrong_input_with_one_line_and_exit_2(capsys) -> None:  # type: ignore[no-untyped-def]
+    from experiments.escape import main
+
+    for argv in (["dynabarn:99", "1", "1,2,3,4,5"], ["rooms:3", "1", "1,2,3,4,5"], ["dynabarn:24@0", "1", "1,2,3,4,5"],
+                 ["dynabarn:24", "-5", "1,2,3,4,5"], ["dynabarn:24", "1", "1,2"], ["dynabarn:24", "1", "1,2,3,nan,5"],
+                 ["dynabarn:24", "1", "--horizon", "1e9", "1,2,3,4,5"]):  # fmt: skip
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert err.startswith("escape: error: ") and err.count("\n") == 1, (argv, err)
