@@ -90,3 +90,62 @@ def test_carton_room_walker_setting_off_while_the_robot_nears_the_gap_is_not_run
     r = run_episode(s)
     assert r.outcome == "reached" and r.collisions == 0
     assert r.behaviours.get("hold_before_narrow", 0) > 0
+
+
+#: The carton room's route on from the key node before the gap (its north-west corner), through it, to the goal.
+ROUTE = np.array([[1.28, 0.83], [1.8, 0.9], [3.0, 0.0]])
+
+
+def _aim_on(
+    part: HoldBeforeNarrow, xy: tuple[float, float], aim: tuple[float, float], **kw: object
+) -> np.ndarray:
+    """As :func:`_aim`, with no speed cap this tick (no corner in view) and the way on along ``route``."""
+    state = RobotState(xy[0], xy[1], 0.5, 0.15, 0.0)
+    pts = kw.get("people", PERSON)
+    route = kw.get("route", ROUTE)
+    part.aim(0.0, state, aim, _standing(pts), np.inf, route)  # type: ignore[arg-type]
+    return np.asarray(part.aim(0.1, state, aim, _standing(pts), np.inf, route))  # type: ignore[arg-type]
+
+
+def test_the_way_goes_on_along_the_route_beyond_an_aim_point_short_of_the_passage() -> None:
+    """Issue 19's late walker (0.5 m/s, 18 s): waiting at (1.0, 0.61), the aim point (the key node at the
+    cartons' corner, 0.36 m away) lay short of the gap, the part saw no passage and let the robot go."""
+    w = _aim_on(_part(v_max=0.5, v_sure=0.15), (0.995, 0.606), (1.28, 0.83))
+    assert w[0] < 1.25 - 0.175 and w[1] < 0.9 - (0.175 + 0.15 + 0.2) + 0.1  # beside the way, south
+    gone = _aim_on(_part(v_max=0.5, v_sure=0.15), (0.995, 0.606), (1.28, 0.83), route=None)
+    assert tuple(gone) == (1.28, 0.83)  # the way to the aim point alone: no passage seen
+
+
+def test_the_go_decision_counts_on_the_speed_the_robot_is_sure_of_through_the_passage() -> None:
+    """No corner in view this tick (no cap): at ``v_max`` 0.5 m/s the robot would be through in time, but the
+    occlusion slowdown holds it at its floor (0.15 m/s) in the gap; it waits."""
+    assert tuple(_aim_on(_part(v_max=0.5), (0.7, 0.45), (2.3, 0.9))) == (2.3, 0.9)
+    part = _part(v_max=0.5, v_sure=0.15)
+    assert tuple(_aim_on(part, (0.7, 0.45), (2.3, 0.9))) != (2.3, 0.9) and part.holding
+
+
+def test_a_person_on_the_robots_side_of_the_passage_is_not_waited_for() -> None:
+    """The walker who has come through and stands at the far end of their way, behind the robot (the 0.5 m/s,
+    18 s run at 25.5 s): they cannot come through the passage head-on."""
+    behind = np.array([[-0.11, 0.97], [-0.1, 0.87], [-0.13, 0.79], [-0.2, 0.72], [-0.29, 0.7]])
+    part = _part(v_max=0.5, v_sure=0.15)
+    assert tuple(_aim_on(part, (1.003, 0.369), (1.05, 0.77), people=behind)) == (1.05, 0.77)
+    assert not part.holding
+    ahead = _part(v_max=0.5, v_sure=0.15)  # the same place, the person beyond the gap: it waits
+    assert tuple(_aim_on(ahead, (1.003, 0.369), (1.05, 0.77))) != (1.05, 0.77) and ahead.holding
+
+
+@pytest.mark.parametrize("speed,delay", [(0.5, 18.0), (0.2, 18.0)])
+def test_carton_room_walker_setting_off_while_the_robot_waits_before_the_gap_is_not_run_into(
+    speed: float, delay: float
+) -> None:
+    """Issue 19's late set (``bench late``): the walker sets off 18 s late, when the robot of the part before
+    (the way seen only to the aim point, at the tick's speed cap) had crept into the gap; it was run into
+    there. Now it waits beside the way until they have come through, and reaches."""
+    from sim.episode import run_episode
+    from sim.scenarios import moving_scenario
+
+    s = moving_scenario("carton_headon", speed)
+    r = run_episode(s.with_(params={**s.params, "moving.start_delay": delay}), seed=0)
+    assert r.outcome == "reached" and r.collisions == 0
+    assert r.behaviours.get("hold_before_narrow", 0) > 0

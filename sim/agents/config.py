@@ -550,6 +550,7 @@ class AgentConfig:
         return NarrowConfig(
             self.pass_narrow, self.robot_radius, self.pass_gap, self.phantom_radius, self.phantom_speed,
             self.dwa.v_max, self.pass_side, self.predict_extent,
+            v_sure=self.occlusion_floor if self.occlusion_reaction > 0 else self.dwa.v_max,
         )  # fmt: skip
 
     @property

@@ -109,7 +109,9 @@ class IdwaAgent:
             aim = self._passing.aim(obs.t, state, aim, percept.moving)
         v_cap = math.inf if percept is None else self._occlusion.cap(obs, percept.mover_hits, percept.moving)
         if percept is not None:
-            aim = self._narrow.aim(obs.t, state, aim, percept.moving, v_cap)
+            aim = self._narrow.aim(
+                obs.t, state, aim, percept.moving, v_cap, tracker.subgoals[tracker.index :]
+            )
         tick = Tick(obs.t, state, aim, upd.subgoal, None if percept is None else percept.moving)
         obstacles = self._truth if percept is None else percept.obstacles
         assert obstacles is not None

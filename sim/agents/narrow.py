@@ -10,21 +10,32 @@ reaches its far end; if not, it waits beside the way before the passage, out of 
 have set off (the moving walker is then :class:`KeepSide`'s and the DWA's) or gone.
 
 With what the robot senses only (the tracked still clusters that ask for a berth, :attr:`MovingPoints.berth`,
-and the planning grid), along the straight way to the aim point, sampled every :data:`STEP`:
+and the planning grid), along the way ahead (the straight line to the aim point, then on along the route's
+sub-goals beyond it, as far as the farthest person plus the room below), sampled every :data:`STEP`:
 
 1. a point ``q`` of the way is *narrow* for a standing person ``p`` (the nearest such hit ahead) when the
    robot's disc can slide from ``q`` to neither side of the line ``q -> p`` by ``robot_radius + gap +
    person_radius`` (their line passes through the robot, and there is no room to leave it);
-2. the passage is the first run of narrow points ahead; the robot needs ``length / v`` to drive through it
-   (``v`` = ``dwa.v_max`` or the tick's lower speed cap, the occlusion slowdown's at a carton's corner),
-   the person ``(|p - exit| - robot_radius - person_radius) / person_speed`` to reach its exit (their
-   plausible speed: the occlusion part's ``phantom_speed``, the walker stepping out from behind a corner);
-3. if the robot is slower (or the passage runs on past the aim point), the aim point becomes the last point
+2. the passage is the first run of narrow points ahead, counted for the people beyond its entry only (who
+   could come through it head-on; one standing behind, on the robot's side, cannot); the robot needs
+   ``length / v`` to drive through it, ``v`` the speed it can count on there (``dwa.v_max``, or with the
+   occlusion slowdown on its floor ``agent.occlusion_floor``: a passage's ends are corners it slows for, the
+   carton room's gap held the robot at 0.15 m/s on every tick; the cap of this tick, at the robot's place,
+   says nothing of the passage), the person ``(|p - exit| - robot_radius - person_radius) / person_speed``
+   to reach its exit (their plausible speed: the occlusion part's ``phantom_speed``, the walker stepping out
+   from behind a corner);
+3. if the robot is slower (or the passage runs on past the way's end), the aim point becomes the last point
    before the passage that, moved ``robot_radius + gap + person_radius`` aside on a side the disc can slide to
    (the preferred ``pass_side`` first), is not narrow itself; once the robot is in a passage, it goes on. The
    wait point is kept ``hold`` after the last tick that saw a standing person (the tracker loses them or calls
    them moving for a scan or two): a person who sets off releases it then, and the walker coming through the
    passage is :class:`KeepSide`'s and the DWA's.
+
+Issue 19's late walkers (``bench late``): with the way seen only to the aim point, and the go decision at the
+tick's cap, the part let the robot go whenever the aim point (the key node at the cartons' corner, 0.3-0.4 m
+ahead) lay short of the gap or no corner was in view; the robot crept into the gap over such ticks, at
+0.15 m/s, and the walker setting off 18-22 s late ran into it there (20 of 90 runs; which runs depended on the
+last bits of the arithmetic).
 """
 
 from __future__ import annotations
@@ -61,6 +72,10 @@ class NarrowConfig:
             (``agent.predict_extent``).
         hold: The wait point is kept this long [s] after the last tick that saw a standing person (the tracker
             loses them or calls them moving for a scan or two; as :attr:`sim.agents.passing.PassingConfig.hold`).
+        v_sure: The speed [m/s] the robot can count on through a passage: with the occlusion slowdown on
+            (``agent.occlusion_reaction`` > 0) its floor ``agent.occlusion_floor``, as a passage's ends are corners
+            it holds the robot at its floor for (the carton room's gap: 0.15 m/s on every tick in it), else
+            ``v_max``.
     """
 
     on: bool = False
@@ -72,6 +87,7 @@ class NarrowConfig:
     side: str = "right"
     extent: float = 0.8  # [m]
     hold: float = 1.0  # [s]
+    v_sure: float = math.inf  # [m/s]
 
 
 @dataclass
@@ -93,12 +109,21 @@ class HoldBeforeNarrow:
     _since: float = -math.inf  # [s] the last tick a wait point was found
 
     def aim(
-        self, t: float, state: RobotState, aim: tuple[float, float], moving: MovingPoints | None, v_cap: float
+        self,
+        t: float,
+        state: RobotState,
+        aim: tuple[float, float],
+        moving: MovingPoints | None,
+        v_cap: float,
+        route: np.ndarray | None = None,
     ) -> tuple[float, float]:
         """The aim point at time ``t`` [s]: ``aim``, or the wait point beside the way before a narrow passage
-        (module doc); ``v_cap`` [m/s] is the speed cap of this tick (the occlusion slowdown's)."""
-        people = self._standing(moving) if self.config.on else None
-        wait = None if people is None else self._wait_point(state, aim, people, min(self.config.v_max, v_cap))
+        (module doc); ``v_cap`` [m/s] is the speed cap of this tick (the occlusion slowdown's); ``route``
+        ``(K, 2)`` [m]: the sub-goals still ahead, the way on beyond the aim point."""
+        c = self.config
+        people = self._standing(moving) if c.on else None
+        speed = min(c.v_max, v_cap, c.v_sure)
+        wait = None if people is None else self._wait_point(state, aim, people, speed, route)
         if wait is not None:
             self._wait, self._since = wait, t
         elif people is not None or t - self._since > self.config.hold:
@@ -108,10 +133,16 @@ class HoldBeforeNarrow:
         return aim if self._wait is None else (float(self._wait[0]), float(self._wait[1]))
 
     def _wait_point(
-        self, state: RobotState, aim: tuple[float, float], people: np.ndarray, speed: float
+        self,
+        state: RobotState,
+        aim: tuple[float, float],
+        people: np.ndarray,
+        speed: float,
+        route: np.ndarray | None = None,
     ) -> np.ndarray | None:
-        """Where to wait before the first narrow passage on the way to ``aim`` that the robot at ``speed``
-        [m/s] is not through before a person setting off now reaches its far end; None: go on."""
+        """Where to wait before the first narrow passage on the way (to ``aim``, then on along ``route`` as far
+        as the people) that the robot at ``speed`` [m/s] is not through before a person setting off now
+        reaches its far end; None: go on."""
         r = np.array([state.x, state.y])
         to_aim = np.asarray(aim, dtype=float) - r
         d_aim = float(np.hypot(*to_aim))
@@ -121,15 +152,25 @@ class HoldBeforeNarrow:
         people = people[dot(people - r, e) > 0.0]  # ahead of the robot
         if not len(people):
             return None
-        q = r + np.arange(0.0, d_aim + 1e-9, STEP)[:, None] * e
-        narrow = np.array([self._narrow(qi, people) for qi in q])
-        if narrow[0] or not narrow.any():
-            return None  # in a passage (go on), or none ahead
-        i = int(np.argmax(narrow))
+        reach = float(np.hypot(*(people - r).T).max()) + self._clear()
+        q = _samples(_way(r, np.asarray(aim, dtype=float), route), reach)
+        for _ in range(2):  # (the second pass with the people beyond the passage's entry only)
+            narrow = np.array([self._narrow(qi, people) for qi in q])
+            if narrow[0] or not narrow.any():
+                return None  # in a passage (go on), or none ahead
+            i = int(np.argmax(narrow))
+            ei = q[i] - q[i - 1]
+            ei = ei / max(float(np.hypot(*ei)), 1e-9)
+            beyond = dot(people - q[i], ei) > 0.0  # who could come through it head-on
+            if beyond.all():
+                break
+            if not beyond.any():
+                return None
+            people = people[beyond]
         out = np.flatnonzero(~narrow[i:])
         if len(out) and self._in_time(q[i], q[i + int(out[0])], people, speed):
             return None
-        return self._aside(q[:i][::-1], q[i], e, people)
+        return self._aside(q[:i][::-1], q[i], ei, people)
 
     def _standing(self, moving: MovingPoints | None) -> np.ndarray | None:
         """The still hits that ask for a berth and were seen still on the tick before too (a new track has no
@@ -189,3 +230,28 @@ class HoldBeforeNarrow:
                 if self.free(q, c) and not self._narrow(c, people):
                     return c
         return None
+
+
+def _way(r: np.ndarray, aim: np.ndarray, route: np.ndarray | None) -> np.ndarray:
+    """The way ahead as a polyline: the robot ``r``, the aim point, then the sub-goals of ``route`` beyond it
+    (those nearer the robot than the aim point, which the aim point is already past, dropped)."""
+    pts = [r, aim]
+    if route is not None and len(route):
+        rest = np.asarray(route, dtype=float).reshape(-1, 2)
+        d_aim = float(np.hypot(*(aim - r)))
+        beyond = np.flatnonzero(np.hypot(*(rest - r).T) > d_aim + 1e-9)
+        if len(beyond):
+            pts += list(rest[int(beyond[0]) :])
+    return np.array(pts)
+
+
+def _samples(way: np.ndarray, length: float) -> np.ndarray:
+    """Points every :data:`STEP` along the polyline ``way`` from its start, at most ``length`` [m] on (and
+    never beyond its end)."""
+    seg = np.hypot(*np.diff(way, axis=0).T)
+    s_end = min(float(seg.sum()), length)
+    s = np.arange(0.0, s_end + 1e-9, STEP)
+    cum = np.concatenate(([0.0], np.cumsum(seg)))
+    k = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(seg) - 1)
+    f = (s - cum[k]) / np.maximum(seg[k], 1e-12)
+    return way[k] + np.minimum(f, 1.0)[:, None] * (way[k + 1] - way[k])
