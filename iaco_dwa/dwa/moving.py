@@ -23,12 +23,20 @@ import numpy as np
 from iaco_dwa._kernels import HAVE_NUMBA, moving_gap_mins
 from iaco_dwa.dwa.checks import BackOffClearance, BrakingCondition, Retreat, StaticClearance
 from iaco_dwa.dwa.generators import BrakingGenerator
-from iaco_dwa.dwa.obstacles import MovingPoints
+from iaco_dwa.dwa.obstacles import MovingPoints, Obstacles
 from iaco_dwa.dwa.params import DWAParams, RobotState
 from iaco_dwa.dwa.parts import Admissibility, DWADecision, DWAParts, Evaluation, Rollouts, Verdict
 from iaco_dwa.dwa.trajectories import BrakingPaths, _arcs, _arcs_at, _reverse_length, _single_arc
 
-__all__ = ["MOVING_OBSTACLE_PARTS", "Berth", "Evade", "MovingClearance", "MovingVerdict", "moving_clearance"]
+__all__ = [
+    "MOVING_OBSTACLE_PARTS",
+    "Berth",
+    "Evade",
+    "MovingClearance",
+    "MovingVerdict",
+    "moving_clearance",
+    "ramped_first_contact",
+]
 
 
 def moving_clearance(
@@ -97,6 +105,55 @@ def moving_clearance(
     if by_point is not None:
         return clearance, first, (by_point - np.asarray(moving.berth)[None, :]).min(axis=1)
     return clearance, first
+
+
+def ramped_first_contact(
+    state: RobotState, cmd_v: np.ndarray, cmd_w: np.ndarray, params: DWAParams, moving: MovingPoints,
+    obstacles: Obstacles | None = None,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """``(first_contact, clearance)``, each ``(N,)``: the start time [s] of the first contact (``inf``: none
+    within the horizon) and the smallest clearance bound [m] to the moving obstacles of each candidate's
+    ramped rollout: the acceleration its command asks of this tick, ``a_v = (cmd_v - v) / dt`` and
+    ``a_w = (cmd_w - w) / dt`` clipped to ``accel_v``, ``accel_w``, held over the horizon (the speed braking to
+    a stand unless the command already backs off, ``|w|`` up to ``w_max``), against the moving obstacles
+    (:func:`moving_clearance`'s bound) and, given ``obstacles``, the still ones.
+
+    A constant arc holds ``w``, but one tick changes ``w`` by only ``accel_w dt``: the way out of a mover
+    may be a turn that keeps tightening over several ticks, which no constant arc within the window shows
+    (DynaBARN world 54 as published). This is what the robot can do by holding the command's direction.
+    """
+    cmd_v = np.asarray(cmd_v, dtype=float)
+    cmd_w = np.asarray(cmd_w, dtype=float)
+    n = cmd_v.size
+    if n == 0 or not len(moving):
+        return np.full(n, math.inf), np.full(n, math.inf)
+    p = params
+    horizon = p.steps * p.dt
+    k = max(1, math.ceil(horizon / p.moving_step - 1e-9))
+    h = horizon / k
+    t = h * np.arange(k + 1)
+    a_v = np.clip((cmd_v - state.v) / p.dt, -p.accel_v, p.accel_v)[:, None]
+    a_w = np.clip((cmd_w - state.w) / p.dt, -p.accel_w, p.accel_w)[:, None]
+    lo = np.minimum(np.minimum(cmd_v, 0.0), state.v)[:, None]
+    vel = np.clip(state.v + a_v * t[None, :], np.maximum(lo, p.v_min), p.v_max)  # (N, K+1)
+    om = np.clip(state.w + a_w * t[None, :], -p.w_max, p.w_max)
+    yaw = state.yaw + np.concatenate(
+        [np.zeros((n, 1)), np.cumsum(0.5 * (om[:, 1:] + om[:, :-1]) * h, axis=1)], 1
+    )
+    ds = 0.5 * (vel[:, 1:] + vel[:, :-1]) * h  # (N, K) arc length of each interval
+    ym = 0.5 * (yaw[:, 1:] + yaw[:, :-1])
+    x = state.x + np.concatenate([np.zeros((n, 1)), np.cumsum(ds * np.cos(ym), axis=1)], 1)
+    y = state.y + np.concatenate([np.zeros((n, 1)), np.cumsum(ds * np.sin(ym), axis=1)], 1)
+    robot = np.stack([x, y], axis=-1)  # (N, K+1, 2)
+    speed = np.maximum(np.abs(vel[:, 1:]), np.abs(vel[:, :-1]))
+    every = np.ones(len(moving), dtype=bool)
+    clearance, hit, _ = _gap_minima(robot, speed, t, h, moving, p.mover_radius, every)
+    tree = obstacles.tree() if obstacles is not None else None
+    if obstacles is not None and tree is not None:
+        d, _ = tree.query(robot.reshape(-1, 2))
+        still = (np.asarray(d).reshape(n, k + 1) <= p.robot_radius + obstacles.radius)[:, 1:]
+        hit = hit | still
+    return np.where(hit.any(axis=1), t[np.argmax(hit, axis=1)], math.inf), clearance
 
 
 def _gap_minima(
@@ -258,10 +315,17 @@ class Evade:
 
     Contacts after the horizon (``DWAParams.moving_rest``) assumed the robot would stand still there; an
     evading robot goes on evading, so they do not rank the ways out (they made head-on walkers worse).
+
+    With ``ramped`` (off by default), the ways out are first ranked by the latest first contact of each one's
+    ramped rollout (:func:`ramped_first_contact`: the acceleration its command starts, held, so a turn keeps
+    tightening at up to ``accel_w``), and the constant arcs' ranking only breaks the ties. Measured
+    (issue 19, seed 0, default profile): DynaBARN as published 0.45 -> 0.60 success,
+    closing in 1 -> 1 (world 54, later); at time scale 0.7 0.60 -> 0.50, hence off.
     """
 
     name: str = "evade"
     honours: tuple[str, ...] = (StaticClearance().name, BackOffClearance().name, BrakingCondition().name)
+    ramped: bool = False
 
     def decide(self, evaluation: Evaluation) -> DWADecision | None:
         adm, r = evaluation.admissibility, evaluation.rollouts
@@ -272,6 +336,16 @@ class Evade:
         first_contact = mv.first_contact
         within = np.where(first_contact <= r.horizon + 1e-9, first_contact, math.inf)
         key = np.where(ok, within, -np.inf)
+        if self.ramped and r.inputs.moving is not None:
+            # first the latest contact of what the robot can do by holding the command's direction, then the arc's
+            idx = np.flatnonzero(ok)
+            ramp = np.full(len(key), -np.inf)
+            ramp[idx], _ = ramped_first_contact(
+                r.state, r.candidates.cmd_v[idx], r.candidates.cmd_w[idx], r.params, r.inputs.moving,
+                r.inputs.obstacles,
+            )  # fmt: skip
+            # among the ramps that meet a mover latest, the constant arcs' ranking
+            key = np.where(ramp == ramp.max(), key, -np.inf)
         best = np.flatnonzero(key == key.max())
         i = int(best[np.argmax(adm.clearance[best])])
         reason = f"evade: every candidate meets a moving obstacle, the latest after {first_contact[i]:.2f} s"
