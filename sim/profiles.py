@@ -70,6 +70,11 @@ Profiles (:data:`PROFILES`):
     before and after; delays 8.5, 9.5, ..., 21.5 s: 40/42 reached, 0 collisions, 2 ``stuck`` (0.35 m/s, 15.5 and
     16.5 s: the robot stood at its wait point for 15 s, the task's stuck rule). No new number: the person's
     speed and radius are the occlusion part's phantom's, the room beside the line body + ``pass_gap`` + person.
+    Those figures were measured where numpy's BLAS ran SkylakeX kernels; on another CPU the same code collided in
+    20 of the 90 late runs (a decision on an edge: the passage was looked for only up to the aim point). Since
+    session 8 it looks along the route beyond the aim point, counts on ``occlusion_floor`` through the passage and
+    waits only for people beyond its entry (w19q): ``python -m experiments.bench late`` 0 collisions in 90, 83
+    reached, 7 timeouts (slow walkers setting off 19.5-22 s late: the wait, then 0.15 m/s through the gap).
   * ``memory_blind`` 0.1 beyond the sensor's minimum range (``memory_blind_sensor``): the 0.1 m is the old
     rule's (0.6 m = the Kinect's 0.5 m + 0.1 m), so the static maps keep exactly what they kept; the moving
     scenes' laser ring (0.15 m) keeps 0.25 m instead of 0.6 m (DynaBARN at time scale 0.7: 0.40 -> 0.50).
