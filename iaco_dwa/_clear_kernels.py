@@ -8,11 +8,11 @@ distance)`` of the point's, one has the point ahead of the origin, less than ``l
 than ``beyond`` nearer than its return. That last test is plain arithmetic (differences, a quotient, products and
 sums, compared), done by the same float operations in the same order as the numpy code, so it is bit for bit the
 same. Only the bearing window depends on ``arctan2`` and ``arcsin``, which numpy computes with its own SIMD code
-(on this machine ~7 % of ``arctan2`` and ~1.5 % of ``arcsin`` results differ from the C library's in the last
+(on an AVX-512 machine ~7 % of ``arctan2`` and ~1.5 % of ``arcsin`` results differ from the C library's in the last
 bit). So the loop searches a window wider by ``eps`` (a margin far above those few ulps); a ray that passes the
 point from well inside the window is in numpy's window too, one that passes it from within ``eps`` of the
 window's edge might not be, and then the loop answers "undecided" (``-1``) and the caller runs the numpy code.
-``tests/test_loop_exact.py`` checks the result against the numpy code, with rays placed on the window's edge.
+``tests/test_clear_exact.py`` checks the result against the numpy code, with rays placed on the window's edge.
 """
 
 from __future__ import annotations

@@ -264,8 +264,8 @@ class MotionPredictor:
     speed_max: float = 0.0  # [m/s]
     first_measured: bool = False
     standing: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
-    _prev: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)  # (centroid, velocity)
-    _known: list[bool] = field(default_factory=list)  # has the velocity of _prev[k] been measured
+    # (centroid, velocity, whether that velocity was measured) of the last scan's clusters
+    _prev: list[tuple[np.ndarray, np.ndarray, bool]] = field(default_factory=list)
     _t: float = -math.inf
 
     _ends: list[tuple[np.ndarray, np.ndarray, bool, bool]] = field(default_factory=list)
@@ -287,9 +287,8 @@ class MotionPredictor:
             cut = np.flatnonzero(np.hypot(*np.diff(pts, axis=0).T) > self.gap) + 1
             groups = [g for g in np.split(np.arange(len(pts)), cut) if len(g)]
         occ = np.zeros((len(pts), 2), dtype=bool) if occluded is None else np.asarray(occluded, dtype=bool)
-        current: list[tuple[np.ndarray, np.ndarray]] = []
+        current: list[tuple[np.ndarray, np.ndarray, bool]] = []
         ends: list[tuple[np.ndarray, np.ndarray, bool, bool]] = []
-        known_now: list[bool] = []
         out: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         gate = self.match if self.speed_max <= 0 else self.speed_max * dt + self.gap
         for g in groups:
@@ -301,7 +300,7 @@ class MotionPredictor:
             vel = np.zeros(2)
             known = False
             if self._prev and 0 < dt <= 0.5:
-                d = [float(np.hypot(*(centre - pc))) for pc, _ in self._prev]
+                d = [float(np.hypot(*(centre - pc))) for pc, _, _ in self._prev]
                 k = int(np.argmin(d))
                 if d[k] <= gate:
                     shift = centre - self._prev[k][0]
@@ -312,15 +311,13 @@ class MotionPredictor:
                             shift = c[0] - p0
                         elif not o1 and not q1:
                             shift = c[-1] - p1
-                    a = self.smoothing if not (self.first_measured and not self._known[k]) else 1.0
+                    a = self.smoothing if not (self.first_measured and not self._prev[k][2]) else 1.0
                     vel = a * shift / dt + (1 - a) * self._prev[k][1]
                     known = True
-            current.append((centre, vel))
-            known_now.append(known)
+            current.append((centre, vel, known))
             ends.append((c[0], c[-1], bool(occ[g[0], 0]), bool(occ[g[-1], 1])))
             out.append((g, c, vel))
         self._prev = current
-        self._known = known_now
         self._ends = ends
         return out
 
