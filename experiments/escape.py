@@ -31,7 +31,7 @@ import numpy as np
 
 from iaco_dwa.grid import GridMap
 
-__all__ = ["Escape", "EscapeLimits", "escape_exists", "main"]
+__all__ = ["Escape", "EscapeLimits", "describe", "escape_exists", "main"]
 
 
 @dataclass(frozen=True)
@@ -222,8 +222,19 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as e:
         print(f"escape: error: {e}", file=sys.stderr)
         return 2
-    print(dynabarn_escape(wid, ts, a.t0, state, horizon=a.horizon))
+    print(describe(dynabarn_escape(wid, ts, a.t0, state, horizon=a.horizon), a.t0))
     return 0
+
+
+def describe(r: Escape, t0: float) -> str:
+    """One line for a person: the answer, how sure it is, and the way out's first action."""
+    if r.escaped:
+        dv, dw = r.first if r.first is not None else (math.nan, math.nan)
+        return (f"escape from {t0:g} s: a way out exists (first 0.1 s: dv/dt {dv:+g} m/s^2, dw/dt {dw:+g} rad/s^2; "
+                f"{r.survivors} states alive)")  # fmt: skip
+    if not r.exhaustive:
+        return f"no escape found from {t0:g} s, but not shown: the search dropped states (max_states)"
+    return f"no escape from {t0:g} s: every sequence meets an obstacle within {r.survived_s:g} s (exhaustive search)"
 
 
 if __name__ == "__main__":

@@ -67,3 +67,11 @@ def test_the_command_line_ends_a_wrong_input_with_one_line_and_exit_2(capsys) ->
         assert main(argv) == 2, argv
         err = capsys.readouterr().err
         assert err.startswith("escape: error: ") and err.count("\n") == 1, (argv, err)
+
+
+def test_the_answer_is_one_line_that_says_how_sure_it_is() -> None:
+    from experiments.escape import Escape, describe
+
+    assert describe(Escape(False, 0.9, 0, True, None), 37.1).startswith("no escape from 37.1 s")
+    assert "not shown" in describe(Escape(False, 2.0, 0, False, None), 5.0)
+    assert "dw/dt -3.5" in describe(Escape(True, 3.0, 12, True, (-0.5, -3.5)), 37.0)
