@@ -20,6 +20,8 @@ def _world(stepping: str) -> episode.EpisodeWorld:
     return w
 
 
+# dm_control 1.0.52 logs the suppressed error through the deprecated ``logging.warn``: its own code, not ours
+@pytest.mark.filterwarnings("ignore:The 'warn' function is deprecated:DeprecationWarning")
 @pytest.mark.parametrize("stepping", ["native", "python"])
 def test_a_warning_raised_by_the_steps_is_a_physics_error(
     stepping: str, caplog: pytest.LogCaptureFixture
