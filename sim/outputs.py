@@ -289,8 +289,7 @@ def scan_hits(scan: Scan, ring: RangeRingParams) -> np.ndarray:
     """``(K, 3)`` the beams with a reading within the ring's range, in the ``laser`` frame [m]."""
     r = np.asarray(scan.ranges, dtype=float)
     a = np.asarray(scan.angles, dtype=float)
-    with np.errstate(invalid="ignore"):
-        ok = np.isfinite(r) & (r >= ring.min_range) & (r <= ring.max_range)
+    ok = np.isfinite(r) & (r >= ring.min_range) & (r <= ring.max_range)  # (NaN compares False, silently)
     r, a = r[ok], a[ok]
     out = np.zeros((len(r), 3))
     out[:, 0], out[:, 1] = r * np.cos(a), r * np.sin(a)

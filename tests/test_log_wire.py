@@ -244,3 +244,57 @@ def test_logs_written_in_two_threads_are_the_logs_written_alone(tmp_path: Path) 
         th.join()
     for seed in (1, 2):
         assert messages(tmp_path / f"thread{seed}.mcap") == messages(tmp_path / f"alone{seed}.mcap")
+
+
+@pytest.mark.parametrize("compression", [CompressionType.LZ4, CompressionType.NONE])
+def test_add_messages_writes_what_add_message_writes(compression: CompressionType) -> None:
+    """Batches of messages (times going back and forth, chunks outgrown inside a batch, flushes between) through
+    ``FastMcapWriter.add_messages``: the file the library's ``Writer.add_message`` writes one by one."""
+    files = []
+    for batched in (False, True):
+        rng = np.random.default_rng(7)
+        buf = io.BytesIO()
+        w = (FastMcapWriter if batched else Writer)(buf, chunk_size=3000, compression=compression)
+        w.start(profile="", library="unit")
+        sid = w.register_schema("x", "jsonschema", b"{}")
+        cids = [w.register_channel(f"/c{i}", "json", sid) for i in range(5)]
+        t = 10_000
+        for i in range(400):
+            batch = []
+            for _ in range(int(rng.integers(0, 12))):
+                t += int(rng.integers(-2, 4)) * 1000
+                batch.append((cids[int(rng.integers(0, 5))], t, rng.bytes(int(rng.integers(0, 500)))))
+            if batched:
+                assert isinstance(w, FastMcapWriter)
+                w.add_messages(batch)
+            else:
+                for cid, ts, data in batch:
+                    w.add_message(channel_id=cid, log_time=ts, data=data, publish_time=ts)
+            if i % 97 == 96:
+                w.flush()
+        w.finish()
+        files.append(buf.getvalue())
+    assert len(files[0]) > 100_000
+    assert files[0] == files[1]
+
+
+def test_queued_messages_give_the_file_of_messages_written_at_once(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """EpisodeLog queues a tick's messages and writes them in one pass (before a new channel, a chunk flush, the
+    end): the file is byte for byte the one of writing every message as it comes (a queue of one)."""
+    files = []
+    for most in (1, log_writer._PENDING_MAX):
+        monkeypatch.setattr(log_writer, "_PENDING_MAX", most)
+        path = tmp_path / f"q{most}.mcap"
+        with EpisodeLog(path, {"scenario": "unit"}, flush_every_s=0.35) as log:
+            rng = np.random.default_rng(11)
+            for k in range(60):
+                new_tick(log, k * 0.1, k, rng)
+                if k % 7 == 3:  # a message on a new channel in the middle of the queue
+                    log.event(k * 0.1, "note", f"tick {k}", "info")
+                if k == 30:
+                    log.path(k * 0.1, rng.normal(size=(5, 2)), topic="/plan/other")
+            log.close({"outcome": "reached"})
+        files.append(path.read_bytes())
+    assert files[0] == files[1]

@@ -49,6 +49,7 @@ _ZERO = bytes(8)
 _MESSAGE = struct.Struct("<BQHIQQ")
 _MESSAGE_OPCODE = 0x05
 _MESSAGE_FIXED = 22  # the Message record's bytes before its data
+_MESSAGE_HEAD = _MESSAGE.size  # the record's opcode, length and those 22 bytes
 _INDEX_OPCODE = 0x07  # MessageIndex
 _ONE_BYTE = [bytes((n,)) for n in range(128)]
 
@@ -168,6 +169,55 @@ class FastMcapWriter(Writer):
         buf.write(data)
         if buf.tell() > self._Writer__chunk_size:  # type: ignore[attr-defined]
             self._Writer__finalize_chunk()  # type: ignore[attr-defined]
+
+    def add_messages(self, items: list[tuple[int, int, bytes]]) -> None:
+        """``add_message(channel_id, log_time, data, log_time)`` for each ``(channel_id, log_time, data)`` in turn:
+        the same bytes (a chunk that outgrows ``chunk_size`` is finished after the same message), with the
+        statistics, the index and the record heads of all of them made in one pass and one buffer write."""
+        cb = self._Writer__chunk_builder  # type: ignore[attr-defined]
+        if not self._fast or not cb:
+            for cid, t, data in items:
+                self.add_message(cid, t, data, t)
+            return
+        st = self._Writer__statistics  # type: ignore[attr-defined]
+        limit = self._Writer__chunk_size  # type: ignore[attr-defined]
+        counts, pack = st.channel_message_counts, _MESSAGE.pack
+        n = len(items)
+        i = 0
+        while i < n:
+            cb = self._Writer__chunk_builder  # type: ignore[attr-defined]
+            indices = cb.message_indices
+            buf = cb.record_writer._buffer
+            pos = buf.tell()
+            parts: list[bytes] = []
+            first = cb.num_messages == 0
+            lo = hi = items[i][1]
+            for cid, t, data in items[i:]:
+                i += 1
+                lo, hi = min(lo, t), max(hi, t)
+                counts[cid] += 1
+                index = indices.get(cid)
+                if not index:
+                    index = indices[cid] = _MessageIndex(channel_id=cid, records=[])
+                index.records.append((t, pos))
+                parts.append(pack(_MESSAGE_OPCODE, _MESSAGE_FIXED + len(data), cid, 0, t, t))
+                parts.append(data)
+                pos += _MESSAGE_HEAD + len(data)
+                if pos > limit:
+                    break
+            k = len(parts) // 2
+            if st.message_count == 0:
+                st.message_start_time = lo
+            else:
+                st.message_start_time = min(lo, st.message_start_time)
+            st.message_end_time = max(hi, st.message_end_time)
+            st.message_count += k
+            cb.message_start_time = lo if first else min(cb.message_start_time, lo)
+            cb.message_end_time = max(cb.message_end_time, hi)
+            cb.num_messages += k
+            buf.write(b"".join(parts))
+            if pos > limit:
+                self._Writer__finalize_chunk()  # type: ignore[attr-defined]
 
 
 def stamped(ns: int, rest: Any) -> bytes:

@@ -51,6 +51,7 @@ from sim.log.wire import point_cloud as point_cloud_bytes
 
 __all__ = ["EpisodeLog", "episode_metadata", "partial_log_path"]
 
+_PENDING_MAX = 256  # messages queued at most (a flush every flush_every_s writes them anyway)
 _COMPRESSION = {"lz4": CompressionType.LZ4, "zstd": CompressionType.ZSTD, "none": CompressionType.NONE}
 
 _VELOCITY_SCHEMA = {
@@ -269,6 +270,7 @@ class EpisodeLog:
         self._chosen_header = _line_header((0.0, 0.8, 0.2, 1.0), 0.04)
         self._heads: dict[Any, bytes] = {}  # the parts of the per-tick messages that do not change
         self._last_flush_ns = 0
+        self._pending: list[tuple[int, int, bytes]] = []  # messages not yet in the chunk (see _write)
         self._closed = False
         self.messages_written = 0
 
@@ -288,6 +290,7 @@ class EpisodeLog:
         cid = self._channels.get(topic)
         if cid is not None:
             return cid
+        self._write_pending()  # the channel's record goes into the chunk after the messages before it
         if json_schema is not None:
             name = str(json_schema["title"])
             sid = self._schemas.get(name)
@@ -311,8 +314,19 @@ class EpisodeLog:
             raise LogError(f"{self.file}: the episode log is closed already")
 
     def _write(self, topic: str, ns: int, data: bytes, cid: int) -> None:
-        self._writer.add_message(cid, ns, data, ns)  # channel, log time, data, publish time
+        """Queue a message (log time = publish time = ``ns``); the queue goes into the open chunk, in order,
+        before anything else is written to the file (a channel, a chunk flush, the end), so the file is the
+        one of writing each message at once (one ``add_messages`` pass instead of one call each: issue 17)."""
+        pending = self._pending
+        pending.append((cid, ns, data))
         self.messages_written += 1
+        if len(pending) >= _PENDING_MAX:
+            self._write_pending()
+
+    def _write_pending(self) -> None:
+        if self._pending:
+            pending, self._pending = self._pending, []
+            self._writer.add_messages(pending)
 
     def _proto(self, topic: str, ns: int, message: Any) -> None:
         self._write(topic, ns, message.SerializeToString(), self._channel(topic, message))
@@ -342,6 +356,7 @@ class EpisodeLog:
         Called before a sample is written, so the samples of one control tick (same ``t``) share a chunk.
         """
         if ns - self._last_flush_ns >= self.flush_every_s * 1e9:
+            self._write_pending()
             self._writer.flush()
             self._last_flush_ns = ns
 
@@ -393,8 +408,8 @@ class EpisodeLog:
                     "scan: beam angles must be equally spaced (foxglove.LaserScan stores only the ends)"
                 )
             self._heads["angles"] = a.tobytes()
-        with np.errstate(invalid="ignore"):
-            r = np.where((r < 0) | (r > range_max), np.inf, np.where(r < range_min, -np.inf, r))
+        # (comparisons with NaN are False and warn of nothing: NaN stays NaN)
+        r = np.where((r < 0) | (r > range_max), np.inf, np.where(r < range_min, -np.inf, r))
         if "/scan" not in self._channels:
             self._channel_metadata.setdefault(
                 "/scan", {"range_min": repr(float(range_min)), "range_max": repr(float(range_max))}
@@ -499,7 +514,7 @@ class EpisodeLog:
         strips = _candidates(candidates)
         best = _xy(chosen, "/dwa/trajectories chosen")
         cand = _entity_bytes(ns, "candidates", strips, self._candidate_header)
-        chosen = _entity_bytes(ns, "chosen", [best], self._chosen_header)
+        chosen = _entity_bytes(ns, "chosen", best[None], self._chosen_header)  # one strip: the same bytes
         data = b"".join(
             (_field_head(_ENTITIES_FIELD, len(cand)), cand, _field_head(_ENTITIES_FIELD, len(chosen)), chosen)
         )
@@ -532,6 +547,7 @@ class EpisodeLog:
         self._closed = True
         try:
             if not self._stream.failed:
+                self._write_pending()
                 self._writer.add_metadata("outcome", {str(k): _metadata_value(v) for k, v in outcome.items()})
                 self._writer.finish()
         finally:
