@@ -8,6 +8,20 @@ Run: ``python -m experiments.bench rtf`` (writes ``runs/bench/rtf.md``; part of 
   ``mj_step`` of *the same model* from the episode's own start state, measured in alternating blocks in one
   process, so that the ratio ``episode RTF / mj_step RTF`` shows a regression as a number on a shared, noisy
   machine (the issue's target: >= 0.6). Both loops give the same episode bit for bit.
+- **The two baselines** (both raw ``mj_step`` of the episode's compiled model, one Python call per physics
+  step, from the copy of the episode's data taken just before its first physics step, timed over as many steps
+  as the episode has; nothing else runs: no PID, no contact check, no scan, no agent, no dm_control):
+
+  * ``raw mj_step RTF`` (:func:`mj_step_rtf`, **the headline baseline**, the one the targets are stated
+    against): ``ctrl`` stays as it is at the start (zero): the robot stands still on its wheels;
+  * ``raw mj_step RTF, driven`` (:func:`mj_step_driven_rtf`): before every step ``ctrl`` is set to the torques
+    the wheel PID gave at that step of the episode (recorded once, per physics step, from the same episode in
+    the Python loop, :func:`record_controls`), so MuJoCo does the episode's own physics (the robot drives its
+    path, wheels turning, contacts rolling): it ends in the episode's own final state bit for bit (checked:
+    ``driven replay exact`` in the table). A driven robot costs MuJoCo more than a standing one, so this
+    baseline is the lower of the two and its ratio the higher; it is reported beside the headline one for
+    the lead to judge, not as the target's baseline. The ``ctrl`` copy adds one numpy call per step (its cost
+    is in the figure).
 - **With the MCAP log** (the issue's target: >= 0.5 x raw ``mj_step``): the same episode in the native loop
   writing its log (to a temporary file, as ``iaco-dwa run --log`` does), in the same alternating blocks, and
   its per-tick split with the logging (:func:`sim.outputs.log_tick`) as a part of its own.
@@ -17,8 +31,11 @@ Run: ``python -m experiments.bench rtf`` (writes ``runs/bench/rtf.md``; part of 
 - **Per-tick split** of each loop: one more episode with timers around ``mj_step``, the rest of
   ``NavigationPhysics.step``, the wheel PID (:meth:`sim.control.WheelPID.update`) and the per-step contact check
   (:meth:`sim.robot.QBot.touching_obstacle`) of the Python loop (inside ``mj_step`` in the native one), the
-  rest of ``env.step`` (scan, task, observation) and the agent's ``act``; what is left of the loop (trace,
-  clearance, progress) is the remainder. The timers add a little (a ``perf_counter`` pair per call).
+  rest of ``env.step`` (scan, task, observation) and the agent's ``act``; ``loop_rest`` is what is left of
+  the control loop (:func:`sim.episode._loop`: trace, clearance, progress, the observation tuple), and
+  ``start_end`` what the episode's wall time holds outside the loop, spread over its ticks: ``env.reset``,
+  the agent's reset with its global plan (the colony), opening and closing the log, the last state
+  (before session 9 both were one ``loop_rest``). The timers add a little (a ``perf_counter`` pair per call).
 - **The physics alone**: ``NavigationPhysics.step`` a tick in each loop against raw ``mj_step``, from the
   episode's start state, and the native callback alone (50 calls from a compiled loop; its C and its numba
   build), in CPU time.
@@ -47,7 +64,17 @@ import numpy as np
 from experiments.io import write_text
 from experiments.tables import Column, to_markdown, to_terminal
 
-__all__ = ["callback_cost", "cli_startup", "main", "mj_step_rtf", "physics_ladder", "tick_split", "verdict"]
+__all__ = [
+    "callback_cost",
+    "cli_startup",
+    "main",
+    "mj_step_driven_rtf",
+    "mj_step_rtf",
+    "physics_ladder",
+    "record_controls",
+    "tick_split",
+    "verdict",
+]
 
 SCENARIO = "carton_room"
 BLOCKS = 3  # alternating (episode, raw mj_step) blocks
@@ -223,6 +250,45 @@ def mj_step_rtf(model: Any, start: Any, steps: int) -> tuple[float, float]:
     return sim_time / (time.perf_counter() - t0), sim_time / (time.process_time() - c0)
 
 
+def record_controls(loop_episode: Callable[[], Any] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The actuator controls the carton-room episode applied at each of its physics steps, ``(steps, nu)``, and
+    its final ``qpos``: one episode in the Python loop (where each step is one ``mujoco.mj_step`` call, with
+    ``ctrl`` as the wheel PID just set it; the native loop gives the same episode bit for bit)."""
+    ctrls: list[np.ndarray] = []
+    final: list[np.ndarray] = []
+    old = mujoco.mj_step
+
+    def recording(m: Any, d: Any, nstep: int = 1) -> None:
+        for _ in range(nstep):
+            ctrls.append(np.array(d.ctrl))
+            old(m, d)
+        final[:] = [np.array(d.qpos)]
+
+    mujoco.mj_step = recording
+    try:
+        (loop_episode or (lambda: _episode("python")))()
+    finally:
+        mujoco.mj_step = old
+    return np.array(ctrls), final[0]
+
+
+def mj_step_driven_rtf(model: Any, start: Any, ctrls: np.ndarray) -> tuple[float, float, np.ndarray]:
+    """Real-time factors (wall-clock, CPU time) of raw ``mj_step`` of ``model`` from the state ``start`` with
+    ``ctrl`` set before each step to the recorded row of ``ctrls`` (:func:`record_controls`), and the final
+    ``qpos`` (the episode's own when the replay is exact)."""
+    d = mujoco.MjData(model)
+    mujoco.mj_copyData(d, model, start)
+    ctrl, copyto, step = d.ctrl, np.copyto, mujoco.mj_step
+    rows = list(ctrls)
+    t0, c0 = time.perf_counter(), time.process_time()
+    for row in rows:
+        copyto(ctrl, row)
+        step(model, d)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    sim_time = len(rows) * float(model.opt.timestep)
+    return sim_time / wall, sim_time / cpu, np.array(d.qpos)
+
+
 def tick_split(loop: str = "native", log: bool = False) -> tuple[dict[str, float], Any]:
     """Milliseconds per control tick of each part of an episode instrumented in the ``loop``, and its result;
     with ``log`` the episode writes its log, and ``log`` is the time in :func:`sim.outputs.log_tick` (else 0).
@@ -240,7 +306,7 @@ def tick_split(loop: str = "native", log: bool = False) -> tuple[dict[str, float
     from sim.robot import QBot
     from sim.task import NavigationPhysics
 
-    names = ("mj_step", "pid", "contact", "physics", "env_step", "agent", "log")
+    names = ("mj_step", "pid", "contact", "physics", "env_step", "agent", "log", "loop")
     parts = {k: _Timer() for k in names}
     with contextlib.ExitStack() as stack:
         stack.enter_context(_patched(mujoco, "mj_step", parts["mj_step"]))
@@ -251,6 +317,7 @@ def tick_split(loop: str = "native", log: bool = False) -> tuple[dict[str, float
         stack.enter_context(_patched(control.Environment, "step", parts["env_step"]))
         stack.enter_context(_patched(IdwaAgent, "act", parts["agent"]))
         stack.enter_context(_patched(sim.episode, "log_tick", parts["log"]))
+        stack.enter_context(_patched(sim.episode, "_loop", parts["loop"]))
         result = _episode(loop, log=log)
     ticks = max(parts["agent"].calls, 1)
     ms = {k: v.seconds * 1e3 / ticks for k, v in parts.items()}
@@ -262,7 +329,8 @@ def tick_split(loop: str = "native", log: bool = False) -> tuple[dict[str, float
         "scan_task_obs": ms["env_step"] - ms["physics"],
         "agent": ms["agent"],
         "log": ms["log"],
-        "loop_rest": result.wall_time * 1e3 / ticks - ms["env_step"] - ms["agent"] - ms["log"],
+        "loop_rest": ms["loop"] - ms["env_step"] - ms["agent"] - ms["log"],
+        "start_end": result.wall_time * 1e3 / ticks - ms["loop"],
         "tick_total": result.wall_time * 1e3 / ticks,
     }
     return split, result
@@ -388,19 +456,26 @@ def cli_startup(runs: int = STARTUP_RUNS) -> list[dict[str, object]]:
     return [{"command": k, "median_s": statistics.median(v), "min_s": min(v)} for k, v in times.items()]
 
 
-def _rtf_rows(model: Any, start: Any, steps: int) -> tuple[list[dict[str, object]], list[Column]]:
+def _rtf_rows(
+    model: Any, start: Any, steps: int, ctrls: np.ndarray, final: np.ndarray
+) -> tuple[list[dict[str, object]], list[Column]]:
     """The RTF table: ``BLOCKS`` alternating blocks of (native episode, Python episode, native episode with
-    the log, raw mj_step), median."""
+    the log, raw mj_step, raw mj_step driven by the episode's recorded controls), median."""
     rows: list[dict[str, object]] = []
     for b in range(BLOCKS):
         (nat, nat_cpu), (py, py_cpu) = _clocked_episode("native"), _clocked_episode("python")
         logged, logged_cpu = _clocked_episode("native", log=True)
         raw, raw_cpu = mj_step_rtf(model, start, steps)
+        driven, driven_cpu, end = mj_step_driven_rtf(model, start, ctrls)
         rows.append({"block": b + 1, "native": nat, "python": py, "mj_step_rtf": raw, "ratio": nat / raw,
                      "ratio_py": py / raw, "ratio_log": logged / raw, "cpu": nat_cpu / raw_cpu,
-                     "cpu_py": py_cpu / raw_cpu, "cpu_log": logged_cpu / raw_cpu})  # fmt: skip
-    keys = ("native", "python", "mj_step_rtf", "ratio", "ratio_py", "ratio_log", "cpu", "cpu_py", "cpu_log")
-    med = {k: statistics.median(float(r[k]) for r in rows) for k in keys}  # type: ignore[arg-type]
+                     "cpu_py": py_cpu / raw_cpu, "cpu_log": logged_cpu / raw_cpu, "driven_rtf": driven,
+                     "exact": "yes" if end.tobytes() == final.tobytes() else "NO",
+                     "cpu_driven": nat_cpu / driven_cpu, "cpu_log_driven": logged_cpu / driven_cpu})  # fmt: skip
+    keys = ("native", "python", "mj_step_rtf", "ratio", "ratio_py", "ratio_log", "cpu", "cpu_py", "cpu_log",
+            "driven_rtf", "cpu_driven", "cpu_log_driven")  # fmt: skip
+    med: dict[str, object] = {k: statistics.median(float(r[k]) for r in rows) for k in keys}  # type: ignore[arg-type]
+    med["exact"] = "yes" if all(r["exact"] == "yes" for r in rows) else "NO"
     rows.append({"block": "median", **med})
     cols = [Column("block"), Column("native", "episode RTF, native loop", ".1f"),
             Column("python", "episode RTF, Python loop", ".1f"), Column("mj_step_rtf", "raw mj_step RTF", ".1f"),
@@ -408,7 +483,10 @@ def _rtf_rows(model: Any, start: Any, steps: int) -> tuple[list[dict[str, object
             Column("ratio_log", "native + log / mj_step", ".3f"),
             Column("cpu", "native / mj_step, CPU time", ".3f"),
             Column("cpu_py", "Python / mj_step, CPU time", ".3f"),
-            Column("cpu_log", "native + log / mj_step, CPU time", ".3f")]  # fmt: skip
+            Column("cpu_log", "native + log / mj_step, CPU time", ".3f"),
+            Column("driven_rtf", "raw mj_step RTF, driven", ".1f"), Column("exact", "driven replay exact"),
+            Column("cpu_driven", "native / driven mj_step, CPU time", ".3f"),
+            Column("cpu_log_driven", "native + log / driven mj_step, CPU time", ".3f")]  # fmt: skip
     return rows, cols
 
 
@@ -445,6 +523,11 @@ def verdict(rtf: dict[str, Any], floor: dict[str, Any], split: list[dict[str, ob
                "loop; the rest of a tick is the physics, the scan and the loop.")  # fmt: skip
     out.append(f"- Of a native tick ({tick:.3f} ms, wall) the agent takes {agent:.3f} ms and, with the log, the "
                f"logging {log:.3f} ms (the split above): the gap between the episode and the floor is the agent's.")  # fmt: skip
+    if "cpu_driven" in rtf:
+        out.append(f"- Against the second baseline, raw mj_step driven by the episode's own recorded wheel torques "
+                   f"(replay exact: {rtf.get('exact', '?')}; not the baseline the targets are stated against): "
+                   f"{float(rtf['cpu_driven']):.3f} without the log, {float(rtf['cpu_log_driven']):.3f} with it "
+                   "(CPU time).")  # fmt: skip
     return out
 
 
@@ -457,7 +540,8 @@ def main(out: Path) -> None:
         print(f"rtf: the native loop did not run: {capture['python_reason']}", file=sys.stderr)
     else:
         print(f"rtf: the native loop runs the {capture['native_backend']} build of the callback")
-    rows, rtf_cols = _rtf_rows(model, start, round(warm.time / float(model.opt.timestep)))
+    ctrls, final = record_controls()
+    rows, rtf_cols = _rtf_rows(model, start, round(warm.time / float(model.opt.timestep)), ctrls, final)
     floor = _floor_rows(model, start, round(warm.time / float(model.opt.timestep)), warm.commands)
     floor_cols = [Column("block"), Column("replay", "replayed episode RTF", ".1f"),
                   Column("mj_step_rtf", "raw mj_step RTF", ".1f"), Column("ratio", "replay / mj_step", ".3f"),
