@@ -35,4 +35,7 @@ def vdot(a: np.ndarray, b: np.ndarray) -> float:
 def matvec_rows(a: np.ndarray, m: np.ndarray) -> np.ndarray:
     """``(N, J)``: each row of ``a`` ``(N, K)`` times the matrix ``m`` ``(K, J)`` (what ``a @ m`` gives), each
     entry summed over ``k`` left to right."""
-    return np.stack([dot(a, m[:, j]) for j in range(m.shape[1])], axis=-1)
+    out = a[:, 0, None] * m[0]  # all J columns at once: per entry the same products and sums as dot's
+    for k in range(1, m.shape[0]):
+        out = out + a[:, k, None] * m[k]
+    return out

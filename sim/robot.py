@@ -18,7 +18,6 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from iaco_dwa.dots import dot
 from iaco_dwa.errors import ParameterError
 from iaco_dwa.limits import SPEED, TURN, WHY_SIZE, WHY_SPEED, WHY_TURN, check_limits, limited
 
@@ -160,6 +159,7 @@ class QBot:
             for r, f in zip(self._robot_geom.tolist(), self._floor_geom.tolist(), strict=True)
         ]
         self._z0 = float(m.qpos0[self._qadr + 2])
+        self._rot = np.empty(9)  # velocity()'s rotation matrix, filled in place
 
     # ------------------------------------------------------------------ state
     def pose(self) -> tuple[float, float, float]:
@@ -175,11 +175,13 @@ class QBot:
         From the free joint: its linear velocity is in the world frame (rotated into the body frame here),
         its angular velocity already in the body frame.
         """
-        qd = self.data.qvel[self._dadr : self._dadr + 6]
-        rot = np.empty(9)
-        mujoco.mju_quat2Mat(rot, self.data.qpos[self._qadr + 3 : self._qadr + 7])
-        v_body = dot(rot.reshape(3, 3).T, qd[:3])  # R^T v, as on every CPU (iaco_dwa.dots)
-        return float(v_body[0]), float(qd[5])
+        d, rot = self.data, self._rot
+        mujoco.mju_quat2Mat(rot, d.qpos[self._qadr + 3 : self._qadr + 7])
+        r00, _, _, r10, _, _, r20, _, _ = rot.tolist()
+        vx, vy, vz, _, _, wz = d.qvel[self._dadr : self._dadr + 6].tolist()
+        # (R^T v)[0] summed left to right in plain floats, each product and sum rounded once: the bits of
+        # iaco_dwa.dots.dot (the same on every CPU), without its arrays
+        return r00 * vx + r10 * vy + r20 * vz, wz
 
     def wheel_speeds(self) -> tuple[float, float]:
         """Wheel speeds ``(left, right)`` [rad/s]; positive drives the robot forward."""
