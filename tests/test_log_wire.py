@@ -298,3 +298,20 @@ def test_queued_messages_give_the_file_of_messages_written_at_once(
             log.close({"outcome": "reached"})
         files.append(path.read_bytes())
     assert files[0] == files[1]
+
+
+def test_a_message_in_parts_is_the_message_joined() -> None:
+    """``add_messages`` takes a message as its bytes or as a tuple of its parts: the same file either way."""
+    files = []
+    for split in (False, True):
+        rng = np.random.default_rng(8)
+        buf = io.BytesIO()
+        w = FastMcapWriter(buf, chunk_size=2000, compression=CompressionType.NONE)
+        w.start(profile="", library="unit")
+        cid = w.register_channel("/c", "json", w.register_schema("x", "jsonschema", b"{}"))
+        for k in range(300):
+            parts = tuple(rng.bytes(int(rng.integers(0, 90))) for _ in range(int(rng.integers(1, 5))))
+            w.add_messages([(cid, 1000 * k, parts if split else b"".join(parts))])
+        w.finish()
+        files.append(buf.getvalue())
+    assert files[0] == files[1]

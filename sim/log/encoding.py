@@ -132,12 +132,19 @@ def _strips_bytes(strips: np.ndarray, header: bytes) -> bytes:
 _ENTITY_HEADS: dict[str, bytes] = {}  # SceneEntity's frame_id and id fields, by id
 
 
-def _entity_bytes(ns: int, entity_id: str, strips: Sequence[np.ndarray] | np.ndarray, header: bytes) -> bytes:
-    """An encoded SceneEntity in ``world`` holding one line strip per (N, 2) array, all drawn alike."""
+def _entity_parts(
+    ns: int, entity_id: str, strips: Sequence[np.ndarray] | np.ndarray, header: bytes
+) -> tuple[bytes, bytes]:
+    """:func:`_entity_bytes` in two parts: the entity's timestamp, frame and id fields, and its line strips."""
     head = _ENTITY_HEADS.get(entity_id)
     if head is None:
         head = _ENTITY_HEADS[entity_id] = SceneEntity(frame_id=WORLD_FRAME, id=entity_id).SerializeToString()
     entity = stamp_field(ns) + head
     if isinstance(strips, np.ndarray):
-        return entity + _strips_bytes(strips, header)
-    return entity + b"".join(_field(_LINES_FIELD, header + _points_bytes(xy)) for xy in strips)
+        return entity, _strips_bytes(strips, header)
+    return entity, b"".join(_field(_LINES_FIELD, header + _points_bytes(xy)) for xy in strips)
+
+
+def _entity_bytes(ns: int, entity_id: str, strips: Sequence[np.ndarray] | np.ndarray, header: bytes) -> bytes:
+    """An encoded SceneEntity in ``world`` holding one line strip per (N, 2) array, all drawn alike."""
+    return b"".join(_entity_parts(ns, entity_id, strips, header))

@@ -52,6 +52,8 @@ _MESSAGE_FIXED = 22  # the Message record's bytes before its data
 _MESSAGE_HEAD = _MESSAGE.size  # the record's opcode, length and those 22 bytes
 _INDEX_OPCODE = 0x07  # MessageIndex
 _ONE_BYTE = [bytes((n,)) for n in range(128)]
+#: A message's data for :meth:`FastMcapWriter.add_messages`: its bytes, or its parts in order.
+Message = bytes | tuple[bytes, ...]
 
 
 def varint(n: int) -> bytes:
@@ -170,14 +172,16 @@ class FastMcapWriter(Writer):
         if buf.tell() > self._Writer__chunk_size:  # type: ignore[attr-defined]
             self._Writer__finalize_chunk()  # type: ignore[attr-defined]
 
-    def add_messages(self, items: list[tuple[int, int, bytes]]) -> None:
+    def add_messages(self, items: list[tuple[int, int, Message]]) -> None:
         """``add_message(channel_id, log_time, data, log_time)`` for each ``(channel_id, log_time, data)`` in turn:
         the same bytes (a chunk that outgrows ``chunk_size`` is finished after the same message), with the
-        statistics, the index and the record heads of all of them made in one pass and one buffer write."""
+        statistics, the index and the record heads of all of them made in one pass and handed to the chunk's
+        buffer without joining them first. ``data`` is the message's bytes or a tuple of its parts in order (a
+        message of tens of kB, ``/dwa/trajectories``, is then never copied whole before the chunk holds it)."""
         cb = self._Writer__chunk_builder  # type: ignore[attr-defined]
         if not self._fast or not cb:
             for cid, t, data in items:
-                self.add_message(cid, t, data, t)
+                self.add_message(cid, t, data if isinstance(data, bytes) else b"".join(data), t)
             return
         st = self._Writer__statistics  # type: ignore[attr-defined]
         limit = self._Writer__chunk_size  # type: ignore[attr-defined]
@@ -189,23 +193,30 @@ class FastMcapWriter(Writer):
             indices = cb.message_indices
             buf = cb.record_writer._buffer
             pos = buf.tell()
-            parts: list[bytes] = []
+            parts: list[Any] = []
             first = cb.num_messages == 0
             lo = hi = items[i][1]
+            k = 0
             for cid, t, data in items[i:]:
                 i += 1
+                k += 1
                 lo, hi = min(lo, t), max(hi, t)
                 counts[cid] += 1
                 index = indices.get(cid)
                 if not index:
                     index = indices[cid] = _MessageIndex(channel_id=cid, records=[])
                 index.records.append((t, pos))
-                parts.append(pack(_MESSAGE_OPCODE, _MESSAGE_FIXED + len(data), cid, 0, t, t))
-                parts.append(data)
-                pos += _MESSAGE_HEAD + len(data)
+                if isinstance(data, bytes):
+                    size = len(data)
+                    parts.append(pack(_MESSAGE_OPCODE, _MESSAGE_FIXED + size, cid, 0, t, t))
+                    parts.append(data)
+                else:
+                    size = sum(map(len, data))
+                    parts.append(pack(_MESSAGE_OPCODE, _MESSAGE_FIXED + size, cid, 0, t, t))
+                    parts.extend(data)
+                pos += _MESSAGE_HEAD + size
                 if pos > limit:
                     break
-            k = len(parts) // 2
             if st.message_count == 0:
                 st.message_start_time = lo
             else:
@@ -215,7 +226,7 @@ class FastMcapWriter(Writer):
             cb.message_start_time = lo if first else min(cb.message_start_time, lo)
             cb.message_end_time = max(cb.message_end_time, hi)
             cb.num_messages += k
-            buf.write(b"".join(parts))
+            buf.writelines(parts)
             if pos > limit:
                 self._Writer__finalize_chunk()  # type: ignore[attr-defined]
 

@@ -27,7 +27,15 @@ from mcap_protobuf.schema import build_file_descriptor_set
 
 from iaco_dwa.grid import GridMap
 from sim.log.common import _LEVELS, BASE_FRAME, WORLD_FRAME, LogError
-from sim.log.encoding import _ENTITIES_FIELD, _entity_bytes, _field, _field_head, _line_header, _stamp
+from sim.log.encoding import (
+    _ENTITIES_FIELD,
+    _entity_bytes,
+    _entity_parts,
+    _field,
+    _field_head,
+    _line_header,
+    _stamp,
+)
 from sim.log.scene import (
     LASER_FRAME,
     footprint_update,
@@ -40,6 +48,7 @@ from sim.log.scene import (
 )
 from sim.log.wire import (
     FastMcapWriter,
+    Message,
     frame_transform,
     json_object,
     laser_scan,
@@ -270,7 +279,7 @@ class EpisodeLog:
         self._chosen_header = _line_header((0.0, 0.8, 0.2, 1.0), 0.04)
         self._heads: dict[Any, bytes] = {}  # the parts of the per-tick messages that do not change
         self._last_flush_ns = 0
-        self._pending: list[tuple[int, int, bytes]] = []  # messages not yet in the chunk (see _write)
+        self._pending: list[tuple[int, int, Message]] = []  # messages not yet in the chunk (see _write)
         self._closed = False
         self.messages_written = 0
 
@@ -313,7 +322,7 @@ class EpisodeLog:
         if self._closed:
             raise LogError(f"{self.file}: the episode log is closed already")
 
-    def _write(self, topic: str, ns: int, data: bytes, cid: int) -> None:
+    def _write(self, topic: str, ns: int, data: Message, cid: int) -> None:
         """Queue a message (log time = publish time = ``ns``); the queue goes into the open chunk, in order,
         before anything else is written to the file (a channel, a chunk flush, the end), so the file is the
         one of writing each message at once (one ``add_messages`` pass instead of one call each: issue 17)."""
@@ -337,7 +346,7 @@ class EpisodeLog:
             topic, ns, json_object(obj), self._channel(topic, json_schema=schema) if cid is None else cid
         )
 
-    def _bytes(self, topic: str, ns: int, data: bytes, message_type: Any) -> None:
+    def _bytes(self, topic: str, ns: int, data: Message, message_type: Any) -> None:
         """Write a message encoded by hand (:mod:`sim.log.wire`) of the protobuf class ``message_type``."""
         cid = self._channels.get(topic)
         self._write(topic, ns, data, self._channel(topic, message_type()) if cid is None else cid)
@@ -513,11 +522,13 @@ class EpisodeLog:
         self._tick(ns)
         strips = _candidates(candidates)
         best = _xy(chosen, "/dwa/trajectories chosen")
-        cand = _entity_bytes(ns, "candidates", strips, self._candidate_header)
-        chosen = _entity_bytes(ns, "chosen", best[None], self._chosen_header)  # one strip: the same bytes
-        data = b"".join(
-            (_field_head(_ENTITIES_FIELD, len(cand)), cand, _field_head(_ENTITIES_FIELD, len(chosen)), chosen)
-        )
+        c = _entity_parts(ns, "candidates", strips, self._candidate_header)
+        h = _entity_parts(
+            ns, "chosen", best[None], self._chosen_header
+        )  # one strip: the bytes of a list of one
+        # in parts (the chunk takes them in order): tens of kB a tick are not joined into one message first
+        data = (_field_head(_ENTITIES_FIELD, len(c[0]) + len(c[1])), *c,
+                _field_head(_ENTITIES_FIELD, len(h[0]) + len(h[1])), *h)  # fmt: skip
         self._bytes("/dwa/trajectories", ns, data, SceneUpdate)
 
     def weights(self, t: float, alpha: float, beta: float, gamma: float, **extra: float) -> None:
