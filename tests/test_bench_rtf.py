@@ -51,3 +51,26 @@ def test_the_report_gives_the_driven_ratio_apart_from_the_targets() -> None:
     assert "0.480 without the log, 0.370 with it" in lines[-1] and "not the baseline" in lines[-1]
     assert "exact: yes" in lines[-1]
     assert len(bench_rtf.verdict({"cpu": 0.41, "cpu_log": 0.32}, {"cpu": 0.72, "tick_ms": 0.55}, split)) == 4
+
+
+def test_the_physics_ladder_times_each_rung_over_the_episodes_ticks() -> None:
+    """The ladder on the carton room's model from its start state, a few ticks of commands and torques: one
+    figure (CPU ms a tick, > 0) for each rung, standing and driven raw mj_step, the native and the Python loop."""
+    from sim.episode import build_world
+    from sim.scenarios import get_scenario
+
+    w = build_world(get_scenario("carton_room"), 0)
+    w.env.reset()
+    model = w.physics.model.ptr
+    start = mujoco.MjData(model)
+    mujoco.mj_copyData(start, model, w.physics.data.ptr)
+    commands = np.array([[0.2, 0.0], [0.2, 0.3], [0.1, -0.2], [0.0, 0.0]])
+    ctrls = np.full((4 * 50 + 7, model.nu), 0.01)
+    got = bench_rtf.physics_ladder(model, start, commands, ctrls)
+    assert list(got) == [
+        "raw mj_step, standing (zero control)",
+        "raw mj_step, the episode's torques (set each step)",
+        "native loop (PID + contact), the episode's commands",
+        "python loop (PID + contact), the episode's commands",
+    ]
+    assert all(v > 0 and np.isfinite(v) for v in got.values())

@@ -36,8 +36,9 @@ Run: ``python -m experiments.bench rtf`` (writes ``runs/bench/rtf.md``; part of 
   ``start_end`` what the episode's wall time holds outside the loop, spread over its ticks: ``env.reset``,
   the agent's reset with its global plan (the colony), opening and closing the log, the last state
   (before session 9 both were one ``loop_rest``). The timers add a little (a ``perf_counter`` pair per call).
-- **The physics alone**: ``NavigationPhysics.step`` a tick in each loop against raw ``mj_step``, from the
-  episode's start state, and the native callback alone (50 calls from a compiled loop; its C and its numba
+- **The physics alone**: ``NavigationPhysics.step`` a tick in each loop, driven by the episode's commands,
+  against raw ``mj_step`` standing and with the episode's torques, from the episode's start state, and the
+  native callback alone (50 calls from a compiled loop; its C and its numba
   build), in CPU time.
 - **Start-up**: whole-process wall time of ``iaco-dwa --help``, ``iaco-dwa plan`` on the classic 20x20 map
   and ``iaco-dwa run carton_room --quiet`` (medians of a few runs), next to ``python -c pass`` of the same
@@ -336,10 +337,17 @@ def tick_split(loop: str = "native", log: bool = False) -> tuple[dict[str, float
     return split, result
 
 
-def physics_ladder(model: Any, start: Any, ticks: int = 200) -> dict[str, float]:
-    """CPU milliseconds per tick of the physics alone from the episode's start state, driving straight at
-    0.3 m/s: raw ``mj_step`` (no PID: the robot stands), ``NavigationPhysics.step`` in the native loop and in
-    the Python one (PID and contact check each step); ``BLOCKS`` alternating blocks, the minimum of each."""
+def physics_ladder(model: Any, start: Any, commands: np.ndarray, ctrls: np.ndarray) -> dict[str, float]:
+    """CPU milliseconds per tick of the physics alone from the episode's start state over the episode's ticks:
+    raw ``mj_step`` (one call a tick) with zero control (the robot stands), raw ``mj_step`` with the episode's
+    own torques set before each step (``ctrls``, :func:`record_controls`; one call a step), and
+    ``NavigationPhysics.step`` in the native and the Python loop (PID and contact check each step) driven by
+    the episode's own commands ``(N, 2)`` (v, w) a tick; ``BLOCKS`` alternating blocks, the minimum of each.
+
+    (Until session 9 the loops drove straight at 0.3 m/s for 200 ticks, which runs the robot into the cartons:
+    measured in one run, 0.50-0.61 CPU ms a tick in the native loop against 0.42-0.43 with the episode's own
+    commands and 0.41 standing: the contacts, not the driving, were the figure behind "a driven robot costs
+    more".)"""
     from dm_control.mujoco import wrapper
 
     from sim.control import WheelPID
@@ -347,6 +355,7 @@ def physics_ladder(model: Any, start: Any, ticks: int = 200) -> dict[str, float]
     from sim.task import NavigationPhysics
 
     n = round(0.1 / float(model.opt.timestep))
+    ticks = min(len(commands), len(ctrls) // n)
     best: dict[str, float] = {}
 
     def note(key: str, c0: float) -> None:
@@ -358,18 +367,26 @@ def physics_ladder(model: Any, start: Any, ticks: int = 200) -> dict[str, float]
         c0 = time.process_time()
         for _ in range(ticks):
             mujoco.mj_step(model, d, n)
-        note("raw mj_step", c0)
+        note("raw mj_step, standing (zero control)", c0)
+        mujoco.mj_copyData(d, model, start)
+        ctrl, copyto, rows = d.ctrl, np.copyto, list(ctrls[: ticks * n])
+        c0 = time.process_time()
+        for row in rows:
+            copyto(ctrl, row)
+            mujoco.mj_step(model, d)
+        note("raw mj_step, the episode's torques (set each step)", c0)
         for loop in ("native", "python"):
             physics = NavigationPhysics.from_model(wrapper.MjModel(model))
             mujoco.mj_copyData(physics.data.ptr, model, start)
             physics.stepping = loop
             physics.wheels = WheelPID(physics.model.ptr)
-            physics.wheels.set_target(0.3, 0.0)
             physics.contact_check = QBot(physics.model.ptr, physics.data.ptr).touching_obstacle
+            targets = [(float(v), float(w)) for v, w in commands[:ticks]]
             c0 = time.process_time()
-            for _ in range(ticks):
+            for v, w in targets:
+                physics.wheels.set_target(v, w)
                 physics.step(n)
-            note(f"{loop} loop (PID + contact)", c0)
+            note(f"{loop} loop (PID + contact), the episode's commands", c0)
     return best
 
 
@@ -550,7 +567,7 @@ def main(out: Path) -> None:
     split_cols = [Column("part"), Column("native", "native loop [ms]", ".3f"), Column("python", "Python loop [ms]", ".3f"),
                   Column("native_log", "native loop, with the log [ms]", ".3f")]  # fmt: skip
 
-    ladder = physics_ladder(model, start)
+    ladder = physics_ladder(model, start, warm.commands, ctrls)
     for build in ("c", "numba"):
         ladder[f"the native callback alone (50 calls, {build} build)"] = callback_cost(build=build) * 1e-3
     ladder_rows = [{"loop": k, "ms_per_tick": v} for k, v in ladder.items()]
@@ -568,7 +585,7 @@ def main(out: Path) -> None:
     title_split = (
         f"{SCENARIO}: per-tick split (instrumented episodes, {res.time:.1f} s simulated, median of {BLOCKS})"
     )
-    title_ladder = f"{SCENARIO}: the physics alone, from the episode's start state (driving straight, best of {BLOCKS}, CPU time)"
+    title_ladder = f"{SCENARIO}: the physics alone, from the episode's start state (the episode's own commands, best of {BLOCKS}, CPU time)"
     title_startup = f"command-line start-up, whole process ({STARTUP_RUNS} runs each, alternating)"
     print(to_terminal(rows, rtf_cols, title=title_rtf))
     print(to_terminal(floor, floor_cols, title=title_floor))
