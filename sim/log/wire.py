@@ -11,7 +11,11 @@ to ``mcap``'s pure-Python ``add_message`` cost more than the rest of the log. He
   point clouds' field lists) is serialized once by the protobuf classes themselves and reused.
 * **MCAP** (:class:`FastMcapWriter`): the same statistics, chunk index and Message record bytes as
   ``mcap.writer.Writer.add_message`` (mcap 1.x), written with one ``struct`` call; for any other version of
-  the library it is the library's own method.
+  the library it is the library's own method. :meth:`FastMcapWriter.add_messages` does it for a batch (the
+  messages :class:`sim.log.EpisodeLog` queued, a tick's worth) in one pass, a message given whole or in parts.
+  Measured in one process against main's writer, alternating blocks (session 9): about 0.9x the CPU time per
+  logged tick, the files byte for byte the same; what is left is the encoders (~45 %), lz4 on the chunks
+  (~25 %) and writing the chunks (crc32, copies, the file: ~30 %).
 
 Both give the same files: ``tests/test_log_wire.py`` compares every encoder here with the protobuf classes
 (random values, zeros of both signs, NaN, infinities) and a log written by :class:`FastMcapWriter` with one
