@@ -11,7 +11,11 @@ to ``mcap``'s pure-Python ``add_message`` cost more than the rest of the log. He
   point clouds' field lists) is serialized once by the protobuf classes themselves and reused.
 * **MCAP** (:class:`FastMcapWriter`): the same statistics, chunk index and Message record bytes as
   ``mcap.writer.Writer.add_message`` (mcap 1.x), written with one ``struct`` call; for any other version of
-  the library it is the library's own method.
+  the library it is the library's own method. :meth:`FastMcapWriter.add_messages` does it for a batch (the
+  messages :class:`sim.log.EpisodeLog` queued, a tick's worth) in one pass, a message given whole or in parts.
+  Measured in one process against main's writer, alternating blocks (session 9): about 0.9x the CPU time per
+  logged tick, the files byte for byte the same; what is left is the encoders (~45 %), lz4 on the chunks
+  (~25 %) and writing the chunks (crc32, copies, the file: ~30 %).
 
 Both give the same files: ``tests/test_log_wire.py`` compares every encoder here with the protobuf classes
 (random values, zeros of both signs, NaN, infinities) and a log written by :class:`FastMcapWriter` with one
@@ -49,8 +53,11 @@ _ZERO = bytes(8)
 _MESSAGE = struct.Struct("<BQHIQQ")
 _MESSAGE_OPCODE = 0x05
 _MESSAGE_FIXED = 22  # the Message record's bytes before its data
+_MESSAGE_HEAD = _MESSAGE.size  # the record's opcode, length and those 22 bytes
 _INDEX_OPCODE = 0x07  # MessageIndex
 _ONE_BYTE = [bytes((n,)) for n in range(128)]
+#: A message's data for :meth:`FastMcapWriter.add_messages`: its bytes, or its parts in order.
+Message = bytes | tuple[bytes, ...]
 
 
 def varint(n: int) -> bytes:
@@ -168,6 +175,64 @@ class FastMcapWriter(Writer):
         buf.write(data)
         if buf.tell() > self._Writer__chunk_size:  # type: ignore[attr-defined]
             self._Writer__finalize_chunk()  # type: ignore[attr-defined]
+
+    def add_messages(self, items: list[tuple[int, int, Message]]) -> None:
+        """``add_message(channel_id, log_time, data, log_time)`` for each ``(channel_id, log_time, data)`` in turn:
+        the same bytes (a chunk that outgrows ``chunk_size`` is finished after the same message), with the
+        statistics, the index and the record heads of all of them made in one pass and handed to the chunk's
+        buffer without joining them first. ``data`` is the message's bytes or a tuple of its parts in order (a
+        message of tens of kB, ``/dwa/trajectories``, is then never copied whole before the chunk holds it)."""
+        cb = self._Writer__chunk_builder  # type: ignore[attr-defined]
+        if not self._fast or not cb:
+            for cid, t, data in items:
+                self.add_message(cid, t, data if isinstance(data, bytes) else b"".join(data), t)
+            return
+        st = self._Writer__statistics  # type: ignore[attr-defined]
+        limit = self._Writer__chunk_size  # type: ignore[attr-defined]
+        counts, pack = st.channel_message_counts, _MESSAGE.pack
+        n = len(items)
+        i = 0
+        while i < n:
+            cb = self._Writer__chunk_builder  # type: ignore[attr-defined]
+            indices = cb.message_indices
+            buf = cb.record_writer._buffer
+            pos = buf.tell()
+            parts: list[Any] = []
+            first = cb.num_messages == 0
+            lo = hi = items[i][1]
+            k = 0
+            for cid, t, data in items[i:]:
+                i += 1
+                k += 1
+                lo, hi = min(lo, t), max(hi, t)
+                counts[cid] += 1
+                index = indices.get(cid)
+                if not index:
+                    index = indices[cid] = _MessageIndex(channel_id=cid, records=[])
+                index.records.append((t, pos))
+                if isinstance(data, bytes):
+                    size = len(data)
+                    parts.append(pack(_MESSAGE_OPCODE, _MESSAGE_FIXED + size, cid, 0, t, t))
+                    parts.append(data)
+                else:
+                    size = sum(map(len, data))
+                    parts.append(pack(_MESSAGE_OPCODE, _MESSAGE_FIXED + size, cid, 0, t, t))
+                    parts.extend(data)
+                pos += _MESSAGE_HEAD + size
+                if pos > limit:
+                    break
+            if st.message_count == 0:
+                st.message_start_time = lo
+            else:
+                st.message_start_time = min(lo, st.message_start_time)
+            st.message_end_time = max(hi, st.message_end_time)
+            st.message_count += k
+            cb.message_start_time = lo if first else min(cb.message_start_time, lo)
+            cb.message_end_time = max(cb.message_end_time, hi)
+            cb.num_messages += k
+            buf.writelines(parts)
+            if pos > limit:
+                self._Writer__finalize_chunk()  # type: ignore[attr-defined]
 
 
 def stamped(ns: int, rest: Any) -> bytes:
