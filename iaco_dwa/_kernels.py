@@ -121,6 +121,8 @@ def _arc_min_py(
     side ``s``) to the points ``q`` ``(M, 2)``, sorted by their distance ``dist0`` from the origin, stopping
     past ``reach`` (the arc's length and the slack) beyond the nearest so far (:func:`_arc_point_min_py`)."""
     b_x, b_y = e_x - c_x, e_y - c_y
+    m_x, m_y = 0.5 * e_x, 0.5 * e_y  # the chord's midpoint: every point of the arc is within half the chord
+    half = 0.5 * math.sqrt(e_x * e_x + e_y * e_y) + 1e-6
     near = math.inf  # smallest squared distance to an end
     best = 1e300  # smallest distance from a point inside the wedge
     bound = 1e300  # min(best, sqrt(near))
@@ -128,6 +130,9 @@ def _arc_min_py(
         if dist0[j] - reach > bound:
             break
         qx, qy = q[j, 0], q[j, 1]
+        g_x, g_y, lim = qx - m_x, qy - m_y, bound + half
+        if g_x * g_x + g_y * g_y > lim * lim:
+            continue  # farther than the nearest so far from every point of the arc
         rx, ry = qx - c_x, qy - c_y
         # inside the wedge: (0 - c) x (q - c) and (q - c) x (e - c) both on the turning side
         w0 = s * (c_x * ry - c_y * rx) * -1.0
@@ -153,10 +158,14 @@ def _segment_min_py(
     (visited as in :func:`_arc_min_py`)."""
     near = math.inf  # smallest squared distance
     bound = 1e300  # sqrt(near)
+    m_x, m_y, half = 0.5 * ln * u_x, 0.5 * ln * u_y, 0.5 * ln + 1e-6  # the midpoint, half the length
     for j in range(q.shape[0]):
         if dist0[j] - reach > bound:
             break
         qx, qy = q[j, 0], q[j, 1]
+        g_x, g_y, lim = qx - m_x, qy - m_y, bound + half
+        if g_x * g_x + g_y * g_y > lim * lim:
+            continue  # farther than the nearest so far from every point of the segment
         t = min(max(qx * u_x + qy * u_y, 0.0), ln)
         dx, dy = qx - t * u_x, qy - t * u_y
         sq = dx * dx + dy * dy

@@ -30,7 +30,14 @@ __all__ = ["KERNELS", "SOURCES", "Kernel", "build", "load", "njit_globals", "sou
 HERE = Path(__file__).resolve().parent
 MODULE = "_aot_kernels"
 #: The files whose code is compiled (and this one, which holds the signatures), relative to the package.
-SOURCES = ("aot.py", "_kernels.py", "_map_kernels.py", "_clear_kernels.py", "colony/walk.py")
+SOURCES = (
+    "aot.py",
+    "_kernels.py",
+    "_map_kernels.py",
+    "_clear_kernels.py",
+    "_dwa_kernels.py",
+    "colony/walk.py",
+)
 
 #: name -> (module, function, result type, argument types). ``f8``/``i8``/``i4``/``b1``: float64, int64,
 #: int32, bool; ``[:]``/``[:,:]``: a C-contiguous array of one or two dimensions; ``gen``: a numpy Generator.
@@ -136,6 +143,45 @@ KERNELS: dict[str, tuple[str, str, str, tuple[str, ...]]] = {
         "_on_map_py",
         "void",
         ("f8[:,:]", "f8", "f8", "f8", "i8", "b1[:,:]", "b1[:]"),
+    ),
+    "dwa_window": (
+        "iaco_dwa._dwa_kernels",
+        "_window_py",
+        "i8",
+        (
+            *("f8", "f8", "i8", "i8", "f8") * 2,
+            "b1",
+            *("f8",) * 10,
+            "f8[:,:]",
+            "b1[:]",
+            "f8[:,:]",
+            "f8[:,:]",
+        ),
+    ),
+    "dwa_score": (
+        "iaco_dwa._dwa_kernels",
+        "_score_py",
+        "i8",
+        (
+            "f8[:,:]",
+            "f8",
+            "f8",
+            "f8[:]",
+            *("f8",) * 3,
+            "b1[:]",
+            "f8[:,:]",
+            *("f8",) * 5,
+            "f8[:]",
+            *("f8",) * 4,
+            "b1",
+            "b1",
+            "f8[:]",
+            "b1[:,:]",
+            "b1[:]",
+            "f8[:,:]",
+            "f8[:,:]",
+            "f8[:]",
+        ),
     ),
     "seen_through": (
         "iaco_dwa._clear_kernels",
@@ -276,11 +322,12 @@ def build(out_dir: Path | None = None, verbose: bool = False) -> Path:
         warnings.simplefilter("ignore")  # numba.pycc is "pending deprecation" in numba 0.57-0.68
         from numba.pycc import CC
 
-    from iaco_dwa import _kernels
+    from iaco_dwa import _dwa_kernels, _kernels
     from iaco_dwa.colony import walk
 
     walk.inline_helpers()
     _kernels.jit_helpers()
+    _dwa_kernels.jit_helpers()
     out_dir = HERE if out_dir is None else Path(out_dir)
     key = source_key()
     with tempfile.TemporaryDirectory(dir=out_dir, prefix=".aot-build-") as tmp:

@@ -268,3 +268,38 @@ def test_the_makefile_rebuilds_the_module_when_a_compiled_source_changes() -> No
         line for line in (ROOT / "Makefile").read_text().splitlines() if line.startswith("$(KERNELS):")
     )
     assert set(rule.split(":", 1)[1].split()) - {"$(STAMP)"} == sources
+
+
+def test_compiled_dwa_step_equals_the_jit(compiled_kernels: Any, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The static DWA step's two kernels (iaco_dwa._dwa_kernels), on the arguments real steps pass them."""
+    from iaco_dwa._dwa_kernels import dwa_score, dwa_window
+    from iaco_dwa.dwa import DWAParams, DWAPlanner, DWAWeights, Obstacles, RobotState, fast
+
+    seen: list[tuple[int, tuple[Any, ...]]] = []
+
+    def recorder(k: int, fn: Any) -> Any:
+        def call(*args: Any) -> Any:
+            seen.append((k, tuple(a.copy() if isinstance(a, np.ndarray) else a for a in args)))
+            return fn(*args)
+
+        return call
+
+    monkeypatch.setattr(fast, "_fns", [recorder(0, dwa_window.jit()), recorder(1, dwa_score.jit())])
+    rng = np.random.default_rng(12)
+    planner = DWAPlanner(DWAParams(v_min=-0.1))
+    for _ in range(40):
+        state = RobotState(
+            *rng.uniform(-2, 2, 3), float(rng.uniform(-0.1, 0.5)), float(rng.uniform(-0.4, 0.4))
+        )
+        pts = rng.uniform(-2, 2, (int(rng.integers(0, 300)), 2))
+        planner.plan(state, rng.uniform(-4, 4, 2), Obstacles.from_points(pts), DWAWeights(*rng.uniform(0, 1, 3)),
+                     bool(rng.integers(2)), v_cap=float(rng.choice([math.inf, 0.1])))  # fmt: skip
+    assert {k for k, _ in seen} == {0, 1}
+    for k, args in seen:
+        a = tuple(x.copy() if isinstance(x, np.ndarray) else x for x in args)
+        b = tuple(x.copy() if isinstance(x, np.ndarray) else x for x in args)
+        fn = (compiled_kernels.dwa_window, compiled_kernels.dwa_score)[k]
+        assert fn(*a) == (dwa_window, dwa_score)[k].jit()(*b)
+        assert all(
+            not isinstance(x, np.ndarray) or x.tobytes() == y.tobytes() for x, y in zip(a, b, strict=True)
+        )

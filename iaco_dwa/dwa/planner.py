@@ -14,8 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from iaco_dwa._kernels import HAVE_NUMBA
 from iaco_dwa.dwa.checks import BrakingCondition, SpeedCap, StaticClearance
 from iaco_dwa.dwa.critics import ClearanceCritic, HeadingCritic, VelocityCritic, evaluate
+from iaco_dwa.dwa.fast import plan_static
 from iaco_dwa.dwa.generators import DynamicWindow
 from iaco_dwa.dwa.moving import MOVING_OBSTACLE_PARTS
 from iaco_dwa.dwa.obstacles import MovingPoints, Obstacles
@@ -94,6 +96,9 @@ class DWAPlanner:
         parts: The planner's parts (default :data:`PAPER_DWA`).
         moving_parts: The parts added when ``plan`` is given moving obstacles (default
             :data:`~iaco_dwa.dwa.moving.MOVING_OBSTACLE_PARTS`).
+        compiled: With parts equal to :data:`PAPER_DWA` and no moving obstacle, take the compiled step
+            (:func:`~iaco_dwa.dwa.fast.plan_static`: the same decision, to the bit) when numba is there; False
+            always runs the parts one by one.
     """
 
     def __init__(
@@ -101,10 +106,13 @@ class DWAPlanner:
         params: DWAParams | None = None,
         parts: DWAParts | None = None,
         moving_parts: DWAParts | None = None,
+        compiled: bool = True,
     ) -> None:
         self.params = params or DWAParams()
         self.parts = PAPER_DWA if parts is None else parts
         self.moving_parts = MOVING_OBSTACLE_PARTS if moving_parts is None else moving_parts
+        # exactly the paper's parts (equal dataclasses: the same classes with the same names), nothing else
+        self.compiled = bool(compiled and HAVE_NUMBA and self.parts == PAPER_DWA)
 
     @property
     def critics(self) -> tuple[Critic, ...]:
@@ -149,6 +157,11 @@ class DWAPlanner:
         Returns:
             The decision with its full breakdown. Deterministic: same inputs, same decision.
         """
+        if self.compiled and (moving is None or not len(moving)):
+            decision = plan_static(self.params, self.parts, state, goal_xy, obstacles, weights,
+                                   angular_correction, keep_trajectories, moving, v_cap)  # fmt: skip
+            if decision is not None:
+                return decision
         goal = np.asarray(goal_xy, dtype=float).reshape(2)
         inputs = PlanInputs(
             state, goal, obstacles, self.params, angular_correction, keep_trajectories, moving, v_cap

@@ -1,0 +1,165 @@
+"""The paper's static DWA step (:data:`~iaco_dwa.dwa.PAPER_DWA` without moving obstacles) as two compiled calls
+(issue 17; :mod:`iaco_dwa.dwa.fast` calls them, the parts pipeline of :mod:`iaco_dwa.dwa.planner` is the
+reference and the path without numba).
+
+On the carton room one step is ~185 candidates and ~400 obstacle points: the parts' arithmetic is a few
+microseconds, their thirty-odd numpy calls and objects were the rest of ~0.3 ms. :func:`_window_py` builds the
+candidates of the dynamic window (with Eq (10)) and their arcs; :func:`_score_py` checks them (static clearance,
+braking condition, speed cap) and scores them (the critics of Eq (9), ``delta``, the total, the argmax). Between
+the two the caller takes numpy's ``tan`` and ``arctan2`` of what the first one wrote: those are the only
+transcendental functions of the step that the parts take from numpy, whose SIMD code differs from the C
+library's in the last bit for some arguments (on an AVX-512 machine ~7 % of ``arctan2`` results), so they stay
+numpy's. Everything else is ``+ - * /``, ``sqrt``, comparisons and the C library's ``sin``/``cos`` (which the
+parts' compiled geometry uses too): the same float operations in the same order as the parts' code, so the same
+bits (``tests/test_dwa_fast.py`` compares every field of the decision). The helpers are the parts' own kernels
+(:mod:`iaco_dwa._kernels`): the arcs' geometry, the exact clearance with its broad phase, ``delta``.
+
+numpy's tie rules are kept where a signed zero could tell them apart: ``np.minimum(a, b)`` is ``a if a < b else
+b``, ``np.maximum(a, b)`` is ``a if a > b else b``, ``np.clip(x, lo, hi)`` is the minimum of the maximum.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from iaco_dwa import _kernels
+from iaco_dwa._kernels import HAVE_NUMBA
+from iaco_dwa.aot import Kernel, njit_globals
+
+__all__ = ["ROWS", "dwa_score", "dwa_window", "jit_helpers"]
+
+#: The rows of the ``(len(ROWS), N)`` block :func:`_window_py` writes: the candidates' ``v, w``, their arcs'
+#: geometry relative to the start (``rad, cx, cy, ex, ey``, as :func:`_kernels._arc_geometry_py`), the goal as
+#: seen from each arc's end (``gdx, gdy``: numpy's ``arctan2`` of them is the heading critic's bearing), the
+#: end heading ``yaw``, and ``half = 0.5 w T`` (numpy's ``tan`` of it is the broad phase's ``tan_half``).
+ROWS = ("v", "w", "rad", "cx", "cy", "ex", "ey", "gdx", "gdy", "yaw", "half")
+
+# the parts' kernels, made numba functions by jit_helpers() before these are compiled
+_geometry = _kernels._arc_geometry_py
+_clearance = _kernels._arc_clearance_py
+_normalise = _kernels._normalise_py
+_HELPERS = ("_geometry", "_clearance", "_normalise")
+
+
+def jit_helpers() -> None:
+    """Make the helpers numba functions (their own helpers in :mod:`iaco_dwa._kernels` first), once."""
+    if HAVE_NUMBA:
+        _kernels.jit_helpers()
+        njit_globals(globals(), _HELPERS)
+
+
+def _make(fn: Callable[..., Any]) -> Callable[[], Callable[..., Any]]:
+    """The fallback of these kernels: numba's JIT of ``fn`` once the helpers are numba functions."""
+
+    def make() -> Callable[..., Any]:
+        jit_helpers()
+        return _kernels._jit(fn)()
+
+    return make
+
+
+def _window_py(
+    v_lo: float, v_res: float, n_grid_v: int, nv: int, v_hi: float, w_lo: float, w_res: float, n_grid_w: int,
+    nw: int, w_hi: float, corr: bool, v_max: float, t: float, straight: float, x0: float, y0: float,
+    yaw0: float, s0: float, c0: float, gx: float, gy: float, cand: np.ndarray, curved: np.ndarray,
+    rows: np.ndarray, end: np.ndarray,
+) -> int:  # fmt: skip
+    """The candidates of the window and their arcs over ``[0, t]``: ``nv`` speeds, ``v_lo + v_res k`` for the
+    ``n_grid_v`` first and ``v_hi`` for one more (as :func:`~iaco_dwa.dwa.trajectories._samples` appends it),
+    likewise ``nw`` turn rates, every speed with every turn rate (speed-major), with Eq (10)'s ``w' = clip(|v| /
+    v_max * w, w_lo, w_hi)`` when ``corr``. Writes ``cand`` ``(N, 2)`` the candidates, ``curved`` ``(N,)``,
+    ``rows`` (:data:`ROWS`; more rows are left alone) and ``end`` ``(N, 3)`` the world end poses; returns how many arcs sweep pi or more
+    (``|w| t >= pi``; with none the exact clearance applies to all)."""
+    i = 0
+    wide = 0
+    for a in range(nv):
+        va = v_lo + v_res * float(a) if a < n_grid_v else v_hi
+        for b in range(nw):
+            wb = w_lo + w_res * float(b) if b < n_grid_w else w_hi
+            if corr:
+                x = abs(va) / v_max * wb
+                x = x if x > w_lo else w_lo
+                wb = x if x < w_hi else w_hi
+            cand[i, 0], cand[i, 1] = va, wb
+            rows[0, i], rows[1, i] = va, wb
+            rows[10, i] = 0.5 * wb * t
+            if not abs(wb) * t < math.pi:
+                wide += 1
+            i += 1
+    _geometry(rows[0], rows[1], t, straight, x0, y0, yaw0, s0, c0, curved, rows[2:7], end)
+    for k in range(i):
+        rows[7, k] = gx - end[k, 0]
+        rows[8, k] = gy - end[k, 1]
+        rows[9, k] = end[k, 2]
+    return wide
+
+
+dwa_window = Kernel("dwa_window", _make(_window_py))
+
+
+def _score_py(
+    points: np.ndarray, x0: float, y0: float, tan_half: np.ndarray, m: float, c0: float, s0: float,
+    curved: np.ndarray, rows: np.ndarray, t: float, radius: float, robot_radius: float, brake: float,
+    v_cap: float, bearing: np.ndarray, cap: float, alpha: float, beta: float, gamma: float, forward: bool,
+    by_sum: bool, clearance: np.ndarray, ok: np.ndarray, mask: np.ndarray, raw: np.ndarray, norm: np.ndarray,
+    total: np.ndarray,
+) -> int:  # fmt: skip
+    """Check and score the candidates of :func:`_window_py` (``rows``, ``curved``); returns the chosen one (the
+    first with the highest total) or -1 when none is admissible.
+
+    ``clearance`` ``(N,)``: :class:`~iaco_dwa.dwa.checks.StaticClearance`'s (the exact distance to the obstacle
+    discs ``points`` of ``radius``, within ``m`` of the arcs' box, less ``robot_radius``); ``ok`` ``(3, N)``: the
+    static clearance's, the braking condition's (``|v| <= brake``) and the speed cap's (``v_cap``, ``inf``:
+    none) verdicts; ``mask``: all three; ``raw`` ``(3, N)``: heading (``bearing`` numpy's), dist (saturated at
+    ``cap``), velocity (``forward``: ``max(v, 0)``), NaN where rejected; ``norm`` ``(3, N)``, zeros on entry:
+    ``delta`` (``by_sum`` or min-max); ``total``: Eq (9) with ``alpha, beta, gamma``, ``-inf`` where rejected."""
+    n = curved.shape[0]
+    v = rows[0]
+    _clearance(points, x0, y0, tan_half, m, c0, s0, curved, rows[2], rows[3], rows[4], rows[5], rows[6],
+               rows[1], v, t, radius, clearance)  # fmt: skip
+    limit = math.inf
+    if math.isfinite(v_cap) and n > 0:
+        lo = v[0]
+        for i in range(1, n):
+            lo = v[i] if v[i] < lo else lo
+        limit = (lo if lo > v_cap else v_cap) + 1e-9  # Python's max(v_cap, min)
+    two_pi = 2.0 * math.pi
+    for i in range(n):
+        c = clearance[i] - robot_radius
+        clearance[i] = c
+        ok[0, i] = not c <= 0.0
+        ok[1, i] = not abs(v[i]) > brake
+        ok[2, i] = v[i] <= limit if math.isfinite(v_cap) else True
+        mask[i] = ok[0, i] and ok[1, i] and ok[2, i]
+        raw[0, i] = math.pi - abs((bearing[i] - rows[9, i] + math.pi) % two_pi - math.pi)
+        raw[1, i] = c if c < cap else cap
+        vi = v[i]
+        raw[2, i] = (vi if vi > 0.0 else 0.0) if forward else abs(vi)
+    _normalise(raw, mask, by_sum, norm)
+    any_ok = False
+    for i in range(n):
+        if mask[i]:
+            any_ok = True
+            g = norm[0, i] * alpha  # sum_k w_k norm_k left to right (iaco_dwa.dots.dot)
+            g = g + norm[1, i] * beta
+            total[i] = g + norm[2, i] * gamma
+        else:
+            total[i] = -math.inf
+            raw[0, i] = raw[1, i] = raw[2, i] = math.nan
+    if not any_ok:
+        return -1
+    chosen, best = 0, total[0]  # np.argmax: the first of the largest (the first NaN, if any)
+    for i in range(1, n):
+        if math.isnan(best):
+            break
+        g = total[i]
+        if g > best or math.isnan(g):
+            chosen, best = i, g
+    return chosen
+
+
+dwa_score = Kernel("dwa_score", _make(_score_py))
