@@ -14,6 +14,10 @@ parts' compiled geometry uses too): the same float operations in the same order 
 bits (``tests/test_dwa_fast.py`` compares every field of the decision). The helpers are the parts' own kernels
 (:mod:`iaco_dwa._kernels`): the arcs' geometry, the exact clearance with its broad phase, ``delta``.
 
+:func:`_fuzzy_raw_py` is the fuzzy weight update (:meth:`iaco_dwa.fuzzy.FuzzyWeights.raw_outputs`, ~40 us of
+Python floats and small numpy calls a tick) in one call: interpolation, min and max select among values, and
+numpy's pairwise sums of the centroid are rebuilt as numpy adds them (``tests/test_fuzzy_kernel.py``).
+
 numpy's tie rules are kept where a signed zero could tell them apart: ``np.minimum(a, b)`` is ``a if a < b else
 b``, ``np.maximum(a, b)`` is ``a if a > b else b``, ``np.clip(x, lo, hi)`` is the minimum of the maximum.
 """
@@ -30,7 +34,7 @@ from iaco_dwa import _kernels
 from iaco_dwa._kernels import HAVE_NUMBA
 from iaco_dwa.aot import Kernel, njit_globals
 
-__all__ = ["ROWS", "dwa_score", "dwa_window", "jit_helpers"]
+__all__ = ["ROWS", "dwa_score", "dwa_window", "fuzzy_raw", "jit_helpers"]
 
 #: The rows of the ``(len(ROWS), N)`` block :func:`_window_py` writes: the candidates' ``v, w``, their arcs'
 #: geometry relative to the start (``rad, cx, cy, ex, ey``, as :func:`_kernels._arc_geometry_py`), the goal as
@@ -38,11 +42,12 @@ __all__ = ["ROWS", "dwa_score", "dwa_window", "jit_helpers"]
 #: end heading ``yaw``, and ``half = 0.5 w T`` (numpy's ``tan`` of it is the broad phase's ``tan_half``).
 ROWS = ("v", "w", "rad", "cx", "cy", "ex", "ey", "gdx", "gdy", "yaw", "half")
 
-# the parts' kernels, made numba functions by jit_helpers() before these are compiled
+# the parts' kernels (and the fuzzy update's helpers, below), made numba functions by jit_helpers() before these
+# are compiled
 _geometry = _kernels._arc_geometry_py
 _clearance = _kernels._arc_clearance_py
 _normalise = _kernels._normalise_py
-_HELPERS = ("_geometry", "_clearance", "_normalise")
+_HELPERS = ("_geometry", "_clearance", "_normalise", "_membership", "_pairwise_sum")
 
 
 def jit_helpers() -> None:
@@ -163,3 +168,86 @@ def _score_py(
 
 
 dwa_score = Kernel("dwa_score", _make(_score_py))
+
+
+def _membership(rows: np.ndarray, top: float, step: float, x: float, out: np.ndarray) -> None:
+    """:meth:`iaco_dwa.fuzzy.FuzzyWeights._mu`: the memberships ``out`` ``(3,)`` of ``x`` (clamped to ``[0,
+    top]``, Python's ``min(max(x, 0.0), top)``) by linear interpolation of the sampled ``rows`` ``(3, U)``."""
+    x = 0.0 if 0.0 > x else x
+    x = top if top < x else x
+    s = x / step
+    i = min(int(s), rows.shape[1] - 2)
+    f = s - i
+    for k in range(3):
+        out[k] = rows[k, i] + (rows[k, i + 1] - rows[k, i]) * f
+
+
+def _pairwise_sum(a: np.ndarray) -> float:
+    """numpy's sum of ``a`` (at most 128 values: its pairwise sum of one block, eight running sums), from 0."""
+    n = a.shape[0]
+    if n < 8:
+        res = 0.0
+        for i in range(n):
+            res += a[i]
+        return 0.0 + res
+    r = np.empty(8)
+    for j in range(8):
+        r[j] = a[j]
+    i = 8
+    while i < n - (n % 8):
+        for j in range(8):
+            r[j] += a[i + j]
+        i += 8
+    res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    while i < n:
+        res += a[i]
+        i += 1
+    return 0.0 + res
+
+
+def _fuzzy_raw_py(
+    gd: float, hd_deg: float, od: float, gd_rows: np.ndarray, hd_rows: np.ndarray, od_rows: np.ndarray,
+    tops: np.ndarray, steps: np.ndarray, pair: np.ndarray, rules: np.ndarray, counts: np.ndarray,
+    out_curves: np.ndarray, centroid_w: np.ndarray, eps: float, out: np.ndarray,
+) -> None:  # fmt: skip
+    """:meth:`iaco_dwa.fuzzy.FuzzyWeights.raw_outputs` in one call: ``out`` ``(5,)`` the defuzzified outputs.
+
+    The memberships of ``gd``, ``hd_deg``, ``od`` (inputs 0, 1, 2; universes ``tops``, ``steps``); output ``k``
+    reads inputs ``pair[k]``; its term ``t`` is concluded by the rules ``rules[k, t, :counts[k, t]]`` (row
+    term, column term); rule strength = Python's ``min``, term activation = Python's ``max`` (the first of
+    the largest; 0 without rules), clipping = ``np.minimum``, aggregation = the maximum over the terms, and
+    the centroid's moment and area numpy's pairwise sums of the products with ``centroid_w`` ``(2, U)`` (U at
+    most 128), from 0; the area at least ``eps``."""
+    mu = np.empty((3, 3))
+    _membership(gd_rows, tops[0], steps[0], gd, mu[0])
+    _membership(hd_rows, tops[1], steps[1], hd_deg, mu[1])
+    _membership(od_rows, tops[2], steps[2], od, mu[2])
+    u = out_curves.shape[1]
+    agg, prod = np.empty(u), np.empty(u)
+    act = np.empty(3)
+    for k in range(5):
+        a, b = mu[pair[k, 0]], mu[pair[k, 1]]
+        for t in range(3):
+            best = 0.0
+            for r in range(counts[k, t]):
+                x, y = a[rules[k, t, r, 0]], b[rules[k, t, r, 1]]
+                s = y if y < x else x  # Python's min(x, y)
+                if r == 0 or s > best:  # Python's max over the list
+                    best = s
+            act[t] = best
+        for j in range(u):
+            m = act[0] if act[0] < out_curves[0, j] else out_curves[0, j]  # np.minimum
+            for t in range(1, 3):
+                c = act[t] if act[t] < out_curves[t, j] else out_curves[t, j]
+                m = m if m > c else c  # the maximum over the terms
+            agg[j] = m
+        for j in range(u):
+            prod[j] = agg[j] * centroid_w[0, j]
+        moment = _pairwise_sum(prod)
+        for j in range(u):
+            prod[j] = agg[j] * centroid_w[1, j]
+        area = _pairwise_sum(prod)
+        out[k] = moment / (area if area > eps else eps)
+
+
+fuzzy_raw = Kernel("fuzzy_raw", _make(_fuzzy_raw_py))

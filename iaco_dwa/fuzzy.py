@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 import skfuzzy as fuzz
 
+from iaco_dwa._kernels import HAVE_NUMBA
 from iaco_dwa.errors import ParameterError
 
 __all__ = [
@@ -183,6 +184,7 @@ class FuzzyWeights:
     _rules: tuple[tuple[tuple[tuple[int, int], ...], ...], ...] = field(init=False, repr=False, compare=False)
     _out_curves: np.ndarray = field(init=False, repr=False, compare=False)
     _centroid_w: np.ndarray = field(init=False, repr=False, compare=False)
+    _kernel_args: tuple[Any, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         ms = self.memberships
@@ -214,6 +216,31 @@ class FuzzyWeights:
         area[:-1] += 0.5 * dx
         area[1:] += 0.5 * dx
         object.__setattr__(self, "_centroid_w", np.stack([moment, area]))  # (2, U)
+        object.__setattr__(self, "_kernel_args", self._compiled_args())
+
+    def _compiled_args(self) -> tuple[Any, ...]:
+        """The arguments of :func:`iaco_dwa._dwa_kernels.fuzzy_raw` after the inputs: the sampled memberships,
+        universes, rule tables and centroid weights as arrays; ``()`` without numba or for an output universe of
+        more than 128 samples (numpy then sums the centroid in more than one block)."""
+        if not HAVE_NUMBA or self._out_curves.shape[-1] > 128:
+            return ()
+        names = ("gd", "hd", "od")
+        rows = tuple(np.ascontiguousarray(self._inputs[n][0], dtype=float) for n in names)
+        tops = np.array([self._inputs[n][1] for n in names])
+        steps = np.array([self._inputs[n][2] for n in names])
+        pair = np.array(
+            [[0, 1], [0, 1], [0, 2], [0, 2], [1, 2]], dtype=np.int64
+        )  # (g, h), (g, h), (g, o), ...
+        rules = np.zeros((5, 3, 9, 2), dtype=np.int64)
+        counts = np.zeros((5, 3), dtype=np.int64)
+        for k, out_rules in enumerate(self._rules):
+            for t, term_rules in enumerate(out_rules):
+                counts[k, t] = len(term_rules)
+                for r, ij in enumerate(term_rules):
+                    rules[k, t, r] = ij
+        curves = np.ascontiguousarray(self._out_curves[0], dtype=float)
+        return (*rows, tops, steps, pair, rules, counts, curves, np.ascontiguousarray(self._centroid_w),
+                float(np.finfo(float).eps))  # fmt: skip
 
     def _tables(self) -> tuple[tuple[str, ...], ...]:
         return (self.f1_alpha1, self.f1_gamma1, self.f2_beta2, self.f2_gamma2, self.f3_c)
@@ -229,6 +256,14 @@ class FuzzyWeights:
 
     def raw_outputs(self, gd: float, hd: float, od: float) -> np.ndarray:
         """``(5,)`` defuzzified ``alpha1, gamma1, beta2, gamma2, c`` (see :meth:`evaluate` for the inputs)."""
+        if self._kernel_args:  # the same numbers by one compiled call (iaco_dwa._dwa_kernels.fuzzy_raw)
+            out = np.empty(5)
+            _fuzzy_fn()(float(gd), math.degrees(abs(hd)), float(od), *self._kernel_args, out)
+            return out
+        return self._raw_outputs_numpy(gd, hd, od)
+
+    def _raw_outputs_numpy(self, gd: float, hd: float, od: float) -> np.ndarray:
+        """:meth:`raw_outputs` in Python floats and numpy (without numba; the reference of the compiled call)."""
         g = self._mu("gd", gd)
         h = self._mu("hd", math.degrees(abs(hd)))
         o = self._mu("od", od)
@@ -270,6 +305,19 @@ class FuzzyWeights:
             gamma2=g2,
             c=c,
         )
+
+
+_fuzzy_fns: list[Any] = []
+
+
+def _fuzzy_fn() -> Any:
+    """:func:`iaco_dwa._dwa_kernels.fuzzy_raw`'s function: ahead-of-time compiled when built, else numba's JIT
+    (the arrays are :meth:`FuzzyWeights._compiled_args`'s, of the types it was built for: no per-call check)."""
+    if not _fuzzy_fns:
+        from iaco_dwa._dwa_kernels import fuzzy_raw
+
+        _fuzzy_fns.append(fuzzy_raw.compiled or fuzzy_raw.jit())
+    return _fuzzy_fns[0]
 
 
 def build_skfuzzy_controllers(fw: FuzzyWeights | None = None) -> dict[str, Any]:
