@@ -18,6 +18,9 @@ bits (``tests/test_dwa_fast.py`` compares every field of the decision). The help
 Python floats and small numpy calls a tick) in one call: interpolation, min and max select among values, and
 numpy's pairwise sums of the centroid are rebuilt as numpy adds them (``tests/test_fuzzy_kernel.py``).
 
+:func:`_confirm_hash_py` is the hit confirmation's count (:class:`sim.agents.confirm.HitConfirmation`) by hash
+sets instead of a sort and sorted searches: integers only, the same answer.
+
 numpy's tie rules are kept where a signed zero could tell them apart: ``np.minimum(a, b)`` is ``a if a < b else
 b``, ``np.maximum(a, b)`` is ``a if a > b else b``, ``np.clip(x, lo, hi)`` is the minimum of the maximum.
 """
@@ -34,7 +37,7 @@ from iaco_dwa import _kernels
 from iaco_dwa._kernels import HAVE_NUMBA
 from iaco_dwa.aot import Kernel, njit_globals
 
-__all__ = ["ROWS", "dwa_score", "dwa_window", "fuzzy_raw", "jit_helpers"]
+__all__ = ["EMPTY_KEY", "ROWS", "confirm_hash", "dwa_score", "dwa_window", "fuzzy_raw", "jit_helpers"]
 
 #: The rows of the ``(len(ROWS), N)`` block :func:`_window_py` writes: the candidates' ``v, w``, their arcs'
 #: geometry relative to the start (``rad, cx, cy, ex, ey``, as :func:`_kernels._arc_geometry_py`), the goal as
@@ -47,7 +50,7 @@ ROWS = ("v", "w", "rad", "cx", "cy", "ex", "ey", "gdx", "gdy", "yaw", "half")
 _geometry = _kernels._arc_geometry_py
 _clearance = _kernels._arc_clearance_py
 _normalise = _kernels._normalise_py
-_HELPERS = ("_geometry", "_clearance", "_normalise", "_membership", "_pairwise_sum")
+_HELPERS = ("_geometry", "_clearance", "_normalise", "_membership", "_pairwise_sum", "_probe")
 
 
 def jit_helpers() -> None:
@@ -251,3 +254,63 @@ def _fuzzy_raw_py(
 
 
 fuzzy_raw = Kernel("fuzzy_raw", _make(_fuzzy_raw_py))
+
+
+#: The empty slot of :func:`_confirm_hash_py`'s tables (no cell key is this small).
+EMPTY_KEY = -(2**63)
+
+
+def _probe(table: np.ndarray, key: Any, insert: bool) -> bool:
+    """Whether ``key`` is in the open-addressing ``table`` (a power of two long); with ``insert`` it is put there
+    if it is not."""
+    mask = table.shape[0] - 1
+    h = (key ^ (key >> 17)) & mask
+    while True:
+        t = table[h]
+        if t == key:
+            return True
+        if t == EMPTY_KEY:
+            if insert:
+                table[h] = key
+            return False
+        h = (h + 1) & mask
+
+
+def _confirm_hash_py(
+    pts: np.ndarray, cell: float, row: int, around: np.ndarray, ring: np.ndarray, lens: np.ndarray,
+    tables: np.ndarray, head: int, k: int, rebuild: bool, ok: np.ndarray,
+) -> int:  # fmt: skip
+    """:meth:`sim.agents.confirm.HitConfirmation.filter` in one call, by hash sets: ``ok`` ``(N,)`` True where the
+    cell key of hit ``i`` (``floor(p / cell)``, ``i * row + j``, as :func:`iaco_dwa._kernels._confirm_count_py`)
+    lies in the blocks of at least ``k - 1`` of the past scans (``ring[s, :lens[s]]``, each indexed by
+    ``tables[s]``); then this scan's blocks (each key plus ``around``, distinct) replace those of slot ``head``,
+    the oldest (written to ``ring[head]`` and ``tables[head]``); returns how many. ``rebuild``: index every slot first
+    (after the tables grew). Integers only: the same answer as the sorted search."""
+    n_slots = tables.shape[0]
+    if rebuild:
+        tables[:, :] = EMPTY_KEY
+        for s in range(n_slots):
+            for j in range(lens[s]):
+                _probe(tables[s], ring[s, j], True)
+    n = pts.shape[0]
+    keys = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        key = np.int64(math.floor(pts[i, 0] / cell)) * row + np.int64(math.floor(pts[i, 1] / cell))
+        keys[i] = key
+        seen = 1
+        for s in range(n_slots):
+            if _probe(tables[s], key, False):
+                seen += 1
+        ok[i] = seen >= k
+    tables[head, :] = EMPTY_KEY
+    m = 0
+    for i in range(n):
+        for d in range(around.shape[0]):
+            key = keys[i] + around[d]
+            if not _probe(tables[head], key, True):
+                ring[head, m] = key
+                m += 1
+    return m
+
+
+confirm_hash = Kernel("confirm_hash", _make(_confirm_hash_py))

@@ -201,6 +201,12 @@ KERNELS: dict[str, tuple[str, str, str, tuple[str, ...]]] = {
             "f8[:]",
         ),
     ),
+    "confirm_hash": (
+        "iaco_dwa._dwa_kernels",
+        "_confirm_hash_py",
+        "i8",
+        ("f8[:,:]", "f8", "i8", "i8[:]", "i8[:,:]", "i8[:]", "i8[:,:]", "i8", "i8", "b1", "b1[:]"),
+    ),
     "seen_through": (
         "iaco_dwa._clear_kernels",
         "_seen_through_py",

@@ -303,3 +303,29 @@ def test_compiled_dwa_step_equals_the_jit(compiled_kernels: Any, monkeypatch: py
         assert all(
             not isinstance(x, np.ndarray) or x.tobytes() == y.tobytes() for x, y in zip(a, b, strict=True)
         )
+
+
+def test_compiled_fuzzy_and_confirmation_kernels_equal_the_jit(compiled_kernels: Any) -> None:
+    from iaco_dwa._dwa_kernels import EMPTY_KEY, confirm_hash, fuzzy_raw
+    from iaco_dwa.fuzzy import FuzzyWeights
+    from sim.agents.confirm import _AROUND, _ROW
+
+    fw = FuzzyWeights()
+    rng = np.random.default_rng(13)
+    for gd, hd, od in rng.uniform(0, 1, (200, 3)) * (14.0, 200.0, 4.0):
+        a, b = np.empty(5), np.empty(5)
+        compiled_kernels.fuzzy_raw(gd, hd, od, *fw._kernel_args, a)
+        fuzzy_raw.jit()(gd, hd, od, *fw._kernel_args, b)
+        assert a.tobytes() == b.tobytes()
+    ring = rng.integers(-30, 30, (3, 900)) * _ROW + rng.integers(-30, 30, (3, 900))
+    lens = np.array([900, 0, 400])
+    for head in range(3):
+        pts = rng.uniform(-3, 3, (100, 2))
+        outs = []
+        for fn in (compiled_kernels.confirm_hash, confirm_hash.jit()):
+            r, t, ok = ring.copy(), np.full((3, 2048), EMPTY_KEY, dtype=np.int64), np.empty(100, dtype=bool)
+            m = fn(pts, 0.1, _ROW, _AROUND, r, lens, t, head, 2, True, ok)
+            outs.append((m, r, t, ok))
+        (ma, *xa), (mb, *xb) = outs
+        assert ma == mb and all(np.array_equal(x, y) for x, y in zip(xa, xb, strict=True))
+        assert xa[2].any() and not xa[2].all()

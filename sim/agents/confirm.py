@@ -16,7 +16,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from iaco_dwa._kernels import HAVE_NUMBA, confirm_count
+from iaco_dwa._dwa_kernels import confirm_hash
+from iaco_dwa._kernels import HAVE_NUMBA
 
 __all__ = ["HitConfirmation"]
 
@@ -37,11 +38,15 @@ class HitConfirmation:
     k: int = 1
     n: int = 1
     cell: float = 0.1  # [m]
-    # the last n - 1 scans' blocks (see filter), each a row's first _lens[s] keys, sorted and distinct, written in
-    # turn (_head: the next row); one array, so that the compiled count reads them without joining them first
+    # the last n - 1 scans' blocks (see filter), each a row's first _lens[s] keys, distinct (sorted without numba),
+    # written in turn (_head: the next row, the oldest)
     _ring: np.ndarray = field(default_factory=lambda: np.zeros((0, 0), dtype=np.int64), init=False)
     _lens: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64), init=False)
     _head: int = field(default=0, init=False)
+    # with numba (decided at the first scan): every row's keys (in no order) are also indexed by a hash set, a row
+    # of _tables (a power of two long), and the compiled count looks them up (iaco_dwa._dwa_kernels.confirm_hash)
+    _hashed: bool | None = field(default=None, init=False)
+    _tables: np.ndarray = field(default_factory=lambda: np.zeros((0, 0), dtype=np.int64), init=False)
 
     def __post_init__(self) -> None:
         if not (1 <= self.k <= self.n):
@@ -54,24 +59,44 @@ class HitConfirmation:
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         if self.k <= 1:
             return pts
-        if HAVE_NUMBA:  # the keys and the count by one compiled call (iaco_dwa._kernels.confirm_count)
-            pts = np.ascontiguousarray(pts)
-            keys, ok = np.empty(len(pts), dtype=np.int64), np.empty(len(pts), dtype=bool)
-            confirm_count(pts, float(self.cell), _ROW, self._ring, self._lens, int(self.k), keys, ok)
-        else:
-            ij = np.floor(pts / self.cell).astype(np.int64)
-            keys = ij[:, 0] * _ROW + ij[:, 1]
-            seen = np.ones(len(pts), dtype=np.int64)  # this scan
-            for s in range(len(self._lens)):  # each past scan's cells and their 8 neighbours, sorted
-                near = self._ring[s, : self._lens[s]]
-                if len(near):
-                    pos = np.minimum(np.searchsorted(near, keys), len(near) - 1)
-                    seen += near[pos] == keys
-            ok = seen >= self.k
+        if self._hashed is None:
+            self._hashed = HAVE_NUMBA
+        if self._hashed:  # the count and this scan's blocks by one compiled call, hash sets for sorted rows
+            return pts[self._filter_hashed(np.ascontiguousarray(pts))]
+        ij = np.floor(pts / self.cell).astype(np.int64)
+        keys = ij[:, 0] * _ROW + ij[:, 1]
+        seen = np.ones(len(pts), dtype=np.int64)  # this scan
+        for s in range(len(self._lens)):  # each past scan's cells and their 8 neighbours, sorted
+            near = self._ring[s, : self._lens[s]]
+            if len(near):
+                pos = np.minimum(np.searchsorted(near, keys), len(near) - 1)
+                seen += near[pos] == keys
+        ok = seen >= self.k
         # a cell is next to a past hit exactly when that hit's 3 x 3 block holds the cell, so each scan is kept as
         # its blocks once (one sorted search a past scan instead of 9 membership tests a hit)
         self._keep(_sorted_unique((keys[:, None] + _AROUND[None, :]).ravel()))
         return pts[ok]
+
+    def _filter_hashed(self, pts: np.ndarray) -> np.ndarray:
+        """``(N,)`` bool, the confirmed hits, by :func:`iaco_dwa._dwa_kernels.confirm_hash` (the same answer as
+        the sorted rows' count); the rows and their hash sets grow first when this scan's blocks need it."""
+        blocks = 9 * len(pts)
+        if blocks > self._ring.shape[1]:
+            grown = np.zeros((len(self._lens), max(blocks, 2 * self._ring.shape[1])), dtype=np.int64)
+            grown[:, : self._ring.shape[1]] = self._ring
+            self._ring = grown
+        rebuild = 2 * blocks > self._tables.shape[1]
+        if rebuild:  # a load of at most one half
+            size = 16
+            while size < 2 * max(blocks, int(self._lens.max(initial=0))):
+                size *= 2
+            self._tables = np.empty((len(self._lens), size), dtype=np.int64)
+        ok = np.empty(len(pts), dtype=bool)
+        m = confirm_hash(pts, float(self.cell), _ROW, _AROUND, self._ring, self._lens, self._tables, self._head,
+                         int(self.k), rebuild, ok)  # fmt: skip
+        self._lens[self._head] = m
+        self._head = (self._head + 1) % len(self._lens)
+        return ok
 
     def _keep(self, blocks: np.ndarray) -> None:
         """Keep this scan's blocks in place of the oldest scan's."""
