@@ -37,7 +37,16 @@ from iaco_dwa import _kernels
 from iaco_dwa._kernels import HAVE_NUMBA
 from iaco_dwa.aot import Kernel, njit_globals
 
-__all__ = ["EMPTY_KEY", "ROWS", "confirm_hash", "dwa_score", "dwa_window", "fuzzy_raw", "jit_helpers"]
+__all__ = [
+    "EMPTY_KEY",
+    "ROWS",
+    "confirm_hash",
+    "dwa_score",
+    "dwa_window",
+    "fuzzy_raw",
+    "jit_helpers",
+    "nearest_sq",
+]
 
 #: The rows of the ``(len(ROWS), N)`` block :func:`_window_py` writes: the candidates' ``v, w``, their arcs'
 #: geometry relative to the start (``rad, cx, cy, ex, ey``, as :func:`_kernels._arc_geometry_py`), the goal as
@@ -314,3 +323,18 @@ def _confirm_hash_py(
 
 
 confirm_hash = Kernel("confirm_hash", _make(_confirm_hash_py))
+
+
+def _nearest_sq_py(points: np.ndarray, x: float, y: float) -> float:
+    """The smallest ``dx * dx + dy * dy`` from ``(x, y)`` to ``points`` ``(M, 2)``, ``M >= 1`` (what
+    :meth:`iaco_dwa.dwa.obstacles.Obstacles.nearest_distance` takes the root of: each square as numpy's)."""
+    best = math.inf
+    for j in range(points.shape[0]):
+        dx, dy = points[j, 0] - x, points[j, 1] - y
+        sq = dx * dx + dy * dy
+        if sq < best:
+            best = sq
+    return best
+
+
+nearest_sq = Kernel("nearest_sq", _make(_nearest_sq_py))

@@ -207,6 +207,7 @@ KERNELS: dict[str, tuple[str, str, str, tuple[str, ...]]] = {
         "i8",
         ("f8[:,:]", "f8", "i8", "i8[:]", "i8[:,:]", "i8[:]", "i8[:,:]", "i8", "i8", "b1", "b1[:]"),
     ),
+    "nearest_sq": ("iaco_dwa._dwa_kernels", "_nearest_sq_py", "f8", ("f8[:,:]", "f8", "f8")),
     "seen_through": (
         "iaco_dwa._clear_kernels",
         "_seen_through_py",

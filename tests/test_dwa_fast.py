@@ -185,3 +185,20 @@ def test_other_parts_and_moving_obstacles_take_the_parts_path(monkeypatch: pytes
     calls.clear()
     paper.plan(*args, moving=MovingPoints(np.zeros((0, 2)), np.zeros((0, 2))))  # none moves: the static step
     assert calls == [1]
+
+
+def test_the_compiled_nearest_distance_is_numpys(monkeypatch: pytest.MonkeyPatch) -> None:
+    import iaco_dwa.dwa.obstacles as obstacles_mod
+
+    rng = np.random.default_rng(5)
+    for k in range(200):
+        pts = np.round(rng.uniform(-3, 3, (int(rng.integers(1, 500)), 2)), int(rng.integers(1, 4)))
+        obs = Obstacles.from_points(pts, float(rng.choice([0.0, 0.035])))
+        x, y = (
+            float(v) for v in (pts[0] if k % 5 == 0 else rng.uniform(-4, 4, 2))
+        )  # now and then on a point
+        got = obs.nearest_distance(x, y)
+        monkeypatch.setattr(obstacles_mod, "HAVE_NUMBA", False)
+        want = obs.nearest_distance(x, y)
+        monkeypatch.setattr(obstacles_mod, "HAVE_NUMBA", True)
+        assert type(got) is type(want) and got == want and math.copysign(1, got) == math.copysign(1, want), k

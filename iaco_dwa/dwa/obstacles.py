@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import cKDTree
 
+from iaco_dwa._dwa_kernels import nearest_sq
 from iaco_dwa._kernels import HAVE_NUMBA, arc_clearance, arc_point_min
 from iaco_dwa.dwa.params import RobotState
 from iaco_dwa.dwa.trajectories import _arc_geometry
@@ -203,6 +204,8 @@ class Obstacles:
         same ``sqrt(dx*dx + dy*dy)`` as the tree's, without building it.
         """
         if self._tree is None and 0 < len(self.points) <= BRUTE_FORCE_POINTS:
+            if HAVE_NUMBA:  # the same smallest square by one compiled loop (iaco_dwa._dwa_kernels.nearest_sq)
+                return math.sqrt(nearest_sq(self.points, float(x), float(y))) - self.radius
             dx = self.points[:, 0] - x
             dy = self.points[:, 1] - y
             return float(np.sqrt((dx * dx + dy * dy).min())) - self.radius
