@@ -106,16 +106,16 @@ def plan_static(
     scored = np.zeros((6, n))
     raw, norm = scored[:3], scored[3:]
     critics = parts.critics
-    wts = tuple(float(c.weight(weights)) for c in critics)
+    c_p, c_d, c_v = critics  # PAPER_DWA's three: heading, dist, velocity
+    wts = (float(c_p.weight(weights)), float(c_d.weight(weights)), float(c_v.weight(weights)))
     if not (type(pts) is np.ndarray and pts.dtype == np.float64 and pts.flags.c_contiguous):
         pts = np.ascontiguousarray(pts, dtype=float)  # (Obstacles keeps them so: not taken)
     chosen = score(pts, x, y, tan_half, float(r + p.clearance_cap + obstacles.radius), c0, s0, curved, rows,
                    float(horizon), float(obstacles.radius), float(r), float(2.0 * p.accel_v * horizon), float(v_cap),
                    bearing, float(p.clearance_cap), *wts, p.velocity_score == "forward", p.normalisation == "sum",
                    clearance, ok, mask, raw, norm, total)  # fmt: skip
-    scores = tuple(
-        CriticScore(c.name, wt, raw[k], norm[k]) for k, (c, wt) in enumerate(zip(critics, wts, strict=True))
-    )
+    scores = (CriticScore(c_p.name, wts[0], raw[0], norm[0]), CriticScore(c_d.name, wts[1], raw[1], norm[1]),
+              CriticScore(c_v.name, wts[2], raw[2], norm[2]))  # fmt: skip
     v, w = rows[0], rows[1]
     traj = rollout(state, v, w, p) if keep_trajectories else None
     if chosen >= 0:
