@@ -112,7 +112,7 @@ def main(out: Path) -> None:
     fw = FuzzyWeights()
     rows.append(
         {
-            "what": "fuzzy update F1+F2+F3+combination (numpy)",
+            "what": "fuzzy update F1+F2+F3+combination" + (" (compiled)" if fw._kernel_args else " (numpy)"),
             "size": "3 x 9 rules",
             **_us(_time_us(lambda: fw.evaluate(5.0, 0.6, 0.7), 3000)),
             "target_us": TARGETS_US["fuzzy"],
