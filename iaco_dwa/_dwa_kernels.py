@@ -2,8 +2,9 @@
 (issue 17; :mod:`iaco_dwa.dwa.fast` calls them, the parts pipeline of :mod:`iaco_dwa.dwa.planner` is the
 reference and the path without numba).
 
-On the carton room one step is ~185 candidates and ~400 obstacle points: the parts' arithmetic is a few
-microseconds, their thirty-odd numpy calls and objects were the rest of ~0.3 ms. :func:`_window_py` builds the
+On the carton room one step is ~185 candidates and ~400 obstacle points: the exact clearance's arithmetic is ~45
+us, the parts' thirty-odd numpy calls and objects around it as much again (~0.16 ms a step in all, ~0.08 ms
+here). :func:`_window_py` builds the
 candidates of the dynamic window (with Eq (10)) and their arcs; :func:`_score_py` checks them (static clearance,
 braking condition, speed cap) and scores them (the critics of Eq (9), ``delta``, the total, the argmax). Between
 the two the caller takes numpy's ``tan`` and ``arctan2`` of what the first one wrote: those are the only

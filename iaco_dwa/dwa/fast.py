@@ -4,9 +4,9 @@
 :meth:`DWAPlanner.plan <iaco_dwa.dwa.DWAPlanner.plan>` takes it when its parts are exactly PAPER_DWA's (the
 dynamic window, the static clearance, braking and speed-cap checks, the three critics of Eq (9), stop and turn)
 and numba is there; any other parts (a user's critic, the moving-obstacle parts) run one by one as before. On
-the carton room a step is ~185 candidates: the parts' own arithmetic is a few microseconds, their thirty-odd
-numpy calls and objects the rest of ~0.3 ms. Here :func:`iaco_dwa._dwa_kernels.dwa_window` builds the
-candidates and their arcs, numpy takes the two transcendental functions the parts take from numpy (``tan`` of
+the carton room a step is ~185 candidates and ~400 points: the exact clearance's arithmetic is ~45 us, the
+parts' thirty-odd numpy calls and objects around it as much again (~0.16 ms a step; ~0.08 ms here). Here
+:func:`iaco_dwa._dwa_kernels.dwa_window` builds the candidates and their arcs, numpy takes the two transcendental functions the parts take from numpy (``tan`` of
 the half sweeps, ``arctan2`` of the goal's bearings: numpy's SIMD code and the C library's differ in the last
 bit for some arguments), and :func:`iaco_dwa._dwa_kernels.dwa_score` checks, scores and chooses. The decision
 carries the same breakdown (candidates, mask, clearance, every critic's raw and normalised scores, totals);
