@@ -16,7 +16,10 @@ one. Merging states is the one approximation on the other side; ``exhaustive`` s
 had to drop states beyond ``max_states`` (then "no escape" is not shown).
 
 CLI: ``python -m experiments.escape dynabarn:24@0.7 37.1 -- -2.89,0.14,177.0,0.44,0.18`` (yaw in degrees;
-``--`` before a state that starts with a minus sign).
+``--`` before a state that starts with a minus sign). ``--margin M`` asks for a way out that keeps ``M`` metres
+from every obstacle (the robot's disc grown by ``M``): how much room the way out leaves. An escape that exists only
+with a margin below the robot's prediction error is one no planner could have relied on; one that keeps several
+centimetres is not luck (issue 19: DynaBARN world 54 keeps 5 cm from 22.5 s).
 """
 
 from __future__ import annotations
@@ -177,6 +180,8 @@ def dynabarn_escape(wid: int, time_scale: float, t0: float, state: tuple[float, 
 MAX_HORIZON = 10.0
 #: The latest start time [s]: a DynaBARN trial lasts 100 s, a slowed world 100 s too (on its own clock).
 MAX_T0 = 1000.0
+#: The largest margin [m] the command line takes: a cylinder's diameter; beyond it the question is another one.
+MAX_MARGIN = 1.0
 
 
 def _parse(a: argparse.Namespace) -> tuple[int, float, tuple[float, float, float, float, float]]:
@@ -197,6 +202,8 @@ def _parse(a: argparse.Namespace) -> tuple[int, float, tuple[float, float, float
         raise ValueError(f"t0 must lie in [0, {MAX_T0:g}] s, got {a.t0}")
     if not (math.isfinite(a.horizon) and 0.0 < a.horizon <= MAX_HORIZON):
         raise ValueError(f"--horizon must lie in (0, {MAX_HORIZON:g}] s, got {a.horizon}")
+    if not (math.isfinite(a.margin) and 0.0 <= a.margin <= MAX_MARGIN):
+        raise ValueError(f"--margin must lie in [0, {MAX_MARGIN:g}] m, got {a.margin}")
     parts = a.state.split(",")
     try:
         vals = [float(p) for p in parts]
@@ -216,13 +223,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--horizon", type=float, default=3.0, help=f"search horizon [s], up to {MAX_HORIZON:g} (default 3)"
     )
+    ap.add_argument(
+        "--margin", type=float, default=0.0,
+        help=f"clearance the way out must keep from every obstacle [m], 0..{MAX_MARGIN:g} (default 0: touching only)",
+    )  # fmt: skip
     a = ap.parse_args(argv)
     try:
         wid, ts, state = _parse(a)
     except ValueError as e:
         print(f"escape: error: {e}", file=sys.stderr)
         return 2
-    print(describe(dynabarn_escape(wid, ts, a.t0, state, horizon=a.horizon), a.t0))
+    limits = EscapeLimits(radius=EscapeLimits().radius + a.margin)
+    print(describe(dynabarn_escape(wid, ts, a.t0, state, limits=limits, horizon=a.horizon), a.t0))
     return 0
 
 

@@ -50,6 +50,18 @@ def test_the_escape_must_also_stop_and_stand_clear_after_the_horizon() -> None:
     ).escaped
 
 
+def test_a_margin_asks_the_way_out_to_keep_that_clearance() -> None:
+    # a robot that can hardly move, 0.125 m from the surface of a cylinder passing beside it at 1 m/s:
+    # it escapes by standing, with a margin of 0.1 m, but not with 0.15 m
+    pos, radii = _one((-2.0, 0.8), (1.0, 0.0))
+    still = {"accel_v": 1e-6, "accel_w": 1e-6, "v_min": 0.0}
+    state = (0.0, 0.0, 0.0, 0.0, 0.0)
+    for margin, escaped in ((0.0, True), (0.1, True), (0.15, False)):
+        lim = EscapeLimits(radius=0.175 + margin, **still)  # type: ignore[arg-type]
+        e = escape_exists(pos, radii, 0.0, state, limits=lim, horizon=4.0, rest=0.5)
+        assert e.escaped is escaped and e.exhaustive, margin
+
+
 def test_dynabarn_world_24_at_0_7_is_unavoidable_once_the_cylinder_turns_back() -> None:
     # the traced state of main's default profile, seed 0 (issue 19): cylinder 3 reverses at its keyframe
     # corner between 37.0 and 37.1 s (true velocity y -0.39 -> +0.06 m/s) and runs north at up to 2 m/s
@@ -63,7 +75,9 @@ def test_the_command_line_ends_a_wrong_input_with_one_line_and_exit_2(capsys) ->
 
     for argv in (["dynabarn:99", "1", "1,2,3,4,5"], ["rooms:3", "1", "1,2,3,4,5"], ["dynabarn:24@0", "1", "1,2,3,4,5"],
                  ["dynabarn:24", "-5", "1,2,3,4,5"], ["dynabarn:24", "1", "1,2"], ["dynabarn:24", "1", "1,2,3,nan,5"],
-                 ["dynabarn:24", "1", "--horizon", "1e9", "1,2,3,4,5"]):  # fmt: skip
+                 ["dynabarn:24", "1", "--horizon", "1e9", "1,2,3,4,5"],
+                 ["dynabarn:24", "1", "--margin", "-0.1", "1,2,3,4,5"],
+                 ["dynabarn:24", "1", "--margin", "nan", "1,2,3,4,5"]):  # fmt: skip
         assert main(argv) == 2, argv
         err = capsys.readouterr().err
         assert err.startswith("escape: error: ") and err.count("\n") == 1, (argv, err)
