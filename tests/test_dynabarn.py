@@ -99,3 +99,59 @@ def test_cli_refuses_a_bad_time_scale(tmp_path) -> None:  # type: ignore[no-unty
     p = subprocess.run([sys.executable, "-m", "experiments.cli", "bench", "dynabarn", "--time-scale", "0",
                         "--out", str(tmp_path)], capture_output=True, text=True)  # fmt: skip
     assert p.returncode == 2 and "time-scale" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_time_scales_are_parsed_with_limits() -> None:
+    from experiments.bench.dynabarn import parse_time_scales
+    from iaco_dwa.errors import ParameterError
+
+    assert parse_time_scales("0.7") == (0.7,) and parse_time_scales("0.65,0.7, 0.75") == (0.65, 0.7, 0.75)
+    for bad, message in (("0", "positive"), ("11", "at most 10"), ("nan", "positive"), ("x", "comma-separated"),
+                         ("0.7,0.7", "twice"), (",".join(["1"] * 9), "1 to 8"), ("", "comma-separated")):  # fmt: skip
+        with pytest.raises(ParameterError, match=message):
+            parse_time_scales(bad)
+
+
+def test_scales_summary_has_a_row_per_scale_and_one_over_all_runs() -> None:
+    import numpy as np
+
+    from experiments.bench.dynabarn import DynaBarnRun, scales_summary
+
+    def run(world: int, scale: float, status: str, contact: str = "") -> DynaBarnRun:
+        return DynaBarnRun(world, "iaco-dwa", scale, "reached" if status == "succeeded" else "collision", status,
+                           contact, 30.0, 0.3 if status == "succeeded" else 0.0, (0.0, 0.0), 0.1, 1.0,
+                           np.zeros((2, 3)))  # fmt: skip
+
+    runs = [run(1, 0.7, "succeeded"), run(2, 0.7, "collided", "robot_closing"),
+            run(1, 1.0, "collided", "robot_not_closing"), run(2, 1.0, "collided", "robot_closing")]  # fmt: skip
+    rows = scales_summary(
+        runs, (0.7, 1.0), {(1, "dwb"): [{"status": "succeeded", "time_s": "20", "score": "0.5"}]}
+    )
+    assert [(r["planner"], r["time_scale"], r["runs"]) for r in rows] == [
+        ("iaco-dwa", 0.7, 2),
+        ("iaco-dwa", 1.0, 2),
+        ("iaco-dwa", "all", 4),
+        ("nav2 dwb (published)", 1.0, 1),
+    ]
+    assert [r["success"] for r in rows[:3]] == [0.5, 0.0, 0.25]
+    assert [r["robot_closing"] for r in rows[:3]] == [1, 1, 2] and rows[2]["robot_not_closing"] == 1
+
+
+@pytest.mark.slow
+def test_cli_runs_several_time_scales_into_their_folders(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    import csv
+    import subprocess
+    import sys
+
+    cmd = [sys.executable, "-m", "experiments.cli", "bench", "dynabarn", "--planners", "iaco-dwa", "--limit", "1",
+           "--time-scale", "0.7,1", "--worst", "0", "--quiet", "--out", str(tmp_path)]  # fmt: skip
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert "time scales 0.7,1" in p.stdout
+    for sc in ("x0.7", "x1"):
+        rows = list(csv.DictReader((tmp_path / sc / "dynabarn.csv").open()))
+        assert len(rows) == 1 and float(rows[0]["time_scale"]) == float(sc[1:])
+    table = list(csv.DictReader((tmp_path / "dynabarn_scales.csv").open()))
+    assert [r["time_scale"] for r in table if r["planner"] == "iaco-dwa"] == ["0.7", "1.0", "all"]
+    again = subprocess.run(cmd, capture_output=True, text=True)  # an earlier result is not overwritten
+    assert again.returncode == 2 and "exists already" in again.stderr and "Traceback" not in again.stderr

@@ -44,9 +44,12 @@ from iaco_dwa.errors import ParameterError
 __all__ = [
     "T_OPT_S",
     "DynaBarnRun",
+    "check_time_scales",
     "dynabarn_score",
     "nav2_results",
+    "parse_time_scales",
     "run_dynabarn",
+    "scales_summary",
     "summarise",
     "trial_status",
 ]
@@ -166,11 +169,12 @@ def run_dynabarn(
     limit: int | None = None,
     workers: int = 1,
     seed: int = 0,
-    time_scale: float = 1.0,
+    time_scale: float | Sequence[float] = 1.0,
     params: dict[str, Any] | None = None,
     on_result: Callable[[DynaBarnRun], None] | None = None,
 ) -> list[DynaBarnRun]:
-    """Every (world, planner) episode, on ``workers`` spawned processes; results sorted by world, planner.
+    """Every (time scale, world, planner) episode, on ``workers`` spawned processes (one pool for all of them);
+    results sorted by time scale (in the order given), world, planner.
 
     Raises:
         ParameterError: for a bad ``workers``, ``limit`` or ``time_scale``; ScenarioError for an unknown planner.
@@ -178,15 +182,51 @@ def run_dynabarn(
     from experiments.bench.runner import check_run, run_jobs
 
     check_run(planners, params, workers, limit)
-    if not (math.isfinite(time_scale) and time_scale > 0):
-        raise ParameterError(f"--time-scale must be a positive factor, got {time_scale}")
+    scales = check_time_scales((time_scale,) if isinstance(time_scale, int | float) else tuple(time_scale))
     base = str(Path(folder) if folder is not None else benchmarks_dir() / "dynabarn")
     worlds = load_dynabarn(base)[:limit]
     pt = tuple(sorted((params or {}).items()))
-    jobs = [(base, w.id, p, seed, time_scale, pt) for w in worlds for p in planners]
+    jobs = [(base, w.id, p, seed, s, pt) for s in scales for w in worlds for p in planners]
     runs: list[DynaBarnRun] = run_jobs(_job, jobs, workers, None, on_result)
     order = {p: k for k, p in enumerate(planners)}
-    return sorted(runs, key=lambda r: (r.world, order[r.planner]))
+    at = {s: k for k, s in enumerate(scales)}
+    return sorted(runs, key=lambda r: (at[r.time_scale], r.world, order[r.planner]))
+
+
+#: At most this many time scales in one run (each is a whole benchmark).
+MAX_TIME_SCALES = 8
+#: The largest time scale [-]: obstacles 10 x their published speeds (up to 19 m/s) are no longer the benchmark.
+MAX_TIME_SCALE = 10.0
+
+
+def check_time_scales(scales: Sequence[float]) -> tuple[float, ...]:
+    """``scales`` as floats, each in (0, :data:`MAX_TIME_SCALE`], none twice, at most :data:`MAX_TIME_SCALES`.
+
+    Raises:
+        ParameterError: naming ``--time-scale`` and the bad value.
+    """
+    out = tuple(float(s) for s in scales)
+    if not out or len(out) > MAX_TIME_SCALES:
+        raise ParameterError(f"--time-scale takes 1 to {MAX_TIME_SCALES} factors, got {len(out)}")
+    for s in out:
+        if not (math.isfinite(s) and 0.0 < s <= MAX_TIME_SCALE):
+            raise ParameterError(
+                f"--time-scale must be a positive factor of at most {MAX_TIME_SCALE:g}, got {s:g}"
+            )
+    if len(set(out)) < len(out):
+        raise ParameterError(f"--time-scale lists a factor twice: {','.join(f'{s:g}' for s in out)}")
+    return out
+
+
+def parse_time_scales(text: str) -> tuple[float, ...]:
+    """``--time-scale`` as given on the command line: one factor or a comma-separated list (``0.65,0.7,0.75``)."""
+    try:
+        values = [float(v) for v in str(text).split(",")]
+    except ValueError:
+        raise ParameterError(
+            f"--time-scale must be a number or a comma-separated list of numbers, got {text!r}"
+        ) from None
+    return check_time_scales(values)
 
 
 def nav2_results(folder: str | Path | None = None) -> dict[tuple[int, str], list[dict[str, str]]]:
@@ -370,19 +410,92 @@ def write_outputs(runs: Sequence[DynaBarnRun], out: Path, folder: str | Path | N
     return paths
 
 
+SCALES_FILES = ("dynabarn_scales.csv", "dynabarn_scales.md")
+
+
+def scale_folder(out: Path, scale: float) -> Path:
+    """Where one time scale's outputs go in a run of several: ``OUT/x0.7``."""
+    return out / f"x{scale:g}"
+
+
+def scales_summary(runs: Sequence[DynaBarnRun], scales: Sequence[float],
+                   nav2: dict[tuple[int, str], list[dict[str, str]]] | None = None) -> list[dict[str, object]]:  # fmt: skip
+    """Per planner: a summary row per time scale, then one over all the scales' runs together (time scale
+    ``all``: success and timeout rates of all runs, collisions summed); then Nav2's published rows."""
+    out: list[dict[str, object]] = []
+    for p in dict.fromkeys(r.planner for r in runs):
+        mine = [r for r in runs if r.planner == p]
+        for sc in scales:
+            out += summarise([r for r in mine if r.time_scale == sc])
+        both = summarise(mine)[0]
+        both["time_scale"] = "all"
+        out.append(both)
+    return out + summarise(runs, nav2)[len(dict.fromkeys(r.planner for r in runs)) :]
+
+
+def _several_scales(args: argparse.Namespace, planners: list[str], scales: tuple[float, ...],
+                    params: dict[str, Any]) -> int:  # fmt: skip
+    """``iaco-dwa bench dynabarn --time-scale A,B,...``: every scale's outputs in ``OUT/xA``, ..., and the
+    scales side by side in ``OUT/dynabarn_scales.{csv,md}``."""
+    for sc in scales:
+        for f in FILES:
+            check_writable(scale_folder(args.out, sc) / f, args.force)
+    for f in SCALES_FILES:
+        check_writable(args.out / f, args.force)
+    n_worlds = len(load_dynabarn(args.maps))
+    total = min(n_worlds, args.limit or n_worlds) * len(planners) * len(scales)
+    label = ",".join(f"{sc:g}" for sc in scales)
+    with episode_progress(total, f"DynaBARN x{label}", args.quiet) as done:
+        runs = run_dynabarn(args.maps, planners, limit=args.limit, workers=args.workers, seed=args.seed,
+                            time_scale=scales, params=params, on_result=done)  # fmt: skip
+    nav2 = nav2_results(args.maps)
+    table = scales_summary(runs, scales, nav2)
+    title = f"DynaBARN (closed loop, MuJoCo): obstacles at time scales {label} (1: as published), and all together"
+    print(to_terminal(table, SUMMARY_COLUMNS, title=title))
+    written = []
+    for sc in scales:
+        sel = [r for r in runs if r.time_scale == sc]
+        written += write_outputs(
+            sel, scale_folder(args.out, sc), args.maps, args.worst, params, force=True
+        ).values()
+    csv_path, md_path = (args.out / f for f in SCALES_FILES)
+    write_text(csv_path, to_csv(table, SUMMARY_COLUMNS))
+    md = [
+        f"# DynaBARN benchmark at several obstacle speeds: time scales {label}\n",
+        f"{len({r.world for r in runs})} DynaBARN worlds at each of the time scales {label} (obstacles slowed "
+        "to that factor of their published speeds; 1 = as published), with the rules, agent and files of a "
+        "single-scale run in each `x<scale>/` folder. The `all` row counts every run of all the scales.\n",
+        "Why several: DynaBARN's cylinders move the same way on every seed, so a run is one draw of 20 "
+        "episodes, and small changes in how the robot meets the cylinders decide whole worlds. On main in "
+        "session 9, success went 0.70 / 0.60 / 0.45 at 0.65 / 0.7 / 0.75 and 0.50 / 0.45 / 0.55 at 0.95 / 1.0 "
+        "/ 1.05. Judge a change over neighbouring scales together, not by one 20-world figure.\n",
+        "Nav2's rows are the published trials (Jackal at 1.0 m/s, 3 trials a world, obstacles at their "
+        "published speeds), not re-run here.\n",
+        to_markdown(table, SUMMARY_COLUMNS),
+    ]
+    write_text(md_path, "\n".join(md))
+    for path in [*written, csv_path, md_path]:
+        print(f"wrote {path}")
+    return 0
+
+
 def run_dynabarn_command(args: argparse.Namespace, planners: list[str]) -> int:
-    """``iaco-dwa bench dynabarn``."""
+    """``iaco-dwa bench dynabarn``; ``--time-scale A,B,...`` runs every scale (:func:`_several_scales`)."""
     from experiments.bench.barn import parse_sets
 
+    scales = parse_time_scales(args.time_scale)
+    params = parse_sets(args.set)
+    if len(scales) > 1:
+        return _several_scales(args, planners, scales, params)
+    scale = scales[0]
     for f in FILES:
         check_writable(args.out / f, args.force)
-    params = parse_sets(args.set)
     n_worlds = len(load_dynabarn(args.maps))
     total = min(n_worlds, args.limit or n_worlds) * len(planners)
-    with episode_progress(total, f"DynaBARN x{args.time_scale:g}", args.quiet) as done:
+    with episode_progress(total, f"DynaBARN x{scale:g}", args.quiet) as done:
         runs = run_dynabarn(args.maps, planners, limit=args.limit, workers=args.workers, seed=args.seed,
-                            time_scale=args.time_scale, params=params, on_result=done)  # fmt: skip
-    title = f"DynaBARN (closed loop, MuJoCo): {variant_text(args.time_scale)}"
+                            time_scale=scale, params=params, on_result=done)  # fmt: skip
+    title = f"DynaBARN (closed loop, MuJoCo): {variant_text(scale)}"
     print(to_terminal(summarise(runs, nav2_results(args.maps)), SUMMARY_COLUMNS, title=title))
     for path in write_outputs(runs, args.out, args.maps, args.worst, params, force=True).values():
         print(f"wrote {path}")

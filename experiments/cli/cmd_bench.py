@@ -91,9 +91,10 @@ def register(sub: Any) -> None:
     d.add_argument("--limit", type=int, default=None, help="only the first N worlds")
     d.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     d.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
-    d.add_argument("--time-scale", type=float, default=1.0,
-                   help="obstacle speed factor (default 1: as published; 0.7: the QBot's 0.7 m/s against "
-                        "the Jackal's 1.0 m/s)")  # fmt: skip
+    d.add_argument("--time-scale", default="1", metavar="F[,F...]",
+                   help="obstacle speed factor in (0, 10] (default 1: as published; 0.7: the QBot's 0.7 m/s "
+                        "against the Jackal's 1.0 m/s); several, e.g. 0.65,0.7,0.75, run each into OUT/x<F>/ "
+                        "and compare them in OUT/dynabarn_scales.md")  # fmt: skip
     d.add_argument("--set", action="append", default=[], metavar="GROUP.FIELD=VALUE",
                    help="scenario override for every episode, on top of the default profile and DYNABARN_PARAMS "
                         "(repeatable)")  # fmt: skip
