@@ -465,10 +465,10 @@ def _several_scales(args: argparse.Namespace, planners: list[str], scales: tuple
         f"{len({r.world for r in runs})} DynaBARN worlds at each of the time scales {label} (obstacles slowed "
         "to that factor of their published speeds; 1 = as published), with the rules, agent and files of a "
         "single-scale run in each `x<scale>/` folder. The `all` row counts every run of all the scales.\n",
-        "Why several: DynaBARN's cylinders move the same way on every seed, so a run is one draw of 20 "
-        "episodes, and small changes in how the robot meets the cylinders decide whole worlds. On main in "
-        "session 9, success went 0.70 / 0.60 / 0.45 at 0.65 / 0.7 / 0.75 and 0.50 / 0.45 / 0.55 at 0.95 / 1.0 "
-        "/ 1.05. Judge a change over neighbouring scales together, not by one 20-world figure.\n",
+        "Why several: DynaBARN's cylinders move the same way on every seed, so a run is one draw of its "
+        "worlds, and small differences in how the robot meets the cylinders decide whole worlds; neighbouring "
+        "scales are other draws of the same difficulty. Judge a change by them together (the `all` row), not "
+        "by one figure.\n",
         "Nav2's rows are the published trials (Jackal at 1.0 m/s, 3 trials a world, obstacles at their "
         "published speeds), not re-run here.\n",
         to_markdown(table, SUMMARY_COLUMNS),
