@@ -452,7 +452,7 @@ def _several_scales(args: argparse.Namespace, planners: list[str], scales: tuple
     table = scales_summary(runs, scales, nav2)
     title = f"DynaBARN (closed loop, MuJoCo): obstacles at time scales {label} (1: as published), and all together"
     print(to_terminal(table, SUMMARY_COLUMNS, title=title))
-    written = []
+    written: list[Path] = []
     for sc in scales:
         sel = [r for r in runs if r.time_scale == sc]
         written += write_outputs(
