@@ -187,6 +187,59 @@ def test_other_parts_and_moving_obstacles_take_the_parts_path(monkeypatch: pytes
     assert calls == [1]
 
 
+def _spy_plan_static(monkeypatch: pytest.MonkeyPatch) -> list[int]:
+    calls: list[int] = []
+    real = fast.plan_static
+
+    def spy(*a: Any) -> Any:
+        calls.append(1)
+        return real(*a)
+
+    monkeypatch.setattr("iaco_dwa.dwa.planner.plan_static", spy)
+    return calls
+
+
+def test_parts_assigned_after_construction_are_the_ones_that_run(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``planner.parts = ...`` (e.g. on ``IDWA.planner``) is honoured: the user's critic scores, not the paper's
+    compiled one (review s9 F1); assigning the paper's parts back takes the compiled step again."""
+    calls = _spy_plan_static(monkeypatch)
+    obstacles = Obstacles.from_points([(1.0, 0.4), (1.2, -0.5)])
+    args = (RobotState(0.0, 0.0, 0.0, 0.2, 0.0), (3.0, 0.0), obstacles, DWAWeights(0.2, 0.1, 0.1))
+    custom = DWAParts(PAPER_DWA.generators, PAPER_DWA.checks, (_TwiceHeading(), *PAPER_DWA.critics[1:]),
+                      PAPER_DWA.fallbacks)  # fmt: skip
+    planner = DWAPlanner()
+    planner.parts = custom
+    assert not planner.compiled
+    d = planner.plan(*args)
+    assert not calls and d.critic("heading").raw.max() > math.pi  # the user's critic scored
+    assert_same_decision(d, DWAPlanner(parts=custom).plan(*args))
+    planner.parts = PAPER_DWA
+    assert planner.compiled
+    assert_same_decision(planner.plan(*args), DWAPlanner(compiled=False).plan(*args))
+    assert calls == [1]
+    off = DWAPlanner(compiled=False)
+    off.parts = PAPER_DWA  # compiled=False stays off whatever the parts
+    assert not off.compiled
+
+
+def test_the_env_switch_runs_the_parts_with_the_same_decision(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``IACO_DWA_COMPILED_DWA=0`` (README) gives the parts pipeline, with the compiled step's decision."""
+    calls = _spy_plan_static(monkeypatch)
+    rng = np.random.default_rng(11)
+    monkeypatch.setenv("IACO_DWA_COMPILED_DWA", "0")
+    cases = [_random_case(rng) for _ in range(20)]
+    off = [DWAPlanner(params) for params, _, _ in cases]
+    assert not any(p.compiled for p in off)
+    got = [p.plan(*args, **kwargs) for p, (_, args, kwargs) in zip(off, cases, strict=True)]
+    assert not calls
+    monkeypatch.setenv("IACO_DWA_COMPILED_DWA", "1")
+    for d, (params, args, kwargs) in zip(got, cases, strict=True):
+        on = DWAPlanner(params)
+        assert on.compiled
+        assert_same_decision(d, on.plan(*args, **kwargs))
+    assert calls
+
+
 def test_the_compiled_nearest_distance_is_numpys(monkeypatch: pytest.MonkeyPatch) -> None:
     import iaco_dwa.dwa.obstacles as obstacles_mod
 

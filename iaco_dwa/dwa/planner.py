@@ -9,6 +9,7 @@ speed cap, which passes everything unless a ``v_cap`` is given. With moving obst
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -88,6 +89,16 @@ def best_candidate(evaluation: Evaluation) -> DWADecision | None:
     )
 
 
+#: The environment variable that switches the compiled static DWA step off (``0``: always the parts pipeline).
+COMPILED_DWA_ENV = "IACO_DWA_COMPILED_DWA"
+
+
+def compiled_dwa_enabled() -> bool:
+    """False if ``$IACO_DWA_COMPILED_DWA`` is ``0`` (read when a planner is built): every plan then runs the parts
+    one by one, the reference the compiled step is checked against (the same decisions, to the bit)."""
+    return os.environ.get(COMPILED_DWA_ENV, "1") != "0"
+
+
 class DWAPlanner:
     """The dynamic window approach: window, candidates, rollout, admissibility, critics, choice.
 
@@ -97,8 +108,10 @@ class DWAPlanner:
         moving_parts: The parts added when ``plan`` is given moving obstacles (default
             :data:`~iaco_dwa.dwa.moving.MOVING_OBSTACLE_PARTS`).
         compiled: With parts equal to :data:`PAPER_DWA` and no moving obstacle, take the compiled step
-            (:func:`~iaco_dwa.dwa.fast.plan_static`: the same decision, to the bit) when numba is there; False
-            always runs the parts one by one.
+            (:func:`~iaco_dwa.dwa.fast.plan_static`: the same decision, to the bit) when numba is there and
+            ``$IACO_DWA_COMPILED_DWA`` is not ``0``; False always runs the parts one by one. :attr:`parts` may
+            be replaced after construction: the compiled step is then taken only if the new parts are the
+            paper's too.
     """
 
     def __init__(
@@ -109,10 +122,25 @@ class DWAPlanner:
         compiled: bool = True,
     ) -> None:
         self.params = params or DWAParams()
-        self.parts = PAPER_DWA if parts is None else parts
         self.moving_parts = MOVING_OBSTACLE_PARTS if moving_parts is None else moving_parts
+        self._compiled_allowed = bool(compiled and HAVE_NUMBA and compiled_dwa_enabled())
+        self.parts = PAPER_DWA if parts is None else parts
+
+    @property
+    def parts(self) -> DWAParts:
+        """The planner's parts; assigning new ones decides again whether the compiled step may run."""
+        return self._parts
+
+    @parts.setter
+    def parts(self, parts: DWAParts) -> None:
+        self._parts = parts
         # exactly the paper's parts (equal dataclasses: the same classes with the same names), nothing else
-        self.compiled = bool(compiled and HAVE_NUMBA and self.parts == PAPER_DWA)
+        self._compiled = self._compiled_allowed and parts == PAPER_DWA
+
+    @property
+    def compiled(self) -> bool:
+        """Whether :meth:`plan` takes the compiled step when nothing moves (see the class docstring)."""
+        return self._compiled
 
     @property
     def critics(self) -> tuple[Critic, ...]:
@@ -157,7 +185,7 @@ class DWAPlanner:
         Returns:
             The decision with its full breakdown. Deterministic: same inputs, same decision.
         """
-        if self.compiled and (moving is None or not len(moving)):
+        if self._compiled and (moving is None or not len(moving)):
             decision = plan_static(self.params, self.parts, state, goal_xy, obstacles, weights,
                                    angular_correction, keep_trajectories, moving, v_cap)  # fmt: skip
             if decision is not None:
