@@ -8,7 +8,9 @@ from __future__ import annotations
 import io
 import json
 import math
+from collections import Counter
 from pathlib import Path
+from typing import IO, Any
 
 import numpy as np
 import pytest
@@ -17,11 +19,14 @@ from foxglove_schemas_protobuf.LaserScan_pb2 import LaserScan
 from foxglove_schemas_protobuf.PoseInFrame_pb2 import PoseInFrame
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from mcap.reader import make_reader
+from mcap.records import Message as McapMessage
+from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
-from sim.log import EpisodeLog
+from sim.log import EpisodeLog, wire
 from sim.log import writer as log_writer
 from sim.log.encoding import _ENTITIES_FIELD, _field, _line_header, _points_bytes, _stamp
+from sim.log.reader import _counts, read_log
 from sim.log.scene import movers_update, point_cloud, static_transform
 from sim.log.wire import (
     FastMcapWriter,
@@ -315,3 +320,77 @@ def test_a_message_in_parts_is_the_message_joined() -> None:
         w.finish()
         files.append(buf.getvalue())
     assert files[0] == files[1]
+
+
+class _PackInterrupted:
+    """``_MESSAGE`` whose ``pack`` raises KeyboardInterrupt once, at its ``at``-th call (a Ctrl-C mid-batch)."""
+
+    def __init__(self, real: Any, at: int) -> None:
+        self.real, self.left = real, at
+
+    def pack(self, *a: Any) -> bytes:
+        self.left -= 1
+        if self.left == 0:
+            raise KeyboardInterrupt
+        return bytes(self.real.pack(*a))
+
+
+def assert_consistent(f: IO[bytes]) -> list[tuple[int, int, bytes]]:
+    """The statistics and the chunks' message indexes agree with the messages the chunks hold."""
+    f.seek(0)
+    streamed = [
+        (r.channel_id, r.log_time, r.data) for r in StreamReader(f).records if isinstance(r, McapMessage)
+    ]
+    f.seek(0)
+    reader = make_reader(f)
+    stats = reader.get_summary().statistics
+    indexed = [(m.channel_id, m.log_time, m.data) for _, _, m in reader.iter_messages(log_time_order=False)]
+    assert indexed == streamed  # every index entry is the message at its offset, none missing
+    assert stats.message_count == len(streamed)
+    assert dict(stats.channel_message_counts) == dict(Counter(c for c, _, _ in streamed))
+    if streamed:
+        times = [t for _, t, _ in streamed]
+        assert (stats.message_start_time, stats.message_end_time) == (min(times), max(times))
+    return streamed
+
+
+def test_an_interrupted_batch_leaves_a_consistent_file(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A KeyboardInterrupt inside ``add_messages`` counts and indexes none of the messages not written, and
+    leaves them in the list; writing them again gives every message once (review s9 F4)."""
+    f = io.BytesIO()
+    w = FastMcapWriter(f, chunk_size=200, compression=CompressionType.NONE)
+    w.start(profile="", library="unit")
+    cid = w.register_channel("/a", "json", w.register_schema("s", "jsonschema", b"{}"))
+    w.add_messages([(cid, 1, b"{}"), (cid, 2, b"{}")])
+    items: list[tuple[int, int, Any]] = [(cid, t, b"x" * 40) for t in range(3, 12)]  # a chunk finished inside
+    monkeypatch.setattr(wire, "_MESSAGE", _PackInterrupted(wire._MESSAGE, 7))
+    with pytest.raises(KeyboardInterrupt):
+        w.add_messages(items)
+    assert items[0][1] > 3 and items[-1][1] == 11  # the first chunk's messages were written, the rest left
+    w.add_messages(items)
+    assert not items
+    w.finish()
+    got = assert_consistent(f)
+    assert [t for _, t, _ in got] == list(range(1, 12))
+
+
+def test_an_interrupted_episode_log_is_consistent_and_complete(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A Ctrl-C while the queue is written: the log is finished as aborted with every message queued, each once,
+    its statistics and index consistent; ``read_log`` and the per-topic counts (``inspect``) read it."""
+    path = tmp_path / "i.mcap"
+    rng = np.random.default_rng(3)
+    with pytest.raises(KeyboardInterrupt), EpisodeLog(path, {"scenario": "unit"}, flush_every_s=0.35) as log:
+        for k in range(40):
+            if k == 20:
+                monkeypatch.setattr(wire, "_MESSAGE", _PackInterrupted(wire._MESSAGE, 5))
+            new_tick(log, k * 0.1, k, rng)
+    with open(path, "rb") as f:
+        got = assert_consistent(f)
+        f.seek(0)
+        topics, _ = _counts(make_reader(f).get_summary())
+    assert len(got) == log.messages_written and sum(topics.values()) == len(got)
+    data = read_log(path)
+    assert data.outcome is not None and data.outcome["status"] == "aborted"
+    assert len(list(data.messages("/robot/pose"))) == topics["/robot/pose"]

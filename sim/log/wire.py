@@ -181,58 +181,70 @@ class FastMcapWriter(Writer):
         the same bytes (a chunk that outgrows ``chunk_size`` is finished after the same message), with the
         statistics, the index and the record heads of all of them made in one pass and handed to the chunk's
         buffer without joining them first. ``data`` is the message's bytes or a tuple of its parts in order (a
-        message of tens of kB, ``/dwa/trajectories``, is then never copied whole before the chunk holds it)."""
-        cb = self._Writer__chunk_builder  # type: ignore[attr-defined]
-        if not self._fast or not cb:
-            for cid, t, data in items:
-                self.add_message(cid, t, data if isinstance(data, bytes) else b"".join(data), t)
-            return
-        st = self._Writer__statistics  # type: ignore[attr-defined]
-        limit = self._Writer__chunk_size  # type: ignore[attr-defined]
-        counts, pack = st.channel_message_counts, _MESSAGE.pack
-        n = len(items)
-        i = 0
-        while i < n:
+        message of tens of kB, ``/dwa/trajectories``, is then never copied whole before the chunk holds it).
+
+        The items written are taken off the front of ``items``: after an exception (a KeyboardInterrupt, a
+        message whose parts cannot be read) it holds just those not written. The statistics, the chunk's
+        message index and its times count a message only once its bytes are in the chunk, so that the file
+        stays consistent (review s9 F4)."""
+        done = 0  # items written so far: taken off ``items`` however this ends
+        try:
             cb = self._Writer__chunk_builder  # type: ignore[attr-defined]
-            indices = cb.message_indices
-            buf = cb.record_writer._buffer
-            pos = buf.tell()
-            parts: list[Any] = []
-            first = cb.num_messages == 0
-            lo = hi = items[i][1]
-            k = 0
-            for cid, t, data in items[i:]:
-                i += 1
-                k += 1
-                lo, hi = min(lo, t), max(hi, t)
-                counts[cid] += 1
-                index = indices.get(cid)
-                if not index:
-                    index = indices[cid] = _MessageIndex(channel_id=cid, records=[])
-                index.records.append((t, pos))
-                if isinstance(data, bytes):
-                    size = len(data)
-                    parts.append(pack(_MESSAGE_OPCODE, _MESSAGE_FIXED + size, cid, 0, t, t))
-                    parts.append(data)
+            if not self._fast or not cb:
+                for cid, t, data in items:
+                    self.add_message(cid, t, data if isinstance(data, bytes) else b"".join(data), t)
+                    done += 1
+                return
+            st = self._Writer__statistics  # type: ignore[attr-defined]
+            limit = self._Writer__chunk_size  # type: ignore[attr-defined]
+            counts, pack = st.channel_message_counts, _MESSAGE.pack
+            n = len(items)
+            while done < n:
+                cb = self._Writer__chunk_builder  # type: ignore[attr-defined]
+                indices = cb.message_indices
+                buf = cb.record_writer._buffer
+                pos = buf.tell()
+                parts: list[Any] = []
+                records: list[tuple[int, int, int]] = []  # (channel, time, offset) of each, for the index
+                first = cb.num_messages == 0
+                lo = hi = items[done][1]
+                for cid, t, data in items[done:]:
+                    lo, hi = min(lo, t), max(hi, t)
+                    records.append((cid, t, pos))
+                    if isinstance(data, bytes):
+                        size = len(data)
+                        parts.append(pack(_MESSAGE_OPCODE, _MESSAGE_FIXED + size, cid, 0, t, t))
+                        parts.append(data)
+                    else:
+                        size = sum(map(len, data))
+                        parts.append(pack(_MESSAGE_OPCODE, _MESSAGE_FIXED + size, cid, 0, t, t))
+                        parts.extend(data)
+                    pos += _MESSAGE_HEAD + size
+                    if pos > limit:
+                        break
+                buf.writelines(parts)
+                # the bytes are in the chunk: only now do the statistics, the index and the chunk's head count them
+                for cid, t, at in records:
+                    counts[cid] += 1
+                    index = indices.get(cid)
+                    if not index:
+                        index = indices[cid] = _MessageIndex(channel_id=cid, records=[])
+                    index.records.append((t, at))
+                k = len(records)
+                if st.message_count == 0:
+                    st.message_start_time = lo
                 else:
-                    size = sum(map(len, data))
-                    parts.append(pack(_MESSAGE_OPCODE, _MESSAGE_FIXED + size, cid, 0, t, t))
-                    parts.extend(data)
-                pos += _MESSAGE_HEAD + size
+                    st.message_start_time = min(lo, st.message_start_time)
+                st.message_end_time = max(hi, st.message_end_time)
+                st.message_count += k
+                cb.message_start_time = lo if first else min(cb.message_start_time, lo)
+                cb.message_end_time = max(cb.message_end_time, hi)
+                cb.num_messages += k
+                done += k
                 if pos > limit:
-                    break
-            if st.message_count == 0:
-                st.message_start_time = lo
-            else:
-                st.message_start_time = min(lo, st.message_start_time)
-            st.message_end_time = max(hi, st.message_end_time)
-            st.message_count += k
-            cb.message_start_time = lo if first else min(cb.message_start_time, lo)
-            cb.message_end_time = max(cb.message_end_time, hi)
-            cb.num_messages += k
-            buf.writelines(parts)
-            if pos > limit:
-                self._Writer__finalize_chunk()  # type: ignore[attr-defined]
+                    self._Writer__finalize_chunk()  # type: ignore[attr-defined]
+        finally:
+            del items[:done]
 
 
 def stamped(ns: int, rest: Any) -> bytes:

@@ -333,9 +333,9 @@ class EpisodeLog:
             self._write_pending()
 
     def _write_pending(self) -> None:
+        # add_messages takes what it wrote off the queue; after an exception the rest stays queued
         if self._pending:
-            pending, self._pending = self._pending, []
-            self._writer.add_messages(pending)
+            self._writer.add_messages(self._pending)
 
     def _proto(self, topic: str, ns: int, message: Any) -> None:
         self._write(topic, ns, message.SerializeToString(), self._channel(topic, message))
