@@ -256,7 +256,9 @@ class FuzzyWeights:
 
     def raw_outputs(self, gd: float, hd: float, od: float) -> np.ndarray:
         """``(5,)`` defuzzified ``alpha1, gamma1, beta2, gamma2, c`` (see :meth:`evaluate` for the inputs)."""
-        if self._kernel_args:  # the same numbers by one compiled call (iaco_dwa._dwa_kernels.fuzzy_raw)
+        # the same numbers by one compiled call (iaco_dwa._dwa_kernels.fuzzy_raw); a NaN input takes numpy's
+        # path and its error (the kernel's int() of NaN is undefined: review s9 F3)
+        if self._kernel_args and gd == gd and hd == hd and od == od:
             out = np.empty(5)
             _fuzzy_fn()(float(gd), math.degrees(abs(hd)), float(od), *self._kernel_args, out)
             return out

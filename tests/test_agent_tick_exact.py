@@ -339,12 +339,29 @@ def test_confirmation_compiled_count_equals_the_numpy_count(monkeypatch: pytest.
             m = int(rng.integers(0, 250 if tick % 7 else 600))  # now and then more blocks than the rows hold
             pts = centre + rng.normal(0, 1.5, (m, 2))
             pts[: m // 3] = np.round(pts[: m // 3] / 0.1) * 0.1  # on cell edges
+            if (
+                tick % 5 == 1 and m
+            ):  # non-finite and huge coordinates: never confirmed by either (review s9 F2)
+                bad = [math.inf, -math.inf, math.nan, 1e19, -1e19, 2.0**43 * 0.1, 1e300]
+                pts[rng.integers(0, m, 3), rng.integers(0, 2, 3)] = rng.choice(bad, 3)
             monkeypatch.setattr(confirm, "HAVE_NUMBA", True)
             got = a.filter(pts)
             monkeypatch.setattr(confirm, "HAVE_NUMBA", False)
             want = b.filter(pts)
-            assert got.shape == want.shape and np.array_equal(got, want), (k, n, tick)
+            assert got.shape == want.shape and np.array_equal(got, want, equal_nan=True), (k, n, tick)
             centre = centre + rng.normal(0, 0.05, 2)
+    for x in (
+        math.inf,
+        -math.inf,
+        math.nan,
+        1e19,
+        -1e19,
+    ):  # the first scan (review s9 F2: hashed confirmed them)
+        for hashed in (True, False):
+            monkeypatch.setattr(confirm, "HAVE_NUMBA", hashed)
+            c = confirm.HitConfirmation(2, 3)
+            assert len(c.filter([[x, 0.05]])) == 0 and len(c.filter([[x, 0.05]])) == 0, (x, hashed)
+            assert len(c.filter([[0.0, x]])) == 0 and len(c.filter([[1.0, 0.05]])) == 0, (x, hashed)
 
 
 def _numpy_segment_clearance(g: object, p: np.ndarray, q: np.ndarray, limit: float, edges: bool) -> float:

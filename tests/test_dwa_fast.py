@@ -255,3 +255,12 @@ def test_the_compiled_nearest_distance_is_numpys(monkeypatch: pytest.MonkeyPatch
         want = obs.nearest_distance(x, y)
         monkeypatch.setattr(obstacles_mod, "HAVE_NUMBA", True)
         assert type(got) is type(want) and got == want and math.copysign(1, got) == math.copysign(1, want), k
+    for x, y in ((math.nan, 0.0), (0.0, math.nan), (math.inf, 0.0), (-math.inf, math.nan), (1e18, -1e18)):
+        obs = Obstacles.from_points(
+            [(1.0, 0.5), (-2.0, 0.25)], 0.035
+        )  # review s9 F5: NaN, not "nothing near"
+        got = obs.nearest_distance(x, y)
+        monkeypatch.setattr(obstacles_mod, "HAVE_NUMBA", False)
+        want = obs.nearest_distance(x, y)
+        monkeypatch.setattr(obstacles_mod, "HAVE_NUMBA", True)
+        assert type(got) is type(want) and (got == want or (got != got and want != want)), (x, y, got, want)

@@ -57,3 +57,16 @@ def test_another_rule_base_and_a_fine_output_universe() -> None:
     fine = FuzzyWeights(memberships=MembershipSet(out_step=0.005))
     assert not fine._kernel_args
     assert fine.raw_outputs(2.0, 0.3, 0.4).tobytes() == fine._raw_outputs_numpy(2.0, 0.3, 0.4).tobytes()
+
+
+def test_a_nan_input_is_numpys_error() -> None:
+    """NaN in any input: the compiled path raises numpy's error, it does not index its tables with the int of
+    NaN (review s9 F3); inf is clamped by both."""
+    fw = FuzzyWeights()
+    for args in ((math.nan, 0.1, 0.5), (2.0, math.nan, 0.5), (2.0, 0.1, math.nan)):
+        with pytest.raises(ValueError, match="cannot convert float NaN to integer"):
+            fw._raw_outputs_numpy(*args)
+        with pytest.raises(ValueError, match="cannot convert float NaN to integer"):
+            fw.raw_outputs(*args)
+        with pytest.raises(ValueError, match="cannot convert float NaN to integer"):
+            fw.evaluate(*args)

@@ -23,6 +23,10 @@ __all__ = ["HitConfirmation"]
 
 #: One int per cell (as the obstacle memory's keys: maps up to ~100 km at 0.1 m cells).
 _ROW = 1_000_003
+#: Hits this many cells or more from the origin (and NaN, inf) are never confirmed nor kept: their keys would
+#: overflow int64 (``2**43 * _ROW`` is just below ``2**63``), and a cell index of a float beyond ``2**63`` is not
+#: defined at all (numpy and the compiled count made different ones: review s9 F2). No map is that large.
+_FAR_CELLS = float(2**43)
 
 
 @dataclass
@@ -59,6 +63,9 @@ class HitConfirmation:
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         if self.k <= 1:
             return pts
+        far = _FAR_CELLS * self.cell
+        if len(pts) and not np.abs(pts).max() < far:  # NaN, inf or beyond every map: dropped first
+            pts = pts[(np.abs(pts) < far).all(axis=1)]
         if self._hashed is None:
             self._hashed = HAVE_NUMBA
         if self._hashed:  # the count and this scan's blocks by one compiled call, hash sets for sorted rows
