@@ -8,9 +8,9 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from iaco_dwa._dwa_kernels import nearest_sq
 from iaco_dwa._kernels import HAVE_NUMBA, arc_clearance, arc_point_min
@@ -18,6 +18,9 @@ from iaco_dwa.dwa.params import RobotState
 from iaco_dwa.dwa.trajectories import _arc_geometry
 from iaco_dwa.errors import ParameterError
 from iaco_dwa.grid import GridMap
+
+if TYPE_CHECKING:  # scipy (0.3 s to import) only where a tree is built: most scenes never build one
+    from scipy.spatial import cKDTree
 
 __all__ = ["BRUTE_FORCE_POINTS", "MovingPoints", "Obstacles"]
 
@@ -62,6 +65,8 @@ class Obstacles:
     def tree(self) -> cKDTree | None:
         """The KD-tree of :attr:`points` (None when there are none), built on first use."""
         if self._tree is None and len(self.points):
+            from scipy.spatial import cKDTree
+
             object.__setattr__(self, "_tree", cKDTree(self.points))
         return self._tree
 
