@@ -8,9 +8,9 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from iaco_dwa._dwa_kernels import nearest_sq
 from iaco_dwa._kernels import HAVE_NUMBA, arc_clearance, arc_point_min
@@ -18,6 +18,9 @@ from iaco_dwa.dwa.params import RobotState
 from iaco_dwa.dwa.trajectories import _arc_geometry
 from iaco_dwa.errors import ParameterError
 from iaco_dwa.grid import GridMap
+
+if TYPE_CHECKING:  # scipy (0.3 s to import) only where a tree is built: most scenes never build one
+    from scipy.spatial import cKDTree
 
 __all__ = ["BRUTE_FORCE_POINTS", "MovingPoints", "Obstacles"]
 
@@ -62,6 +65,8 @@ class Obstacles:
     def tree(self) -> cKDTree | None:
         """The KD-tree of :attr:`points` (None when there are none), built on first use."""
         if self._tree is None and len(self.points):
+            from scipy.spatial import cKDTree
+
             object.__setattr__(self, "_tree", cKDTree(self.points))
         return self._tree
 
@@ -204,7 +209,9 @@ class Obstacles:
         same ``sqrt(dx*dx + dy*dy)`` as the tree's, without building it.
         """
         if self._tree is None and 0 < len(self.points) <= BRUTE_FORCE_POINTS:
-            if HAVE_NUMBA:  # the same smallest square by one compiled loop (iaco_dwa._dwa_kernels.nearest_sq)
+            # the same smallest square by one compiled loop (iaco_dwa._dwa_kernels.nearest_sq); a NaN query gives
+            # numpy's NaN (the points are finite, so only the query can make a square NaN: review s9 F5)
+            if HAVE_NUMBA and x == x and y == y:
                 return math.sqrt(nearest_sq(self.points, float(x), float(y))) - self.radius
             dx = self.points[:, 0] - x
             dy = self.points[:, 1] - y
