@@ -131,7 +131,9 @@ def _arc_min_py(
             break
         qx, qy = q[j, 0], q[j, 1]
         g_x, g_y, lim = qx - m_x, qy - m_y, bound + half
-        if g_x * g_x + g_y * g_y > lim * lim:
+        # (lim < 1e150: before the first point bound is the sentinel 1e300, whose square overflows; skipping is
+        # only ever a shortcut, so not skipping there gives the same minimum)
+        if lim < 1e150 and g_x * g_x + g_y * g_y > lim * lim:
             continue  # farther than the nearest so far from every point of the arc
         rx, ry = qx - c_x, qy - c_y
         # inside the wedge: (0 - c) x (q - c) and (q - c) x (e - c) both on the turning side
@@ -164,7 +166,7 @@ def _segment_min_py(
             break
         qx, qy = q[j, 0], q[j, 1]
         g_x, g_y, lim = qx - m_x, qy - m_y, bound + half
-        if g_x * g_x + g_y * g_y > lim * lim:
+        if lim < 1e150 and g_x * g_x + g_y * g_y > lim * lim:  # (lim < 1e150: as in _arc_min_py)
             continue  # farther than the nearest so far from every point of the segment
         t = min(max(qx * u_x + qy * u_y, 0.0), ln)
         dx, dy = qx - t * u_x, qy - t * u_y
