@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from iaco_dwa._dwa_kernels import ROWS, dwa_score, dwa_window
-from iaco_dwa.dwa.obstacles import MovingPoints, Obstacles
+from iaco_dwa.dwa.obstacles import MAX_POINTS, MovingPoints, Obstacles
 from iaco_dwa.dwa.params import DWAParams, DWAWeights, RobotState
 from iaco_dwa.dwa.parts import (
     Admissibility,
@@ -40,9 +40,6 @@ from iaco_dwa.dwa.trajectories import _STRAIGHT, _single_arc, dynamic_window, ro
 
 __all__ = ["MAX_POINTS", "plan_static"]
 
-#: Up to this many obstacle points the static clearance is one compiled call (:meth:`Obstacles._arc_distance`);
-#: with more it searches a KD-tree first, and the parts run one by one.
-MAX_POINTS = 4096
 _N_ROWS = len(ROWS)
 
 

@@ -22,7 +22,11 @@ from iaco_dwa.grid import GridMap
 if TYPE_CHECKING:  # scipy (0.3 s to import) only where a tree is built: most scenes never build one
     from scipy.spatial import cKDTree
 
-__all__ = ["BRUTE_FORCE_POINTS", "MovingPoints", "Obstacles"]
+__all__ = ["BRUTE_FORCE_POINTS", "MAX_POINTS", "MovingPoints", "Obstacles"]
+
+#: Up to this many obstacle points the static arc clearance is one compiled call over all of them; with more, a
+#: KD-tree picks the points near the arcs first (and the compiled DWA step, :mod:`iaco_dwa.dwa.fast`, declines).
+MAX_POINTS = 4096
 
 #: Up to this many points, :meth:`Obstacles.nearest_distance` searches them all rather than build a KD-tree
 #: (building one for ~400 points costs ~85 us, the search ~9 us; both give the same distance).
@@ -156,7 +160,7 @@ class Obstacles:
         if not len(self.points) or n == 0:
             return out
         s0, c0 = math.sin(state.yaw), math.cos(state.yaw)
-        if HAVE_NUMBA and len(self.points) <= 4096:
+        if HAVE_NUMBA and len(self.points) <= MAX_POINTS:
             # the broad phase and the distances in one compiled call (iaco_dwa._kernels.arc_clearance)
             curved, rad, cx, cy, ex, ey = geo
             arc_clearance(np.ascontiguousarray(self.points), float(state.x), float(state.y),
@@ -191,7 +195,7 @@ class Obstacles:
         ys = np.concatenate(([0.0], ey, tl * s0))
         m = limit + self.radius
         lo_x, hi_x, lo_y, hi_y = xs.min() - m, xs.max() + m, ys.min() - m, ys.max() + m
-        if len(self.points) > 4096:
+        if len(self.points) > MAX_POINTS:
             reach = math.hypot(max(-lo_x, hi_x), max(-lo_y, hi_y))
             tree = self.tree()
             assert tree is not None

@@ -242,7 +242,8 @@ class EpisodeLog:
 
     Attributes:
         file: The file being written.
-        messages_written: Messages written so far (all topics).
+        messages_written: Messages logged so far (all topics; each is in the file at the latest when the log
+            is closed, also when it closes as aborted).
 
     Raises:
         LogError: The file cannot be created or written (a full disk: one line, the earlier file kept), it is
