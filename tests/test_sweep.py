@@ -125,7 +125,9 @@ def test_ray_backend_gives_the_same_rows(tmp_path) -> None:
     ray = pytest.importorskip("ray", reason="Ray is not installed (pip install -e '.[test,ray]')")
     cfg = load_sweep(_config(tmp_path))
     run_sweep(cfg, tmp_path / "serial.sqlite", workers=1)
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    # address="local": a new local instance, as `sweep --ray local` starts one; without it ray.init joins any cluster
+    # running on this machine (test_ray_cluster's, in the other xdist worker) and refuses num_cpus
+    ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
         s = run_sweep(cfg, tmp_path / "ray.sqlite", workers=2, ray_address="local")
     finally:
