@@ -291,7 +291,7 @@ def _confirm_hash_py(
     tables: np.ndarray, head: int, k: int, rebuild: bool, ok: np.ndarray,
 ) -> int:  # fmt: skip
     """:meth:`sim.agents.confirm.HitConfirmation.filter` in one call, by hash sets: ``ok`` ``(N,)`` True where the
-    cell key of hit ``i`` (``floor(p / cell)``, ``i * row + j``, as :func:`iaco_dwa._kernels._confirm_count_py`)
+    cell key of hit ``i`` (``floor(p / cell)``, ``i * row + j``, as the numpy path computes it)
     lies in the blocks of at least ``k - 1`` of the past scans (``ring[s, :lens[s]]``, each indexed by
     ``tables[s]``); then this scan's blocks (each key plus ``around``, distinct) replace those of slot ``head``,
     the oldest (written to ``ring[head]`` and ``tables[head]``); returns how many. ``rebuild``: index every slot first

@@ -28,7 +28,6 @@ __all__ = [
     "arc_geometry",
     "arc_point_min",
     "arcs",
-    "confirm_count",
     "memory_keep",
     "moving_gap_mins",
     "normalise",
@@ -529,34 +528,6 @@ def _moving_gap_mins_py(
 
 
 moving_gap_mins = Kernel("moving_gap_mins", _jit(_moving_gap_mins_py))
-
-
-def _confirm_count_py(
-    pts: np.ndarray, cell: float, row: int, ring: np.ndarray, lens: np.ndarray, k: int, keys: np.ndarray,
-    ok: np.ndarray,
-) -> None:  # fmt: skip
-    """The count of :meth:`sim.agents.confirm.HitConfirmation.filter`: each hit's cell key (``floor(p /
-    cell)``, ``i * row + j``) into ``keys`` ``(N,)``, and ``ok`` ``(N,)`` True where that key lies among the
-    sorted keys ``ring[s, :lens[s]]`` of at least ``k - 1`` past scans ``s``. Integers only (the same keys and
-    answer as the numpy code)."""
-    for i in range(pts.shape[0]):
-        key = np.int64(math.floor(pts[i, 0] / cell)) * row + np.int64(math.floor(pts[i, 1] / cell))
-        keys[i] = key
-        seen = 1
-        for s in range(lens.shape[0]):
-            lo, hi = 0, lens[s]
-            while lo < hi:  # the first position whose key is not below this one
-                mid = (lo + hi) // 2
-                if ring[s, mid] < key:
-                    lo = mid + 1
-                else:
-                    hi = mid
-            if lo < lens[s] and ring[s, lo] == key:
-                seen += 1
-        ok[i] = seen >= k
-
-
-confirm_count = Kernel("confirm_count", _jit(_confirm_count_py))
 
 
 def _scan_hits_py(

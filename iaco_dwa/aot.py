@@ -119,12 +119,6 @@ KERNELS: dict[str, tuple[str, str, str, tuple[str, ...]]] = {
             "f8[:,:]",
         ),
     ),
-    "confirm_count": (
-        "iaco_dwa._kernels",
-        "_confirm_count_py",
-        "void",
-        ("f8[:,:]", "f8", "i8", "i8[:,:]", "i8[:]", "i8", "i8[:]", "b1[:]"),
-    ),
     "scan_hits": (
         "iaco_dwa._kernels",
         "_scan_hits_py",

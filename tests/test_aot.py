@@ -142,20 +142,6 @@ def test_compiled_arcs_equal_the_jit(compiled_kernels: Any) -> None:
         assert np.array_equal(a, b)
 
 
-def test_compiled_confirm_count_equals_the_jit(compiled_kernels: Any) -> None:
-    from iaco_dwa._kernels import confirm_count
-
-    rng = np.random.default_rng(9)
-    ring = np.sort(rng.integers(-50, 50, (4, 300)), axis=1)
-    lens = np.array([300, 0, 120, 299])
-    pts = rng.uniform(-5, 5, (200, 2))
-    out_a = (np.empty(200, dtype=np.int64), np.empty(200, dtype=bool))
-    out_b = (np.empty(200, dtype=np.int64), np.empty(200, dtype=bool))
-    compiled_kernels.confirm_count(pts, 0.1, 7, ring, lens, 2, *out_a)
-    confirm_count.jit()(pts, 0.1, 7, ring, lens, 2, *out_b)
-    assert all(np.array_equal(a, b) for a, b in zip(out_a, out_b, strict=True))
-
-
 def test_compiled_scan_hits_equal_the_jit(compiled_kernels: Any) -> None:
     from iaco_dwa._kernels import scan_hits
 

@@ -157,14 +157,7 @@ class _TwiceHeading(HeadingCritic):
 
 
 def test_other_parts_and_moving_obstacles_take_the_parts_path(monkeypatch: pytest.MonkeyPatch) -> None:
-    calls: list[int] = []
-    real = fast.plan_static
-
-    def spy(*a: Any) -> Any:
-        calls.append(1)
-        return real(*a)
-
-    monkeypatch.setattr("iaco_dwa.dwa.planner.plan_static", spy)
+    calls = _spy_plan_static(monkeypatch)
     obstacles = Obstacles.from_points([(1.0, 0.4), (1.2, -0.5)])
     args = (RobotState(0.0, 0.0, 0.0, 0.2, 0.0), (3.0, 0.0), obstacles, DWAWeights(0.2, 0.1, 0.1))
     custom = DWAParts(PAPER_DWA.generators, PAPER_DWA.checks, (_TwiceHeading(), *PAPER_DWA.critics[1:]),

@@ -36,7 +36,7 @@ from iaco_dwa.dwa.parts import (
     Rollouts,
     Verdict,
 )
-from iaco_dwa.dwa.trajectories import _STRAIGHT, _single_arc, dynamic_window, rollout
+from iaco_dwa.dwa.trajectories import _STRAIGHT, _single_arc, dynamic_window, rollout, sample_counts
 
 __all__ = ["MAX_POINTS", "plan_static"]
 
@@ -55,13 +55,6 @@ def _compiled() -> list[Callable[..., Any]]:
     return _fns
 
 
-def _count(lo: float, hi: float, res: float) -> tuple[int, int]:
-    """The samples of :func:`~iaco_dwa.dwa.trajectories._samples`: on the grid ``lo + res k``, and in all (one
-    more when the grid misses ``hi`` by more than 1e-9)."""
-    n = int(math.floor((hi - lo) / res + 1e-9)) + 1
-    return n, n + (1 if hi - (lo + res * (n - 1)) > 1e-9 else 0)
-
-
 def plan_static(
     params: DWAParams, parts: DWAParts, state: RobotState, goal_xy: object, obstacles: Obstacles,
     weights: DWAWeights, angular_correction: bool, keep_trajectories: bool, moving: MovingPoints | None,
@@ -76,8 +69,8 @@ def plan_static(
         return None
     window, score = _compiled()
     v_lo, v_hi, w_lo, w_hi = dynamic_window(state, p)
-    ngv, nv = _count(v_lo, v_hi, p.v_resolution)
-    ngw, nw = _count(w_lo, w_hi, p.w_resolution)
+    ngv, nv = sample_counts(v_lo, v_hi, p.v_resolution)
+    ngw, nw = sample_counts(w_lo, w_hi, p.w_resolution)
     n = nv * nw
     horizon = p.steps * p.dt
     x, y, yaw = float(state.x), float(state.y), float(state.yaw)

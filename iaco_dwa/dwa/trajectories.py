@@ -38,13 +38,18 @@ def dynamic_window(state: RobotState, params: DWAParams) -> tuple[float, float, 
     return v_lo, v_hi, w_lo, w_hi
 
 
+def sample_counts(lo: float, hi: float, res: float) -> tuple[int, int]:
+    """How many of :func:`_samples` lie on the grid ``lo + res k``, and how many in all (one more, ``hi``
+    itself, when the grid misses it by more than 1e-9)."""
+    n = int(math.floor((hi - lo) / res + 1e-9)) + 1
+    return n, n + (1 if hi - (lo + res * (n - 1)) > 1e-9 else 0)
+
+
 def _samples(lo: float, hi: float, res: float) -> np.ndarray:
     """``lo, lo + res, ...`` up to ``hi`` (and ``hi`` itself when the grid misses it by more than 1e-9)."""
-    n = int(math.floor((hi - lo) / res + 1e-9)) + 1
+    n, total = sample_counts(lo, hi, res)
     s = lo + res * np.arange(n)
-    if hi - s[-1] > 1e-9:
-        s = np.append(s, hi)
-    return s
+    return np.append(s, hi) if total > n else s
 
 
 def candidates(
