@@ -271,7 +271,7 @@ class Kernel:
     """One kernel of :data:`KERNELS`: the compiled one for the arguments it was built for, else ``fallback()``
     (numba's JIT of the same function, made at the first call that needs it)."""
 
-    __slots__ = ("_aot", "_checks", "_fallback", "_jit", "name")
+    __slots__ = ("_aot", "_checks", "_direct", "_fallback", "_jit", "name")
 
     def __init__(self, name: str, fallback: Callable[[], Callable[..., Any]]) -> None:
         self.name = name
@@ -279,6 +279,7 @@ class Kernel:
         self._checks = _checks(KERNELS[name][3])
         self._aot: Any = False  # False: not looked up yet
         self._jit: Any = None
+        self._direct: Any = None
 
     @property
     def compiled(self) -> Callable[..., Any] | None:
@@ -293,6 +294,13 @@ class Kernel:
         if self._jit is None:
             self._jit = self._fallback()
         return self._jit
+
+    def direct(self) -> Callable[..., Any]:
+        """The compiled function when built, else the fallback, without :meth:`__call__`'s per-call check of the
+        arguments: for callers that make every array with the built types themselves (found once)."""
+        if self._direct is None:
+            self._direct = self.compiled or self.jit()
+        return self._direct
 
     def fits(self, args: tuple[Any, ...]) -> bool:
         """Whether every array argument has the dtype, dimensions and C layout the compiled code reads."""

@@ -260,7 +260,7 @@ class FuzzyWeights:
         # path and its error (the kernel's int() of NaN is undefined: review s9 F3)
         if self._kernel_args and gd == gd and hd == hd and od == od:
             out = np.empty(5)
-            _fuzzy_fn()(float(gd), math.degrees(abs(hd)), float(od), *self._kernel_args, out)
+            _fuzzy_raw().direct()(float(gd), math.degrees(abs(hd)), float(od), *self._kernel_args, out)
             return out
         return self._raw_outputs_numpy(gd, hd, od)
 
@@ -309,19 +309,6 @@ class FuzzyWeights:
         )
 
 
-_fuzzy_fns: list[Any] = []
-
-
-def _fuzzy_fn() -> Any:
-    """:func:`iaco_dwa._dwa_kernels.fuzzy_raw`'s function: ahead-of-time compiled when built, else numba's JIT
-    (the arrays are :meth:`FuzzyWeights._compiled_args`'s, of the types it was built for: no per-call check)."""
-    if not _fuzzy_fns:
-        from iaco_dwa._dwa_kernels import fuzzy_raw
-
-        _fuzzy_fns.append(fuzzy_raw.compiled or fuzzy_raw.jit())
-    return _fuzzy_fns[0]
-
-
 def build_skfuzzy_controllers(fw: FuzzyWeights | None = None) -> dict[str, Any]:
     """The same rule base as ``skfuzzy.control`` systems (slow; for cross-checks and comparisons).
 
@@ -360,3 +347,11 @@ def build_skfuzzy_controllers(fw: FuzzyWeights | None = None) -> dict[str, Any]:
         "F2": system("gd", "od", {"beta2": fw.f2_beta2, "gamma2": fw.f2_gamma2}),
         "F3": system("hd", "od", {"c": fw.f3_c}),
     }
+
+
+def _fuzzy_raw() -> Any:
+    """:data:`iaco_dwa._dwa_kernels.fuzzy_raw` (imported at first use; its arrays are
+    :meth:`FuzzyWeights._compiled_args`'s, of the types it was built for)."""
+    from iaco_dwa._dwa_kernels import fuzzy_raw
+
+    return fuzzy_raw

@@ -259,7 +259,7 @@ def test_the_makefile_rebuilds_the_module_when_a_compiled_source_changes() -> No
 def test_compiled_dwa_step_equals_the_jit(compiled_kernels: Any, monkeypatch: pytest.MonkeyPatch) -> None:
     """The static DWA step's two kernels (iaco_dwa._dwa_kernels), on the arguments real steps pass them."""
     from iaco_dwa._dwa_kernels import dwa_score, dwa_window
-    from iaco_dwa.dwa import DWAParams, DWAPlanner, DWAWeights, Obstacles, RobotState, fast
+    from iaco_dwa.dwa import DWAParams, DWAPlanner, DWAWeights, Obstacles, RobotState
 
     seen: list[tuple[int, tuple[Any, ...]]] = []
 
@@ -270,7 +270,15 @@ def test_compiled_dwa_step_equals_the_jit(compiled_kernels: Any, monkeypatch: py
 
         return call
 
-    monkeypatch.setattr(fast, "_fns", [recorder(0, dwa_window.jit()), recorder(1, dwa_score.jit())])
+    from iaco_dwa.aot import Kernel
+
+    real_direct = Kernel.direct
+    which = {"dwa_window": 0, "dwa_score": 1}
+
+    def direct(self: Kernel) -> Any:  # the step's two kernels record their arguments (and run as the JIT)
+        return recorder(which[self.name], self.jit()) if self.name in which else real_direct(self)
+
+    monkeypatch.setattr(Kernel, "direct", direct)
     rng = np.random.default_rng(12)
     planner = DWAPlanner(DWAParams(v_min=-0.1))
     for _ in range(40):

@@ -17,8 +17,6 @@ of the same numbers.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 
@@ -43,18 +41,6 @@ __all__ = ["MAX_POINTS", "plan_static"]
 _N_ROWS = len(ROWS)
 
 
-_fns: list[Callable[..., Any]] = []
-
-
-def _compiled() -> list[Callable[..., Any]]:
-    """The two kernels' functions: the ahead-of-time compiled ones when built, else numba's JIT (every array
-    :func:`plan_static` passes is made here with the types they were built for, so the per-call type check of
-    :class:`~iaco_dwa.aot.Kernel` is not needed)."""
-    if not _fns:
-        _fns.extend(k.compiled or k.jit() for k in (dwa_window, dwa_score))
-    return _fns
-
-
 def plan_static(
     params: DWAParams, parts: DWAParts, state: RobotState, goal_xy: object, obstacles: Obstacles,
     weights: DWAWeights, angular_correction: bool, keep_trajectories: bool, moving: MovingPoints | None,
@@ -67,7 +53,7 @@ def plan_static(
     pts = obstacles.points
     if len(pts) > MAX_POINTS:
         return None
-    window, score = _compiled()
+    window, score = dwa_window.direct(), dwa_score.direct()  # the arrays below are made with the built types
     v_lo, v_hi, w_lo, w_hi = dynamic_window(state, p)
     ngv, nv = sample_counts(v_lo, v_hi, p.v_resolution)
     ngw, nw = sample_counts(w_lo, w_hi, p.w_resolution)
