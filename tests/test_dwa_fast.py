@@ -257,3 +257,31 @@ def test_the_compiled_nearest_distance_is_numpys(monkeypatch: pytest.MonkeyPatch
         want = obs.nearest_distance(x, y)
         monkeypatch.setattr(obstacles_mod, "HAVE_NUMBA", True)
         assert type(got) is type(want) and (got == want or (got != got and want != want)), (x, y, got, want)
+
+
+class _Inflated(Obstacles):
+    """A user's obstacles that measure distance their own way: every surface 0.3 m nearer than the geometry."""
+
+    def distance(self, xy: np.ndarray, upper_bound: float = math.inf) -> np.ndarray:
+        return super().distance(xy, upper_bound + 0.3) - 0.3
+
+    def _arc_distance(self, *a: Any, **k: Any) -> np.ndarray:  # what StaticClearance asks
+        return super()._arc_distance(*a, **k) - 0.3
+
+
+def test_an_obstacles_subclass_runs_the_parts_with_its_own_distance(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The compiled step measures the clearance itself; obstacles of a subclass (review s9: their distance
+    methods were bypassed) take the parts pipeline, which asks them."""
+    calls = _spy_plan_static(monkeypatch)
+    pts = [(1.5, 0.8), (1.8, -0.9), (2.5, 0.1)]
+    args = (RobotState(0.0, 0.0, 0.0, 0.2, 0.0), (3.0, 0.0))
+    weights = DWAWeights(0.2, 0.1, 0.1)
+    planner = DWAPlanner()
+    assert planner.compiled
+    mine = planner.plan(*args, _Inflated.from_points(pts), weights)
+    assert not calls
+    assert_same_decision(mine, DWAPlanner(compiled=False).plan(*args, _Inflated.from_points(pts), weights))
+    plain = planner.plan(*args, Obstacles.from_points(pts), weights)
+    assert calls == [1]
+    nearer = mine.clearance < plain.clearance  # the subclass's distance was the one asked
+    assert (mine.clearance <= plain.clearance).all() and nearer.any()

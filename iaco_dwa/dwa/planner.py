@@ -111,7 +111,8 @@ class DWAPlanner:
             (:func:`~iaco_dwa.dwa.fast.plan_static`: the same decision, to the bit) when numba is there and
             ``$IACO_DWA_COMPILED_DWA`` is not ``0``; False always runs the parts one by one. :attr:`parts` may
             be replaced after construction: the compiled step is then taken only if the new parts are the
-            paper's too.
+            paper's too. Obstacles of a subclass of :class:`Obstacles` (which may measure distance its own way)
+            always run the parts.
     """
 
     def __init__(
@@ -185,7 +186,8 @@ class DWAPlanner:
         Returns:
             The decision with its full breakdown. Deterministic: same inputs, same decision.
         """
-        if self._compiled and (moving is None or not len(moving)):
+        # the compiled step measures the clearance itself: an Obstacles subclass (a user's own distance) runs the parts
+        if self._compiled and type(obstacles) is Obstacles and (moving is None or not len(moving)):
             decision = plan_static(self.params, self.parts, state, goal_xy, obstacles, weights,
                                    angular_correction, keep_trajectories, moving, v_cap)  # fmt: skip
             if decision is not None:
