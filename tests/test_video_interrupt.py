@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import signal
 from pathlib import Path
 
@@ -27,7 +26,11 @@ def test_ctrl_c_while_the_video_starts_leaves_no_partial_file(
 
     def init_then_interrupt(self: object, *args: object, **kwargs: object) -> None:
         real_init(self, *args, **kwargs)  # type: ignore[arg-type]
-        os.kill(os.getpid(), signal.SIGINT)
+        # raise_signal, not os.kill: a process-directed signal may be taken by any of the process's threads (GL,
+        # numba), and its Python handler then runs whenever the main thread next checks, under load possibly
+        # inside a callback from C that swallows the KeyboardInterrupt ("DID NOT RAISE", seen once in a full
+        # suite). raise_signal delivers it to this thread at this point, which is the case the test is about.
+        signal.raise_signal(signal.SIGINT)
 
     monkeypatch.setattr(sim.render.VideoRecorder, "__init__", init_then_interrupt)
     (tmp_path / "v.mp4").write_bytes(b"a good video")
