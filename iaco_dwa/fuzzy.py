@@ -12,7 +12,10 @@ Figure 5 (membership functions and rule tables) is not in the text. The membersh
 3x3 rule tables below are derived from the three phases of section 3.2.1; ``docs/fuzzy_rules.md`` gives them
 as tables with the reasoning. Inference is Mamdani: AND = min, implication = min (clipping), aggregation = max,
 centroid defuzzification over a sampled output universe: exactly what ``skfuzzy.control`` does. The membership
-functions are built with scikit-fuzzy (``trimf``/``trapmf``) on sampled universes; the rule base is evaluated
+functions are scikit-fuzzy's ``trimf``/``trapmf`` on sampled universes, by :func:`trimf` and :func:`trapmf`: the
+same arithmetic in the same order (tested equal to the bit against scikit-fuzzy's), so that running the planner
+does not import scikit-fuzzy, whose package import loads scipy's linalg and spatial modules (~0.3 s of every
+``iaco-dwa run``; issue 17: no import the command does not need). The rule base is evaluated
 without ``skfuzzy.control`` (the fast path, :meth:`FuzzyWeights.evaluate`: rule strengths as Python floats,
 clipping, aggregation and the centroid as three numpy operations on all five outputs at once), and
 :func:`build_skfuzzy_controllers` builds the same rule base with ``skfuzzy.control`` for the cross-check tests. Every breakpoint lies on its universe's
@@ -26,7 +29,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import skfuzzy as fuzz
 
 from iaco_dwa._kernels import HAVE_NUMBA
 from iaco_dwa.errors import ParameterError
@@ -115,12 +117,45 @@ class MembershipSet:
         return np.linspace(0.0, top, n)
 
     def curves(self, name: str) -> np.ndarray:
-        """``(3, U)`` sampled S, M, L memberships of ``name`` (built with skfuzzy's trimf/trapmf)."""
+        """``(3, U)`` sampled S, M, L memberships of ``name`` (skfuzzy's trimf/trapmf: :func:`trimf`)."""
         u = self.universe(name)
         rows = []
         for t in getattr(self, f"{name}_terms"):
-            rows.append(fuzz.trimf(u, list(t)) if len(t) == 3 else fuzz.trapmf(u, list(t)))
+            rows.append(trimf(u, list(t)) if len(t) == 3 else trapmf(u, list(t)))
         return np.vstack(rows).astype(float)
+
+
+def trimf(x: np.ndarray, abc: Any) -> np.ndarray:
+    """``skfuzzy.trimf``: the triangle ``abc`` (a <= b <= c) sampled at ``x``, computed as scikit-fuzzy computes it
+    (same operations, same order, so the same bits; ``tests/test_rules_fuzzy.py`` checks it against skfuzzy)."""
+    a, b, c = np.r_[abc]
+    if not (a <= b <= c):
+        raise ParameterError(f"trimf: {abc!r} needs a <= b <= c")
+    y = np.zeros(len(x))
+    if a != b:
+        idx = np.nonzero(np.logical_and(a < x, x < b))[0]
+        y[idx] = (x[idx] - a) / float(b - a)
+    if b != c:
+        idx = np.nonzero(np.logical_and(b < x, x < c))[0]
+        y[idx] = (c - x[idx]) / float(c - b)
+    y[np.nonzero(x == b)] = 1
+    return y
+
+
+def trapmf(x: np.ndarray, abcd: Any) -> np.ndarray:
+    """``skfuzzy.trapmf``: the trapezoid ``abcd`` (a <= b <= c <= d) sampled at ``x``, as scikit-fuzzy computes it
+    (two :func:`trimf` shoulders on a plateau of ones)."""
+    a, b, c, d = np.r_[abcd]
+    if not (a <= b <= c <= d):
+        raise ParameterError(f"trapmf: {abcd!r} needs a <= b <= c <= d")
+    y = np.ones(len(x))
+    idx = np.nonzero(x <= b)[0]
+    y[idx] = trimf(x[idx], np.r_[a, b, b])
+    idx = np.nonzero(x >= c)[0]
+    y[idx] = trimf(x[idx], np.r_[c, c, d])
+    y[np.nonzero(x < a)[0]] = 0.0
+    y[np.nonzero(x > d)[0]] = 0.0
+    return y
 
 
 def default_memberships() -> MembershipSet:

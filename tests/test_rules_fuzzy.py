@@ -10,7 +10,10 @@ from __future__ import annotations
 
 import itertools
 import math
+import os
 import re
+import subprocess
+import sys
 import warnings
 from pathlib import Path
 
@@ -196,3 +199,42 @@ def test_membership_tolerances_accept_rounding() -> None:
     # a breakpoint within 1e-12 of the universe's top, and one exactly 1e-9 off the grid, are still accepted
     MembershipSet(od_terms=((0, 0, 0.25, 0.75), (0.25, 0.75, 1.5), (0.75, 1.5, 3, 3 + 1e-12)))
     MembershipSet(hd_terms=((0, 1e-9, 15, 45), (15, 45, 90), (45, 90, 180, 180)))
+
+
+def test_trimf_and_trapmf_are_skfuzzys_to_the_bit() -> None:
+    """The planner's own trimf/trapmf (so that running it does not import scikit-fuzzy) against skfuzzy's."""
+    import skfuzzy as fuzz
+
+    from iaco_dwa.fuzzy import trapmf, trimf
+
+    ms = MembershipSet()
+    for name in ("gd", "hd", "od", "out"):
+        u = ms.universe(name)
+        for t in getattr(ms, f"{name}_terms"):
+            want = fuzz.trimf(u, list(t)) if len(t) == 3 else fuzz.trapmf(u, list(t))
+            got = trimf(u, list(t)) if len(t) == 3 else trapmf(u, list(t))
+            assert got.dtype == want.dtype and got.tobytes() == want.tobytes(), (name, t)
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        u = np.linspace(0.0, float(rng.uniform(0.5, 20.0)), int(rng.integers(2, 400)))
+        pick = rng.choice(u, 4) if rng.random() < 0.5 else rng.uniform(-1.0, u[-1] + 1.0, 4)
+        t = np.sort(pick)
+        assert trimf(u, t[:3]).tobytes() == fuzz.trimf(u, t[:3]).tobytes()
+        assert trapmf(u, t).tobytes() == fuzz.trapmf(u, t).tobytes()
+    with pytest.raises(ParameterError, match="needs a <= b <= c"):
+        trimf(u, [1.0, 0.5, 2.0])
+
+
+def test_running_an_episode_does_not_import_skfuzzy() -> None:
+    """scikit-fuzzy is the reference the tests check against, not a module the planner loads, nor the scipy
+    spatial module it pulls in (issue 17; numba itself imports ``scipy`` and, when it compiles or loads a kernel,
+    ``scipy.linalg``)."""
+    code = (
+        "import sys; from sim.episode import run_episode; from sim.scenarios import get_scenario; "
+        "r = run_episode(get_scenario('carton_room')); assert r.reached, r; "
+        "print(sorted(m for m in sys.modules if m.startswith(('skfuzzy', 'scipy.spatial'))))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                         env={**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")})  # fmt: skip
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() == "[]"
