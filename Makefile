@@ -23,7 +23,7 @@ $(STAMP): pyproject.toml constraints.txt Makefile | $(BIN)/python
 
 # The numba kernels compiled ahead of time (iaco_dwa/aot.py): no command pays numba's import and first call.
 # Without them (no C compiler) every command still runs, on numba's JIT, with the same results.
-$(KERNELS): $(STAMP) iaco_dwa/aot.py iaco_dwa/_kernels.py iaco_dwa/_map_kernels.py iaco_dwa/_clear_kernels.py iaco_dwa/_dwa_kernels.py iaco_dwa/colony/walk.py
+$(KERNELS): $(STAMP) iaco_dwa/aot.py iaco_dwa/_kernels.py iaco_dwa/_map_kernels.py iaco_dwa/_clear_kernels.py iaco_dwa/_dwa_kernels.py iaco_dwa/_sight_kernels.py iaco_dwa/colony/walk.py
 	@if $(BIN)/python -m iaco_dwa.aot; then touch $(KERNELS); \
 	else echo "warning: could not compile the kernels ahead of time (numba's JIT compiles them instead)"; fi
 

@@ -36,6 +36,7 @@ SOURCES = (
     "_map_kernels.py",
     "_clear_kernels.py",
     "_dwa_kernels.py",
+    "_sight_kernels.py",
     "colony/walk.py",
 )
 
@@ -208,6 +209,33 @@ KERNELS: dict[str, tuple[str, str, str, tuple[str, ...]]] = {
         "i8",
         ("f8[:,:]", "f8", "f8", "f8[:,:]", "f8", "f8", "f8", "b1[:]"),
     ),
+    "sight": (
+        "iaco_dwa._sight_kernels",
+        "_sight_py",
+        "b1",
+        (*("f8",) * 5, "f8[:]", "b1[:,:]", "f8[:,:]", "f8[:,:]"),
+    ),
+    "look_ahead": (
+        "iaco_dwa._sight_kernels",
+        "_look_ahead_py",
+        "void",
+        (
+            "f8",
+            "f8",
+            "f8[:,:]",
+            "f8[:]",
+            "f8",
+            "f8",
+            "b1",
+            "b1",
+            *("f8",) * 3,
+            "f8[:]",
+            "b1[:,:]",
+            "f8[:,:]",
+            "f8[:,:]",
+            "f8[:]",
+        ),
+    ),
 }
 
 _DTYPES = {
@@ -349,12 +377,13 @@ def build(out_dir: Path | None = None, verbose: bool = False) -> Path:
         warnings.simplefilter("ignore")  # numba.pycc is "pending deprecation" in numba 0.57-0.68
         from numba.pycc import CC
 
-    from iaco_dwa import _dwa_kernels, _kernels
+    from iaco_dwa import _dwa_kernels, _kernels, _sight_kernels
     from iaco_dwa.colony import walk
 
     walk.inline_helpers()
     _kernels.jit_helpers()
     _dwa_kernels.jit_helpers()
+    _sight_kernels.jit_helpers()
     out_dir = HERE if out_dir is None else Path(out_dir)
     key = source_key()
     with tempfile.TemporaryDirectory(dir=out_dir, prefix=".aot-build-") as tmp:

@@ -21,14 +21,24 @@ import bisect
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from iaco_dwa.dots import vdot
 from iaco_dwa.errors import ParameterError
 from iaco_dwa.limits import WHY_DISTANCE, check_limits, limited
+from iaco_dwa.sight import Sight
 
 __all__ = ["SubgoalParams", "SubgoalTracker", "SubgoalUpdate"]
+
+
+def _look_ahead() -> Callable[..., Any]:
+    """The compiled look-ahead (:func:`iaco_dwa._sight_kernels.look_ahead`), without the per-call check: every
+    array :meth:`SubgoalTracker._target_compiled` passes is made there or by :class:`~iaco_dwa.sight.Sight`."""
+    from iaco_dwa._sight_kernels import look_ahead
+
+    return look_ahead.direct()
 
 
 @dataclass(frozen=True)
@@ -105,6 +115,13 @@ class SubgoalTracker:
         self.index = 0
         self._tail: tuple[int, np.ndarray | None, float] = (-1, None, 0.0)  # (index, of subgoals, length)
         self._legs: tuple[int, np.ndarray | None, list[tuple[float, float]], list[float]] = (-1, None, [], [])
+        # _target_compiled's (index, of subgoals, the sub-goals from index (M, 2), their segments' lengths (M - 1,))
+        self._leg_arrays: tuple[int, np.ndarray | None, np.ndarray, np.ndarray] = (
+            -1,
+            None,
+            wp[:0],
+            wp[:0, 0],
+        )
 
     @property
     def goal(self) -> tuple[float, float]:
@@ -130,6 +147,8 @@ class SubgoalTracker:
         p = np.asarray(xy, dtype=float)
         if self.params.lookahead <= 0:
             return self.current
+        if isinstance(can_see, Sight) and can_see.kernel is not None:
+            return self._target_compiled(p, can_see, step)
         pts, seg, cum = self._polyline(p)
         s = min(self.params.lookahead, cum[-1])
         first = cum[1]  # arc length at the current sub-goal
@@ -159,6 +178,25 @@ class SubgoalTracker:
             return self._back_on_leg(p, can_see, step)
         q = point(s) if s > first else self.subgoals[self.index]
         return (float(q[0]), float(q[1]))
+
+    def _target_compiled(self, p: np.ndarray, sight: Sight, step: float) -> tuple[float, float]:
+        """:meth:`target` with ``can_see`` a compiled :class:`~iaco_dwa.sight.Sight`: the same point, by one
+        compiled call (:func:`iaco_dwa._sight_kernels.look_ahead`) instead of a Python bisection around 3-6."""
+        index, of, tail, tail_seg = self._leg_arrays
+        if index != self.index or of is not self.subgoals:
+            rest = self.subgoals[self.index :]
+            tail = np.ascontiguousarray(rest, dtype=np.float64)
+            # the same lengths as _polyline's (np.hypot of the differences)
+            tail_seg = np.ascontiguousarray(np.hypot(*np.diff(tail, axis=0).T), dtype=np.float64)
+            self._leg_arrays = (self.index, self.subgoals, tail, tail_seg)
+        wp = self._route
+        leg = wp.shape[0] >= 2
+        a = wp[self.index] if leg else tail[0]  # _back_on_leg's leg start
+        out = np.empty(2)
+        _look_ahead()(float(p[0]), float(p[1]), tail, tail_seg, float(self.params.lookahead), float(step),
+                      bool(self.params.reacquire), leg, float(a[0]), float(a[1]), sight.margin, *sight.args,
+                      out)  # fmt: skip
+        return (float(out[0]), float(out[1]))
 
     def _polyline(self, p: np.ndarray) -> tuple[list[tuple[float, float]], list[float], list[float]]:
         """The look-ahead's polyline robot -> sub-goals -> goal: its points, its segments' lengths and the arc

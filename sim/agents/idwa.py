@@ -11,6 +11,7 @@ from iaco_dwa.dwa import IDWA, DWADecision, DWAWeights, IDWAStep, MovingPoints, 
 from iaco_dwa.grid import GridMap
 from iaco_dwa.hybrid import SubgoalTracker, SubgoalUpdate
 from iaco_dwa.plan import PlanResult
+from iaco_dwa.sight import Sight
 from sim.agents.behaviours import (
     Behaviour,
     Command,
@@ -67,13 +68,14 @@ class IdwaAgent:
         self._truth = truth
         self._goal = (float(goal[0]), float(goal[1]))
         self._perception = Perception(cfg, grid)
+        self._sight_of: Sight | None = None  # made by _sight
         self._idwa = self._local_planner()
         self.plan = None if algo is None else plan_global(algo, grid, start[:2], goal, cfg, rng)
         planned = self.plan is not None and self.plan.success  # else the route is the straight line
         sub = replace(cfg.subgoal, goal_tolerance=goal_tolerance, reacquire=cfg.subgoal.reacquire and planned)
         self._route = Route(grid, self.plan, SubgoalTracker(route_waypoints(self.plan, start, goal), sub))
         self._follow = FollowSubgoals(self._idwa)
-        free = lambda p, q: grid.line_of_sight(p, q, clearance=cfg.robot_radius)  # noqa: E731
+        free = Sight(grid, cfg.robot_radius)  # grid.line_of_sight(p, q, clearance=robot_radius), compiled
         self._passing = KeepSide(cfg.passing_config, free, goal=self._goal)
         self._narrow = HoldBeforeNarrow(cfg.narrow_config, free)
         self._occlusion = OcclusionSlowdown.from_config(cfg)
@@ -92,19 +94,31 @@ class IdwaAgent:
     def _can_see(self, p: np.ndarray, g: np.ndarray) -> bool:
         return self._route.grid.line_of_sight(p, g, clearance=self.cfg.robot_radius + self.cfg.aim_margin)
 
+    def _sight(self) -> Sight:
+        """:meth:`_can_see` of the current route's grid as a compiled :class:`~iaco_dwa.sight.Sight` (the same
+        answers; made again when a re-plan brings another grid)."""
+        grid = self._route.grid
+        sight = self._sight_of
+        if sight is None or sight.grid is not grid:
+            sight = Sight(grid, self.cfg.robot_radius + self.cfg.aim_margin)
+            self._sight_of = sight
+        return sight
+
     def act(self, obs: Observation) -> Action:
         x, y, yaw = obs.pose
-        upd = self._route.tracker.update((x, y), can_see=self._can_see)
+        see = self._sight()
+        upd = self._route.tracker.update((x, y), can_see=see)
         percept = None
         if self._truth is None:
             percept = self._perception.perceive(obs.t, obs.scan_points, (x, y), upd.subgoal)
         new = None if percept is None else self._replan.update(obs.t, (x, y), self._route, percept)
         if new is not None:
             self._route, self.plan = new, new.plan
-            upd = replace(new.tracker.update((x, y), can_see=self._can_see), switched=True)
+            see = self._sight()
+            upd = replace(new.tracker.update((x, y), can_see=see), switched=True)
         tracker = self._route.tracker
         state = RobotState(x, y, yaw, obs.velocity[0], obs.velocity[1])
-        aim = tracker.target((x, y), can_see=self._can_see)
+        aim = tracker.target((x, y), can_see=see)
         if percept is not None:
             aim = self._passing.aim(obs.t, state, aim, percept.moving)
         v_cap = math.inf if percept is None else self._occlusion.cap(obs, percept.mover_hits, percept.moving)
