@@ -18,13 +18,17 @@ window's edge might not be, and then the loop answers "undecided" (``-1``) and t
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
-from iaco_dwa._kernels import _jit
-from iaco_dwa.aot import Kernel
+from iaco_dwa._kernels import HAVE_NUMBA, _jit
+from iaco_dwa._kernels import _memory_keep_py as _keep
+from iaco_dwa._map_kernels import _on_map_py as _mapped
+from iaco_dwa.aot import Kernel, njit_globals
 
-__all__ = ["EPS", "seen_through"]
+__all__ = ["EPS", "memory_step", "seen_through"]
 
 #: The bearing window's margin [rad]: numpy's and the C library's ``arctan2``/``arcsin`` differ by a few ulps
 #: (~1e-15 rad at pi); 1e-9 rad is a millionfold margin and, at 4 m, a band of 4 nm beside the window's edge.
@@ -117,3 +121,73 @@ def _seen_through_py(
 
 
 seen_through = Kernel("seen_through", _jit(_seen_through_py))
+
+
+_passed = _seen_through_py  # the helper's name in memory_step (the kernel's own function stays a plain one)
+
+
+def _memory_step_py(old: np.ndarray, old_t: np.ndarray, ox: float, oy: float, hits: np.ndarray, lateral: float,
+                    beyond: float, eps: float, gox: float, goy: float, res: float, height: int,
+                    mapped: np.ndarray, new: np.ndarray, t: float, since: float, blind: float,
+                    keep_range: float, voxel: float, out: np.ndarray, out_t: np.ndarray) -> int:  # fmt: skip
+    """The obstacle memory's tick in one call: :meth:`sim.agents.memory.ObstacleMemory.clear` of the points
+    ``old`` (times ``old_t``) by the rays from ``(ox, oy)`` to ``hits`` (``lateral``, ``beyond``; the passed
+    points on the map, :func:`iaco_dwa._map_kernels.on_map` of ``mapped``, never cleared), then
+    :meth:`~sim.agents.memory.ObstacleMemory.update` with the confirmed hits ``new`` at ``t`` (robot at
+    ``(ox, oy)``; ``since``, ``blind``, ``keep_range``, ``voxel``): the remembered points into ``out``, ``out_t``
+    (``len(new) + len(old)`` long); returns their number, or ``-1`` when the clearing is undecided
+    (:func:`_seen_through_py`) and nothing was written. The same helpers as the separate calls, in their order."""
+    k = old.shape[0]
+    kept = old
+    kept_t = old_t
+    if k:
+        gone = np.empty(k, dtype=np.bool_)
+        n = _passed(old, ox, oy, hits, lateral, beyond, eps, gone)
+        if n < 0:
+            return -1
+        if n:
+            idx = np.flatnonzero(gone)
+            sub = np.empty((idx.shape[0], 2))
+            for j in range(idx.shape[0]):
+                sub[j, 0] = old[idx[j], 0]
+                sub[j, 1] = old[idx[j], 1]
+            fixed = np.empty(idx.shape[0], dtype=np.bool_)
+            _mapped(sub, gox, goy, res, height, mapped, fixed)
+            m = 0
+            for j in range(idx.shape[0]):
+                if fixed[j]:
+                    gone[idx[j]] = False
+                else:
+                    m += 1
+            if m:
+                kept = np.empty((k - m, 2))
+                kept_t = np.empty(k - m)
+                c = 0
+                for i in range(k):
+                    if not gone[i]:
+                        kept[c, 0] = old[i, 0]
+                        kept[c, 1] = old[i, 1]
+                        kept_t[c] = old_t[i]
+                        c += 1
+    return _keep(new, kept, kept_t, t, ox, oy, since, blind, keep_range, voxel, out, out_t)
+
+
+#: The plain loops :func:`_memory_step_py` calls, made numba functions by :func:`jit_helpers`.
+_HELPERS = ("_passed", "_mapped", "_keep")
+
+
+def jit_helpers() -> None:
+    """Make :data:`_HELPERS` numba functions, once (before :func:`_memory_step_py` is compiled)."""
+    if HAVE_NUMBA:
+        njit_globals(globals(), _HELPERS)
+
+
+def _with_helpers(fn: Callable[..., Any]) -> Callable[[], Callable[..., Any]]:
+    def make() -> Callable[..., Any]:
+        jit_helpers()
+        return _jit(fn)()
+
+    return make
+
+
+memory_step = Kernel("memory_step", _with_helpers(_memory_step_py))

@@ -209,6 +209,24 @@ KERNELS: dict[str, tuple[str, str, str, tuple[str, ...]]] = {
         "i8",
         ("f8[:,:]", "f8", "f8", "f8[:,:]", "f8", "f8", "f8", "b1[:]"),
     ),
+    "memory_step": (
+        "iaco_dwa._clear_kernels",
+        "_memory_step_py",
+        "i8",
+        (
+            "f8[:,:]",
+            "f8[:]",
+            *("f8",) * 2,
+            "f8[:,:]",
+            *("f8",) * 6,
+            "i8",
+            "b1[:,:]",
+            "f8[:,:]",
+            *("f8",) * 5,
+            "f8[:,:]",
+            "f8[:]",
+        ),
+    ),
     "sight": (
         "iaco_dwa._sight_kernels",
         "_sight_py",
@@ -377,13 +395,14 @@ def build(out_dir: Path | None = None, verbose: bool = False) -> Path:
         warnings.simplefilter("ignore")  # numba.pycc is "pending deprecation" in numba 0.57-0.68
         from numba.pycc import CC
 
-    from iaco_dwa import _dwa_kernels, _kernels, _sight_kernels
+    from iaco_dwa import _clear_kernels, _dwa_kernels, _kernels, _sight_kernels
     from iaco_dwa.colony import walk
 
     walk.inline_helpers()
     _kernels.jit_helpers()
     _dwa_kernels.jit_helpers()
     _sight_kernels.jit_helpers()
+    _clear_kernels.jit_helpers()
     out_dir = HERE if out_dir is None else Path(out_dir)
     key = source_key()
     with tempfile.TemporaryDirectory(dir=out_dir, prefix=".aot-build-") as tmp:

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
+from iaco_dwa._clear_kernels import EPS
 from iaco_dwa._kernels import HAVE_NUMBA, memory_keep
 from sim.agents.clearing import passed
 
@@ -57,6 +59,39 @@ class ObstacleMemory:
         self._pts, self._t = out[:k], out_t[:k]
         return self._pts
 
+    def clear_update(
+        self,
+        t: float,
+        origin: tuple[float, float],
+        hits: np.ndarray,
+        points: np.ndarray,
+        fixed: Callable[[np.ndarray], np.ndarray],
+        mapped: tuple[float, float, float, int, np.ndarray],
+    ) -> np.ndarray:
+        """:meth:`clear` by the scan's ``hits`` from ``origin`` with ``fixed``, then :meth:`update` with ``points``
+        at ``t`` from ``origin``: the same remembered points, by one compiled call
+        (:func:`iaco_dwa._clear_kernels.memory_step`) with numba. ``fixed`` must be
+        :func:`sim.agents.perception.on_map` of ``mapped``: ``(grid origin x, y, resolution, height, the marked
+        cells (H, W) bool, C order)``, which the compiled call tests itself."""
+        if not HAVE_NUMBA:
+            self.clear(origin, hits, fixed)
+            return self.update(t, points, origin)
+        ox, oy = float(origin[0]), float(origin[1])
+        new = np.ascontiguousarray(np.asarray(points, dtype=float).reshape(-1, 2))
+        h = np.ascontiguousarray(np.asarray(hits, dtype=float).reshape(-1, 2))
+        n = len(new) + len(self._pts)
+        out, out_t = np.empty((n, 2)), np.empty(n)
+        gox, goy, res, height, cells = mapped
+        t = float(t)
+        k = _memory_step()(self._pts, self._t, ox, oy, h, 0.5 * self.voxel, float(self.voxel), EPS, gox, goy,
+                           res, height, cells, new, t, t - self.keep_s, float(self.blind),
+                           float(self.keep_range), float(self.voxel), out, out_t)  # fmt: skip
+        if k < 0:  # a ray on the edge of its window: numpy's bearings decide (clearing.passed), as before
+            self.clear(origin, hits, fixed)
+            return self.update(t, points, origin)
+        self._pts, self._t = out[:k], out_t[:k]
+        return self._pts
+
     def clear(
         self,
         origin: tuple[float, float],
@@ -79,6 +114,14 @@ class ObstacleMemory:
                 return
         keep = ~gone
         self._pts, self._t = self._pts[keep], self._t[keep]
+
+
+def _memory_step() -> Callable[..., Any]:
+    """The compiled tick of the memory (found once; no per-call check: :meth:`ObstacleMemory.clear_update` makes
+    every array it passes, and the memory's own arrays are made by the kernels or by boolean indexing)."""
+    from iaco_dwa._clear_kernels import memory_step
+
+    return memory_step.direct()
 
 
 def _first_per_key(keys: np.ndarray) -> np.ndarray:

@@ -74,6 +74,9 @@ class Perception:
         self._clear = cfg.memory_clear
         if self._predictor is not None or self._clear:  # the tracker's and the clearing's "on the map"
             self._mapped = mapped_occupancy(grid, self.config.map_margin)
+            # on_map's arguments as its compiled loop reads them (made once; _on_map and the memory's tick)
+            self._map_args = (float(grid.origin[0]), float(grid.origin[1]), float(grid.resolution), int(grid.height),
+                              np.ascontiguousarray(self._mapped, dtype=bool))  # fmt: skip
         self._confirm = (
             None if cfg.confirm_k <= 1 else HitConfirmation(cfg.confirm_k, cfg.confirm_n, cfg.confirm_cell)
         )
@@ -84,10 +87,7 @@ class Perception:
         """The percept of the scan ``scan_points`` ``(N, 2)`` taken at ``t`` [s] from ``xy`` (world [m])."""
         if self._predictor is not None and self.config.mode == "velocity":
             return self._moving_percept(t, scan_points, xy, subgoal)
-        if self._clear:
-            self._memory.clear(xy, scan_points, self._on_map)
-        now = self._confirmed(scan_points)
-        remembered = self._memory.update(t, now, xy)
+        now, remembered = self._remember(t, xy, scan_points, scan_points)
         seen = remembered
         if self._predictor is not None:
             keep_out = self._robot_radius + 0.05
@@ -110,10 +110,8 @@ class Perception:
         hits, vel, is_moving = self._predictor.moving_points(t, pts[off], occl)
         keep = np.ones(len(pts), dtype=bool)
         keep[np.flatnonzero(off)[is_moving]] = False
-        if self._clear:  # every return, a mover's too, shows the free space in front of it
-            self._memory.clear((x, y), pts, self._on_map)
-        now = self._confirmed(pts[keep])
-        remembered = self._memory.update(t, now, (x, y))
+        # every return, a mover's too, shows the free space in front of it (the clearing)
+        now, remembered = self._remember(t, (x, y), pts, pts[keep])
         still = pts[off][self._predictor.standing] if self.config.standing_berth > 0 else np.zeros((0, 2))
         if not len(hits) and not len(still):  # nothing moves and nobody stands off the map
             none = np.zeros(0, dtype=bool)
@@ -154,6 +152,17 @@ class Perception:
                             np.concatenate([stop, stop[wall], np.full(n2, math.inf)]), turn_back, berth,
                             np.concatenate([not_head_on, not_head_on[wall], np.ones(n2, dtype=bool)]))  # fmt: skip
 
+    def _remember(
+        self, t: float, xy: tuple[float, float], hits: np.ndarray, kept: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The memory's tick: cleared by the scan's ``hits`` (``agent.memory_clear``), then the confirmed hits of
+        ``kept`` added; returns ``(confirmed, remembered)``. Clearing and adding by one compiled call
+        (:meth:`ObstacleMemory.clear_update`; the confirmation, which reads nothing of the memory, first)."""
+        now = self._confirmed(kept)
+        if self._clear:
+            return now, self._memory.clear_update(t, xy, hits, now, self._on_map, self._map_args)
+        return now, self._memory.update(t, now, xy)
+
     def _confirmed(self, pts: np.ndarray) -> np.ndarray:
         """The hits that may enter the memory: all of them, or those :class:`HitConfirmation` confirms."""
         return pts if self._confirm is None else self._confirm.filter(pts)
@@ -161,6 +170,11 @@ class Perception:
     def _on_map(self, pts: np.ndarray) -> np.ndarray:
         """``(N,)`` bool: which world points lie off the map or within ``predict_map_margin`` of its obstacles
         (the tracker leaves them to the memory, the clearing keeps them)."""
+        if HAVE_NUMBA and len(pts):  # on_map's compiled loop with the arguments made once
+            p = np.ascontiguousarray(pts, dtype=float).reshape(-1, 2)
+            hit = np.empty(len(p), dtype=bool)
+            compiled_on_map.direct()(p, *self._map_args, hit)
+            return hit
         return on_map(self._grid, self._mapped, pts)
 
     def _stop_at_map(self, hits: np.ndarray, vel: np.ndarray) -> np.ndarray:
