@@ -245,9 +245,12 @@ def _walk_loop(
         return
     na = n_ants
     while na > 0:
-        u = rng.random((na, 2))
         nn = 0
         for i in range(na):
+            # the step's two uniforms of each active ant, drawn in the order rng.random((na, 2)) fills them (the
+            # same stream; drawn one by one they need no array a step: ~8 % of the walk)
+            u0 = rng.random()
+            u1 = rng.random()
             a = act[i]
             p = pos[a]
             tot, kg, last = _weigh_loop(w, nbr, visited, a, p, c)
@@ -260,7 +263,7 @@ def _walk_loop(
                     act[nn] = a
                     nn += 1
                 continue  # otherwise a dead end (or back at the start with no move): dropped
-            k = _pick_loop(c, u[i, 0], u[i, 1], q0, tot, kg, last)
+            k = _pick_loop(c, u0, u1, q0, tot, kg, last)
             nxt = nbr[p, k]
             s = nsteps[a]
             moves[a, s] = k
