@@ -99,8 +99,9 @@ class HitConfirmation:
                 size *= 2
             self._tables = np.empty((len(self._lens), size), dtype=np.int64)
         ok = np.empty(len(pts), dtype=bool)
-        m = confirm_hash(pts, float(self.cell), _ROW, _AROUND, self._ring, self._lens, self._tables, self._head,
-                         int(self.k), rebuild, ok)  # fmt: skip
+        # (direct: every array here is made by this class, of the built dtypes and layout; no per-call check)
+        m = confirm_hash.direct()(pts, float(self.cell), _ROW, _AROUND, self._ring, self._lens, self._tables,
+                                  self._head, int(self.k), bool(rebuild), ok)  # fmt: skip
         self._lens[self._head] = m
         self._head = (self._head + 1) % len(self._lens)
         return ok
