@@ -114,6 +114,8 @@ class SubgoalTracker:
         self.subgoals = wp[1:] if wp.shape[0] > 1 else wp
         self.index = 0
         self._tail: tuple[int, np.ndarray | None, float] = (-1, None, 0.0)  # (index, of subgoals, length)
+        # remaining's last answer: (index, of subgoals, x, y, distance)
+        self._remaining: tuple[int, np.ndarray | None, float, float, float] = (-1, None, math.nan, math.nan, 0.0)
         self._legs: tuple[int, np.ndarray | None, list[tuple[float, float]], list[float]] = (-1, None, [], [])
         # _target_compiled's (index, of subgoals, the sub-goals from index (M, 2), their segments' lengths (M - 1,))
         self._leg_arrays: tuple[int, np.ndarray | None, np.ndarray, np.ndarray] = (
@@ -244,11 +246,16 @@ class SubgoalTracker:
 
     def remaining(self, xy: tuple[float, float] | np.ndarray) -> float:
         """Distance [m] from ``xy`` to the current sub-goal, then along the path to the goal."""
-        p = np.asarray(xy, dtype=float)
-        rest = self.subgoals[self.index :]
-        d = float(np.hypot(*(rest[0] - p)))
-        if len(rest) > 1:
+        x, y = float(xy[0]), float(xy[1])
+        key = (self.index, self.subgoals, x, y)
+        last = self._remaining
+        if last[0] == key[0] and last[1] is key[1] and last[2] == x and last[3] == y:
+            return last[4]  # asked again this tick (the re-plan check and the DWA ask it both)
+        g = self.subgoals[self.index]
+        d = float(np.hypot(g[0] - x, g[1] - y))  # np.hypot(*(g - p)): the same differences, the same hypot
+        if len(self.subgoals) - self.index > 1:
             d += self._tail_length()
+        self._remaining = (*key, d)
         return d
 
     def _tail_length(self) -> float:
