@@ -115,7 +115,7 @@ class SubgoalTracker:
         self.index = 0
         self._tail: tuple[int, np.ndarray | None, float] = (-1, None, 0.0)  # (index, of subgoals, length)
         # remaining's last answer: (index, of subgoals, x, y, distance)
-        self._remaining: tuple[int, np.ndarray | None, float, float, float] = (-1, None, math.nan, math.nan, 0.0)
+        self._remaining: tuple[int, np.ndarray | None, float, float, float] = (-1, None, 0.0, 0.0, 0.0)
         self._legs: tuple[int, np.ndarray | None, list[tuple[float, float]], list[float]] = (-1, None, [], [])
         # _target_compiled's (index, of subgoals, the sub-goals from index (M, 2), their segments' lengths (M - 1,))
         self._leg_arrays: tuple[int, np.ndarray | None, np.ndarray, np.ndarray] = (
