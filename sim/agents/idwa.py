@@ -91,12 +91,10 @@ class IdwaAgent:
         """The IDWA this agent drives with (fuzzy weights and Eq 10)."""
         return IDWA(self.cfg.dwa)
 
-    def _can_see(self, p: np.ndarray, g: np.ndarray) -> bool:
-        return self._route.grid.line_of_sight(p, g, clearance=self.cfg.robot_radius + self.cfg.aim_margin)
-
     def _sight(self) -> Sight:
-        """:meth:`_can_see` of the current route's grid as a compiled :class:`~iaco_dwa.sight.Sight` (the same
-        answers; made again when a re-plan brings another grid)."""
+        """The sub-goals' line of sight: ``grid.line_of_sight(p, q, clearance=robot_radius + aim_margin)`` of the
+        current route's grid, as a compiled :class:`~iaco_dwa.sight.Sight` (the same answers; made again when a
+        re-plan brings another grid)."""
         grid = self._route.grid
         sight = self._sight_of
         if sight is None or sight.grid is not grid:
