@@ -8,6 +8,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from iaco_dwa.dwa import IDWA, DWADecision, DWAWeights, IDWAStep, MovingPoints, Obstacles, RobotState
+from iaco_dwa.fuzzy import FuzzyWeights
 from iaco_dwa.grid import GridMap
 from iaco_dwa.hybrid import SubgoalTracker, SubgoalUpdate
 from iaco_dwa.plan import PlanResult
@@ -89,7 +90,7 @@ class IdwaAgent:
 
     def _local_planner(self) -> IDWA:
         """The IDWA this agent drives with (fuzzy weights and Eq 10)."""
-        return IDWA(self.cfg.dwa)
+        return IDWA(self.cfg.dwa, fuzzy=_default_fuzzy())
 
     def _sight(self) -> Sight:
         """The sub-goals' line of sight: ``grid.line_of_sight(p, q, clearance=robot_radius + aim_margin)`` of the
@@ -177,6 +178,21 @@ class IdwaAgent:
             memory=memory,
             movers=movers,
         )
+
+
+_FUZZY: dict[bool, FuzzyWeights] = {}
+
+
+def _default_fuzzy() -> FuzzyWeights:
+    """``FuzzyWeights()``, made once a process (its tables take ~2 ms, every episode's reset paid them): it is
+    frozen and its evaluation writes none of its arrays, so every agent can share it. Kept per
+    ``iaco_dwa.fuzzy.HAVE_NUMBA`` (its compiled tables are made only with numba)."""
+    from iaco_dwa import fuzzy
+
+    key = bool(fuzzy.HAVE_NUMBA)
+    if key not in _FUZZY:
+        _FUZZY[key] = FuzzyWeights()
+    return _FUZZY[key]
 
 
 def _movers(moving: MovingPoints | None) -> tuple[np.ndarray, np.ndarray] | None:
