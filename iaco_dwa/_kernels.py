@@ -405,7 +405,7 @@ def _memory_keep_py(
     k = 0
     for j in range(m):
         key = keys[j]
-        h = (key ^ (key >> 17)) & mask
+        h = ((key * 6364136223846793005) >> 32) & mask  # spread as confirm_hash's (_dwa_kernels._probe)
         while used[h] and table[h] != key:
             h = (h + 1) & mask
         if not used[h]:
