@@ -213,10 +213,11 @@ class Obstacles:
         same ``sqrt(dx*dx + dy*dy)`` as the tree's, without building it.
         """
         if self._tree is None and 0 < len(self.points) <= BRUTE_FORCE_POINTS:
-            # the same smallest square by one compiled loop (iaco_dwa._dwa_kernels.nearest_sq); a NaN query gives
+            # the same smallest square by one compiled loop (iaco_dwa._dwa_kernels.nearest_sq, without the per-call
+            # argument check: __post_init__ makes the points C-contiguous float64 (N, 2)); a NaN query gives
             # numpy's NaN (the points are finite, so only the query can make a square NaN: review s9 F5)
             if HAVE_NUMBA and x == x and y == y:
-                return math.sqrt(nearest_sq(self.points, float(x), float(y))) - self.radius
+                return math.sqrt(nearest_sq.direct()(self.points, float(x), float(y))) - self.radius
             dx = self.points[:, 0] - x
             dy = self.points[:, 1] - y
             return float(np.sqrt((dx * dx + dy * dy).min())) - self.radius
