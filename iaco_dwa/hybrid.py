@@ -106,7 +106,9 @@ class SubgoalTracker:
     index: int = field(init=False, default=0)
 
     def __post_init__(self) -> None:
-        wp = np.asarray(self.waypoints, dtype=float).reshape(-1, 2)
+        # a copy: the caches below are keyed on the sub-goals' identity, so the caller's array changed in place
+        # must not be the tracker's
+        wp = np.array(self.waypoints, dtype=float).reshape(-1, 2)
         if wp.shape[0] == 0 or not np.isfinite(wp).all():
             raise ParameterError("a sub-goal path needs at least one finite waypoint")
         self._route = wp  # the start and the key nodes: subgoal i's leg starts at _route[i]
@@ -149,7 +151,9 @@ class SubgoalTracker:
         p = np.asarray(xy, dtype=float)
         if self.params.lookahead <= 0:
             return self.current
-        if isinstance(can_see, Sight) and can_see.kernel is not None:
+        # only Sight itself: a subclass's own __call__ is asked (as update asks it); non-finite positions take the
+        # Python path, whose line of sight decides them
+        if type(can_see) is Sight and can_see.kernel is not None and math.isfinite(float(p[0]) + float(p[1])):
             return self._target_compiled(p, can_see, step)
         pts, seg, cum = self._polyline(p)
         s = min(self.params.lookahead, cum[-1])

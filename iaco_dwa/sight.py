@@ -9,6 +9,7 @@ answer bit for bit (``tests/test_sight_kernels.py``). :meth:`iaco_dwa.hybrid.Sub
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -26,6 +27,9 @@ class Sight:
     Args:
         grid: The map (its occupancy is read-only: the arrays taken here stay its own).
         clearance: The disc's radius [m] (as :meth:`~iaco_dwa.grid.GridMap.line_of_sight`'s).
+
+    The compiled answer is used for a plain :class:`~iaco_dwa.grid.GridMap` and finite ends; a subclass of
+    GridMap, and non-finite ends, are answered by the grid's own ``line_of_sight``.
     """
 
     __slots__ = ("args", "clearance", "grid", "kernel", "margin")
@@ -41,12 +45,15 @@ class Sight:
         #: ``(geo, occ, lo, hi)``: the map as the kernels read it (each of the built dtype and layout)
         self.args: tuple[np.ndarray, ...] = (geo, occ, np.ascontiguousarray(lo), np.ascontiguousarray(hi))
         self.kernel: Callable[..., Any] | None = None
-        if HAVE_NUMBA:
+        # a GridMap subclass may answer line_of_sight its own way (keep-out zones, virtual walls): it is asked
+        if HAVE_NUMBA and type(grid) is GridMap:
             from iaco_dwa._sight_kernels import sight
 
             self.kernel = sight.direct()  # every argument made above or a float: no per-call check
 
     def __call__(self, p: Sequence[float] | np.ndarray, q: Sequence[float] | np.ndarray) -> bool:
-        if self.kernel is None:
+        px, py, qx, qy = float(p[0]), float(p[1]), float(q[0]), float(q[1])
+        if self.kernel is None or not math.isfinite(px + py + qx + qy):
+            # (non-finite ends: line_of_sight's own answer or error; numba's NaN-to-int is undefined)
             return self.grid.line_of_sight(p, q, clearance=self.clearance)
-        return bool(self.kernel(float(p[0]), float(p[1]), float(q[0]), float(q[1]), self.margin, *self.args))
+        return bool(self.kernel(px, py, qx, qy, self.margin, *self.args))

@@ -104,3 +104,71 @@ def test_compiled_look_ahead_equals_the_python_bisection(
             assert all(type(v) is float for v in got)
             bisected += calls[0] >= 3
     assert bisected > 100
+
+
+class _KeepOut(GridMap):
+    """A user's map with a virtual wall: no line of sight crosses x in [1.9, 2.1] (not in the occupancy)."""
+
+    def line_of_sight(self, p: Any, q: Any, clearance: float = 0.0) -> bool:
+        if min(p[0], q[0]) <= 2.1 and max(p[0], q[0]) >= 1.9:
+            return False
+        return super().line_of_sight(p, q, clearance=clearance)
+
+
+def test_a_gridmap_subclass_and_a_sight_subclass_are_asked() -> None:
+    """Review s10 F1/F2: the compiled answer is only for a plain GridMap and for Sight itself; a subclass of
+    either answers by its own method, in ``update`` and in ``target`` alike."""
+    occ = np.zeros((20, 40), dtype=bool)
+    keep_out = _KeepOut(occ, resolution=0.1)
+    assert not keep_out.line_of_sight((1.0, 1.0), (3.0, 1.0))
+    assert Sight(keep_out, 0.0).kernel is None
+    assert not Sight(keep_out, 0.0)((1.0, 1.0), (3.0, 1.0))  # the subclass's rule, not the occupancy's
+    assert Sight(GridMap(occ, resolution=0.1), 0.0)((1.0, 1.0), (3.0, 1.0))
+
+    class Strict(Sight):
+        def __call__(self, p: Any, q: Any) -> bool:
+            return bool(max(p[0], q[0]) < 1.5)
+
+    plain = GridMap(occ, resolution=0.1)
+    params = SubgoalParams(lookahead=1.5, reacquire=False)
+    strict = Strict(plain, 0.0)
+    as_lambda = lambda p, q: bool(max(p[0], q[0]) < 1.5)  # noqa: E731
+    wp = np.array([[0.5, 0.5], [1.2, 0.5], [3.5, 0.5]])
+    got = SubgoalTracker(wp, params).target((1.0, 0.5), can_see=strict)
+    want = SubgoalTracker(wp, params).target((1.0, 0.5), can_see=as_lambda)
+    assert got == want and got[0] < 1.5
+
+
+def test_non_finite_ends_take_line_of_sights_answer() -> None:
+    """Review s10 F5: a NaN end is line_of_sight's to decide (it raises for a NaN y), not numba's undefined cast."""
+    occ = np.zeros((40, 40), dtype=bool)
+    occ[10:30, 10:30] = True
+    g = GridMap(occ, resolution=0.1)
+    see = Sight(g, 0.05)
+    nan = float("nan")
+    for p, q in (((2.0, nan), (1.0, 1.0)), ((0.5, nan), (3.5, 3.5)), ((1.0, 1.0), (2.0, nan))):
+        try:
+            want: object = g.line_of_sight(p, q, clearance=0.05)
+        except ValueError as e:
+            want = type(e)
+        try:
+            got: object = see(p, q)
+        except ValueError as e:
+            got = type(e)
+        assert got == want
+    assert see((0.2, float("inf")), (0.5, 0.5)) == g.line_of_sight(
+        (0.2, float("inf")), (0.5, 0.5), clearance=0.05
+    )
+
+
+def test_the_tracker_keeps_its_own_copy_of_the_waypoints() -> None:
+    """Review s10 F6: the caches are keyed on the sub-goals' identity, so the caller's array changed in place
+    must not change the tracker's answers (before, a new position mixed the changed first leg with the cached
+    tail)."""
+    wp = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0]])
+    tracker = SubgoalTracker(wp)
+    fresh = SubgoalTracker(wp.copy())
+    assert tracker.remaining((0.0, 0.0)) == fresh.remaining((0.0, 0.0))
+    wp[1] = (0.0, 5.0)
+    assert tracker.remaining((0.0, 0.0)) == fresh.remaining((0.0, 0.0))
+    assert tracker.remaining((0.5, 0.0)) == fresh.remaining((0.5, 0.0))
