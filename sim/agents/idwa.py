@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
@@ -92,10 +94,13 @@ class IdwaAgent:
         """The IDWA this agent drives with (fuzzy weights and Eq 10)."""
         return IDWA(self.cfg.dwa, fuzzy=_default_fuzzy())
 
-    def _sight(self) -> Sight:
+    def _sight(self) -> Sight | Callable[[Any, Any], bool]:
         """The sub-goals' line of sight: ``grid.line_of_sight(p, q, clearance=robot_radius + aim_margin)`` of the
         current route's grid, as a compiled :class:`~iaco_dwa.sight.Sight` (the same answers; made again when a
-        re-plan brings another grid)."""
+        re-plan brings another grid). This is the hook to override; a subclass that still defines the old hook
+        ``_can_see(p, q)`` gets that method asked instead."""
+        if hasattr(type(self), "_can_see"):  # the hook before session 10: honoured, not silently skipped
+            return self._can_see  # type: ignore[attr-defined]
         grid = self._route.grid
         sight = self._sight_of
         if sight is None or sight.grid is not grid:
