@@ -18,12 +18,10 @@ window's edge might not be, and then the loop answers "undecided" (``-1``) and t
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 
-from iaco_dwa._kernels import HAVE_NUMBA, _jit
+from iaco_dwa._kernels import HAVE_NUMBA, _jit, _jit_after
 from iaco_dwa._kernels import _memory_keep_py as _keep
 from iaco_dwa._map_kernels import _on_map_py as _mapped
 from iaco_dwa.aot import Kernel, njit_globals
@@ -182,12 +180,7 @@ def jit_helpers() -> None:
         njit_globals(globals(), _HELPERS)
 
 
-def _with_helpers(fn: Callable[..., Any]) -> Callable[[], Callable[..., Any]]:
-    def make() -> Callable[..., Any]:
-        jit_helpers()
-        return _jit(fn)()
-
-    return make
+_with_helpers = _jit_after(jit_helpers)
 
 
 memory_step = Kernel("memory_step", _with_helpers(_memory_step_py))

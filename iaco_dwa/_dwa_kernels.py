@@ -29,7 +29,6 @@ b``, ``np.maximum(a, b)`` is ``a if a > b else b``, ``np.clip(x, lo, hi)`` is th
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -70,14 +69,8 @@ def jit_helpers() -> None:
         njit_globals(globals(), _HELPERS)
 
 
-def _make(fn: Callable[..., Any]) -> Callable[[], Callable[..., Any]]:
-    """The fallback of these kernels: numba's JIT of ``fn`` once the helpers are numba functions."""
-
-    def make() -> Callable[..., Any]:
-        jit_helpers()
-        return _kernels._jit(fn)()
-
-    return make
+#: The fallback of these kernels: numba's JIT of ``fn`` once the helpers are numba functions.
+_make = _kernels._jit_after(jit_helpers)
 
 
 def _window_py(

@@ -52,6 +52,22 @@ def _jit(fn: Callable[..., Any]) -> Callable[[], Callable[..., Any]]:
     return make
 
 
+def _jit_after(
+    prepare: Callable[[], None],
+) -> Callable[[Callable[..., Any]], Callable[[], Callable[..., Any]]]:
+    """The fallback maker of a module's kernels whose loops call its helpers: ``prepare()`` (the module's
+    ``jit_helpers``) makes the helpers numba functions, then :func:`_jit` of the kernel."""
+
+    def with_helpers(fn: Callable[..., Any]) -> Callable[[], Callable[..., Any]]:
+        def make() -> Callable[..., Any]:
+            prepare()
+            return _jit(fn)()
+
+        return make
+
+    return with_helpers
+
+
 def _segment_box_min_py(
     px: float, py: float, qx: float, qy: float, lo: np.ndarray, hi: np.ndarray, best: float
 ) -> float:
@@ -191,14 +207,8 @@ def jit_helpers() -> None:
         njit_globals(globals(), _HELPERS)
 
 
-def _with_helpers(fn: Callable[..., Any]) -> Callable[[], Callable[..., Any]]:
-    """The fallback of a kernel that calls the helpers of :data:`_HELPERS`: they are made numba functions first."""
-
-    def make() -> Callable[..., Any]:
-        jit_helpers()
-        return _jit(fn)()
-
-    return make
+#: The fallback of a kernel that calls the helpers of :data:`_HELPERS`: they are made numba functions first.
+_with_helpers = _jit_after(jit_helpers)
 
 
 def _arc_point_min_py(

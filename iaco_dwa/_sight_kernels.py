@@ -14,12 +14,10 @@ bit (``tests/test_sight_kernels.py`` compares them on random cases). Compiled ah
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 
-from iaco_dwa._kernels import HAVE_NUMBA, _jit
+from iaco_dwa._kernels import HAVE_NUMBA, _jit_after
 from iaco_dwa._kernels import _segment_box_min_py as _box_min
 from iaco_dwa.aot import Kernel, njit_globals
 
@@ -187,12 +185,7 @@ def jit_helpers() -> None:
         njit_globals(globals(), _HELPERS)
 
 
-def _with_helpers(fn: Callable[..., Any]) -> Callable[[], Callable[..., Any]]:
-    def make() -> Callable[..., Any]:
-        jit_helpers()
-        return _jit(fn)()
-
-    return make
+_with_helpers = _jit_after(jit_helpers)
 
 
 sight = Kernel("sight", _with_helpers(_sight_py))
