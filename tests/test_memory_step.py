@@ -78,7 +78,7 @@ def test_clear_update_equals_clear_then_update(
                                      *args, np.ascontiguousarray(new), t, t - a.keep_s, 0.6, 4.0, 0.05,
                                      np.empty((len(new) + len(a._pts), 2)), np.empty(len(new) + len(a._pts)))  # fmt: skip
             undecided += k < 0
-            got = a.clear_update(t, origin, hits, new, fixed, args)
+            got = a.clear_update(t, origin, hits, new, args)
             assert got.dtype == want.dtype and np.array_equal(got, want), (run, tick)
             assert np.array_equal(a._t, b._t) and a._pts.flags.c_contiguous
     assert cleared > 50  # the clearing did forget points

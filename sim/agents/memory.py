@@ -65,16 +65,16 @@ class ObstacleMemory:
         origin: tuple[float, float],
         hits: np.ndarray,
         points: np.ndarray,
-        fixed: Callable[[np.ndarray], np.ndarray],
         mapped: tuple[float, float, float, int, np.ndarray],
     ) -> np.ndarray:
-        """:meth:`clear` by the scan's ``hits`` from ``origin`` with ``fixed``, then :meth:`update` with ``points``
-        at ``t`` from ``origin``: the same remembered points, by one compiled call
-        (:func:`iaco_dwa._clear_kernels.memory_step`) with numba. ``fixed`` must be
-        :func:`sim.agents.perception.on_map` of ``mapped``: ``(grid origin x, y, resolution, height, the marked
-        cells (H, W) bool, C order)``, which the compiled call tests itself."""
+        """:meth:`clear` by the scan's ``hits`` from ``origin``, the hits in a cell of ``mapped`` never cleared,
+        then :meth:`update` with ``points`` at ``t`` from ``origin``: the same remembered points, by one compiled
+        call (:func:`iaco_dwa._clear_kernels.memory_step`) with numba. ``mapped``: ``(grid origin x, y,
+        resolution, height, the marked cells (H, W) bool, C order)``, as :func:`iaco_dwa._map_kernels.on_map`
+        reads it (:func:`sim.agents.perception.on_map`'s answer); the compiled call tests the cells itself, the
+        other paths by :func:`_fixed` of the same tuple, so the two cannot disagree."""
         if not HAVE_NUMBA:
-            self.clear(origin, hits, fixed)
+            self.clear(origin, hits, _fixed(mapped))
             return self.update(t, points, origin)
         ox, oy = float(origin[0]), float(origin[1])
         new = np.ascontiguousarray(np.asarray(points, dtype=float).reshape(-1, 2))
@@ -87,7 +87,7 @@ class ObstacleMemory:
                            res, height, cells, new, t, t - self.keep_s, float(self.blind),
                            float(self.keep_range), float(self.voxel), out, out_t)  # fmt: skip
         if k < 0:  # a ray on the edge of its window: numpy's bearings decide (clearing.passed), as before
-            self.clear(origin, hits, fixed)
+            self.clear(origin, hits, _fixed(mapped))
             return self.update(t, points, origin)
         self._pts, self._t = out[:k], out_t[:k]
         return self._pts
@@ -114,6 +114,21 @@ class ObstacleMemory:
                 return
         keep = ~gone
         self._pts, self._t = self._pts[keep], self._t[keep]
+
+
+def _fixed(mapped: tuple[float, float, float, int, np.ndarray]) -> Callable[[np.ndarray], np.ndarray]:
+    """:meth:`ObstacleMemory.clear`'s ``fixed`` for :meth:`ObstacleMemory.clear_update`'s ``mapped``: which points lie
+    off the grid or in a marked cell (:func:`iaco_dwa._map_kernels.on_map`, the loop the compiled tick runs)."""
+    from iaco_dwa._map_kernels import on_map
+
+    def fixed(pts: np.ndarray) -> np.ndarray:
+        p = np.ascontiguousarray(pts, dtype=float).reshape(-1, 2)
+        hit = np.empty(len(p), dtype=bool)
+        if len(p):
+            on_map(p, *mapped, hit)
+        return hit
+
+    return fixed
 
 
 def _memory_step() -> Callable[..., Any]:

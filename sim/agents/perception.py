@@ -160,7 +160,7 @@ class Perception:
         (:meth:`ObstacleMemory.clear_update`; the confirmation, which reads nothing of the memory, first)."""
         now = self._confirmed(kept)
         if self._clear:
-            return now, self._memory.clear_update(t, xy, hits, now, self._on_map, self._map_args)
+            return now, self._memory.clear_update(t, xy, hits, now, self._map_args)
         return now, self._memory.update(t, now, xy)
 
     def _confirmed(self, pts: np.ndarray) -> np.ndarray:
